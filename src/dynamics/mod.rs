@@ -1,0 +1,1 @@
+//! Serial-chain rigid-body dynamics.

@@ -1,0 +1,9 @@
+//! robofmu: robot-manipulator plants and robust controllers of the thesis
+//! "Robotic Manipulator Control in the Presence of Uncertainty", packaged as FMI 2.0
+//! co-simulation FMUs.
+//!
+//! Dependencies point one way, from the C boundary inward to the physics:
+//! `fmi2` (C ABI) → `fmu` (FMU declarations and adapters) → `control`, `trajectory`,
+//! `uncertainty`, `simulate` → `dynamics`.
+
+pub mod dynamics;
