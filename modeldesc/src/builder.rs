@@ -474,6 +474,15 @@ impl ModelDeclaration {
                 })?;
                 check_display(&declared.name, unit, display)?;
             }
+            // Rust writes non-finite floats as `inf`/`NaN`, which xs:double does not accept
+            // (it spells `INF`); no robofmu quantity needs them, so refuse them outright.
+            let numbers = [real.start, real.min, real.max, real.nominal];
+            if numbers.iter().flatten().any(|number| !number.is_finite()) {
+                return Err(Error::Declaration(format!(
+                    "{}: start/min/max/nominal must be finite",
+                    declared.name
+                )));
+            }
             if let (Some(min), Some(max)) = (real.min, real.max)
                 && min > max
             {

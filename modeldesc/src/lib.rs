@@ -34,6 +34,12 @@
 //!   ([`units::si_units`], [`units::robot_types`]); a description lists only those its
 //!   variables reference, so growing the catalogue changes no existing GUID.
 //!
+//! # Testing
+//!
+//! The integration tests read every sample description back with `fmi-schema` 0.8, an
+//! independent parser, and with this crate's own `Deserialize` (exact round trip). The
+//! optional `tools/fmpy_validate.py` checks the samples against the FMI 2.0 XSD via fmpy.
+//!
 //! # Example
 //!
 //! ```

@@ -131,6 +131,10 @@ fn checks_units_types_and_bounds() {
         "outside [min, max]",
     );
     rejects(
+        with(vec![VariableDecl::parameter("p", 0.0).max(f64::INFINITY)]),
+        "must be finite",
+    );
+    rejects(
         with(vec![VariableDecl::parameter("p", 0.5).min(1.0).max(0.0)]),
         "min 1 > max 0",
     );

@@ -101,3 +101,21 @@ fn escapes_markup_in_text() {
     let parsed = modeldesc::from_xml(&xml).unwrap();
     assert_eq!(parsed.description.as_deref(), Some(r#"a < b & "c" > d"#));
 }
+
+/// Leaves the samples in cargo's test scratch directory (`target/tmp/`), so that external
+/// validators (fmpy's XSD check) can be pointed at them.
+#[test]
+fn writes_samples_for_external_validators() {
+    let directory = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("modeldesc-samples");
+    for declaration in [common::rr_plant(), common::rr_fbl()] {
+        let built = declaration.build().unwrap();
+        let folder = directory.join(&built.co_simulation.model_identifier);
+        std::fs::create_dir_all(&folder).unwrap();
+        let path = folder.join("modelDescription.xml");
+        std::fs::write(&path, built.to_xml().unwrap()).unwrap();
+        assert_eq!(
+            std::fs::read_to_string(&path).unwrap(),
+            built.to_xml().unwrap()
+        );
+    }
+}
