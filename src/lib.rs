@@ -7,3 +7,6 @@
 //! `uncertainty`, `simulate` → `dynamics`.
 
 pub mod dynamics;
+pub mod fmi2;
+pub mod fmu;
+pub mod trajectory;

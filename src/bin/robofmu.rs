@@ -1,0 +1,195 @@
+//! `robofmu`: build, list and describe the FMUs.
+//!
+//! ```text
+//! cargo run --release --bin robofmu -- build [--library PATH] [--out DIR]
+//! cargo run --release --bin robofmu -- list
+//! cargo run --release --bin robofmu -- info <modelIdentifier> [--xml]
+//! ```
+//!
+//! `build` packages the library this executable was built with: cargo builds the crate's
+//! `cdylib` (`librobofmu.so`) next to the executable (e.g. `target/release/`) whenever it
+//! builds the executable, so `cargo run --release --bin robofmu -- build` always ships a
+//! fresh, stripped release library. `--library` picks another one.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use robofmu::fmu::{FmuDefinition, FmuKind, package, runtime_description};
+
+const USAGE: &str = "usage:
+  robofmu build [--library PATH] [--out DIR]   write every implemented FMU into DIR (default fmus/)
+  robofmu list                                 the 33 FMUs of the catalogue and their GUIDs
+  robofmu info <modelIdentifier> [--xml]       variables of one FMU (or its modelDescription.xml)";
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let result = match args.first().map(String::as_str) {
+        Some("build") => build(&args[1..]),
+        Some("list") => list(),
+        Some("info") => info(&args[1..]),
+        Some("-h" | "--help" | "help") => {
+            println!("{USAGE}");
+            Ok(())
+        }
+        _ => Err(USAGE.to_owned()),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(message) => {
+            eprintln!("robofmu: {message}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// `librobofmu.so` beside this executable: where cargo puts the crate's cdylib.
+///
+/// `cargo run --bin robofmu` compiles the cdylib but only copies it there when the library
+/// target is asked for, so under cargo (`CARGO` set) this first runs
+/// `cargo build --lib` with the executable's profile: a no-op when it is up to date, and
+/// never a stale `.so` in the FMUs.
+fn default_library() -> Result<PathBuf, String> {
+    let exe = std::env::current_exe().map_err(|e| format!("cannot locate myself: {e}"))?;
+    let dir = exe.parent().ok_or("the executable has no directory")?;
+    if let Some(cargo) = std::env::var_os("CARGO") {
+        let manifest = concat!(env!("CARGO_MANIFEST_DIR"), "/Cargo.toml");
+        let mut command = std::process::Command::new(cargo);
+        command.args(["build", "--lib", "--manifest-path", manifest]);
+        if dir.file_name().is_some_and(|name| name == "release") {
+            command.arg("--release");
+        }
+        let status = command
+            .status()
+            .map_err(|e| format!("cannot run cargo to build the library: {e}"))?;
+        if !status.success() {
+            return Err(format!("building the library failed ({status})"));
+        }
+    }
+    Ok(dir.join("librobofmu.so"))
+}
+
+fn option_value<'a>(args: &'a [String], name: &str) -> Result<Option<&'a str>, String> {
+    match args.iter().position(|arg| arg == name) {
+        None => Ok(None),
+        Some(i) => args
+            .get(i + 1)
+            .map(|value| Some(value.as_str()))
+            .ok_or(format!("{name} needs a value")),
+    }
+}
+
+fn build(args: &[String]) -> Result<(), String> {
+    for arg in args.iter().filter(|arg| arg.starts_with("--")) {
+        if arg != "--library" && arg != "--out" {
+            return Err(format!("unknown option {arg}\n{USAGE}"));
+        }
+    }
+    let library_path = match option_value(args, "--library")? {
+        Some(path) => PathBuf::from(path),
+        None => default_library()?,
+    };
+    let out_dir = PathBuf::from(option_value(args, "--out")?.unwrap_or("fmus"));
+    let library = std::fs::read(&library_path).map_err(|e| {
+        format!(
+            "cannot read the library {}: {e}\n(build it with `cargo build --release`, or \
+             run `cargo run --release --bin robofmu -- build`)",
+            library_path.display()
+        )
+    })?;
+    if !library.starts_with(b"\x7fELF") {
+        return Err(format!(
+            "{} is not an ELF shared library",
+            library_path.display()
+        ));
+    }
+    if library_path.components().any(|c| c.as_os_str() == "debug") {
+        eprintln!(
+            "robofmu: note: packaging a debug build ({}); use --release for the real FMUs",
+            library_path.display()
+        );
+    }
+    std::fs::create_dir_all(&out_dir)
+        .map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
+
+    let mut written = 0;
+    for kind in FmuKind::all() {
+        let Some(definition) = kind.definition() else {
+            continue;
+        };
+        let path = package::write_fmu(definition.as_ref(), &library, &out_dir)
+            .map_err(|e| format!("{kind}: {e}"))?;
+        println!("{}", path.display());
+        written += 1;
+    }
+    let planned = FmuKind::all().len() - written;
+    println!(
+        "{written} FMUs written to {} ({} KiB library each); {planned} of the catalogue not \
+         implemented yet",
+        out_dir.display(),
+        library.len() / 1024
+    );
+    Ok(())
+}
+
+fn list() -> Result<(), String> {
+    for kind in FmuKind::all() {
+        match kind.definition() {
+            Some(definition) => {
+                let guid = guid_of(definition.as_ref())?;
+                println!("{:<24} {guid}", kind.model_identifier());
+            }
+            None => println!("{:<24} (not implemented yet)", kind.model_identifier()),
+        }
+    }
+    Ok(())
+}
+
+fn guid_of(definition: &dyn FmuDefinition) -> Result<String, String> {
+    runtime_description(definition)
+        .map(|description| description.guid)
+        .map_err(|e| format!("{}: {e}", definition.model_identifier()))
+}
+
+fn info(args: &[String]) -> Result<(), String> {
+    let id = args
+        .first()
+        .ok_or(format!("info needs a modelIdentifier\n{USAGE}"))?;
+    let kind = FmuKind::all()
+        .into_iter()
+        .find(|kind| kind.model_identifier() == *id)
+        .ok_or(format!("{id} is not in the catalogue (see `robofmu list`)"))?;
+    let definition = kind
+        .definition()
+        .ok_or(format!("{id} is in the catalogue but not implemented yet"))?;
+    let description = definition
+        .declaration()
+        .build()
+        .map_err(|e| format!("{id}: {e}"))?;
+    if args.iter().any(|arg| arg == "--xml") {
+        print!("{}", description.to_xml().map_err(|e| e.to_string())?);
+        return Ok(());
+    }
+    println!("{id}: {}", definition.summary());
+    println!("GUID {}", description.guid);
+    println!(
+        "{:<16} {:>4}  {:<10} {:<11} {:<8} start",
+        "name", "vr", "causality", "variability", "unit"
+    );
+    for variable in &description.model_variables.variables {
+        let start = match &variable.value {
+            modeldesc::VariableValue::Real(real) => {
+                real.start.map(|v| v.to_string()).unwrap_or_default()
+            }
+            _ => String::new(),
+        };
+        println!(
+            "{:<16} {:>4}  {:<10} {:<11} {:<8} {start}",
+            variable.name,
+            variable.value_reference,
+            format!("{:?}", variable.causality),
+            format!("{:?}", variable.variability),
+            package::unit_of(&description, variable),
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,175 @@
+//! The catalogue of SPEC.md §4, in one place: 3 plants, 3 trajectories and 9 laws × 3 arms
+//! controllers, 33 FMUs. [`FmuKind::definition`] says which of them exist yet.
+
+use std::fmt;
+
+use super::FmuDefinition;
+use super::trajectory::TrajectoryFmu;
+
+/// The three arms of the thesis.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Robot {
+    Rr,
+    Scara,
+    Ur10,
+}
+
+impl Robot {
+    pub const ALL: [Robot; 3] = [Robot::Rr, Robot::Scara, Robot::Ur10];
+
+    /// The `<robot>` prefix of model identifiers.
+    pub fn name(self) -> &'static str {
+        match self {
+            Robot::Rr => "rr",
+            Robot::Scara => "scara",
+            Robot::Ur10 => "ur10",
+        }
+    }
+
+    /// For documentation and descriptions.
+    pub fn title(self) -> &'static str {
+        match self {
+            Robot::Rr => "RR planar arm (2 revolute joints)",
+            Robot::Scara => "SCARA arm (joints 1, 2, 4 revolute, joint 3 prismatic)",
+            Robot::Ur10 => "UR10 arm (6 revolute joints)",
+        }
+    }
+
+    pub fn dof(self) -> usize {
+        match self {
+            Robot::Rr => 2,
+            Robot::Scara => 4,
+            Robot::Ur10 => 6,
+        }
+    }
+
+    /// Whether 0-based `joint` slides (unit m, N) instead of turning (rad, N·m).
+    pub fn is_prismatic(self, joint: usize) -> bool {
+        matches!((self, joint), (Robot::Scara, 2))
+    }
+}
+
+/// The nine control laws of the thesis (SPEC.md §4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Law {
+    InverseDynamics,
+    Fbl,
+    Rfbl,
+    Arfbl,
+    Marfbl,
+    Smc,
+    SmcErl,
+    SmcMerl,
+    Asmc,
+}
+
+impl Law {
+    pub const ALL: [Law; 9] = [
+        Law::InverseDynamics,
+        Law::Fbl,
+        Law::Rfbl,
+        Law::Arfbl,
+        Law::Marfbl,
+        Law::Smc,
+        Law::SmcErl,
+        Law::SmcMerl,
+        Law::Asmc,
+    ];
+
+    /// The `<law>` suffix of model identifiers.
+    pub fn name(self) -> &'static str {
+        match self {
+            Law::InverseDynamics => "inverse_dynamics",
+            Law::Fbl => "fbl",
+            Law::Rfbl => "rfbl",
+            Law::Arfbl => "arfbl",
+            Law::Marfbl => "marfbl",
+            Law::Smc => "smc",
+            Law::SmcErl => "smc_erl",
+            Law::SmcMerl => "smc_merl",
+            Law::Asmc => "asmc",
+        }
+    }
+}
+
+/// One FMU of the catalogue.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum FmuKind {
+    Plant(Robot),
+    Trajectory(Robot),
+    Controller(Robot, Law),
+}
+
+impl FmuKind {
+    /// All 33 FMUs of SPEC.md §4: per arm its plant, its trajectory, then its controllers.
+    pub fn all() -> Vec<FmuKind> {
+        let mut kinds = Vec::with_capacity(33);
+        for robot in Robot::ALL {
+            kinds.push(FmuKind::Plant(robot));
+            kinds.push(FmuKind::Trajectory(robot));
+            kinds.extend(Law::ALL.map(|law| FmuKind::Controller(robot, law)));
+        }
+        kinds
+    }
+
+    /// The modelIdentifier: also the name of the `.fmu` and of its `.so`.
+    pub fn model_identifier(self) -> String {
+        match self {
+            FmuKind::Plant(robot) => format!("{}_plant", robot.name()),
+            FmuKind::Trajectory(robot) => format!("{}_trajectory", robot.name()),
+            FmuKind::Controller(robot, law) => format!("{}_{}", robot.name(), law.name()),
+        }
+    }
+
+    /// The implementation, or `None` while it does not exist yet.
+    ///
+    /// Extension point: when `src/dynamics` and `src/control` land, replace the `None` arms
+    /// with `Some(Box::new(PlantFmu { robot }))` and
+    /// `Some(Box::new(ControllerFmu { robot, law }))` (see the recipe in `fmu/mod.rs`).
+    pub fn definition(self) -> Option<Box<dyn FmuDefinition>> {
+        match self {
+            FmuKind::Trajectory(robot) => Some(Box::new(TrajectoryFmu { robot })),
+            FmuKind::Plant(_) | FmuKind::Controller(..) => None,
+        }
+    }
+}
+
+impl fmt::Display for FmuKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.model_identifier())
+    }
+}
+
+/// Every FMU that is implemented, in catalogue order.
+pub fn implemented() -> Vec<Box<dyn FmuDefinition>> {
+    FmuKind::all()
+        .into_iter()
+        .filter_map(FmuKind::definition)
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::HashSet;
+
+    #[test]
+    fn thirty_three_distinct_identifiers() {
+        let names: HashSet<String> = FmuKind::all()
+            .into_iter()
+            .map(FmuKind::model_identifier)
+            .collect();
+        assert_eq!(names.len(), 33);
+        assert!(names.contains("ur10_smc_merl"));
+        assert!(names.contains("scara_trajectory"));
+    }
+
+    #[test]
+    fn definitions_carry_their_kind_identifier() {
+        for kind in FmuKind::all() {
+            if let Some(definition) = kind.definition() {
+                assert_eq!(definition.model_identifier(), kind.model_identifier());
+            }
+        }
+    }
+}

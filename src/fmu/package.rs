@@ -1,0 +1,189 @@
+//! Packaging: one `.fmu` (a zip) per FMU kind, holding `modelDescription.xml`,
+//! `binaries/linux64/<modelIdentifier>.so` (a copy of the one library) and
+//! `documentation/index.html`.
+
+use std::fmt::Write as _;
+use std::fs::File;
+use std::io::{self, Write};
+use std::path::{Path, PathBuf};
+
+use modeldesc::{Causality, FmiModelDescription, ScalarVariable, VariableValue};
+use zip::CompressionMethod;
+use zip::write::{SimpleFileOptions, ZipWriter};
+
+use super::FmuDefinition;
+
+/// Anything that stops a `.fmu` from being written.
+#[derive(Debug)]
+pub enum PackageError {
+    Description(modeldesc::Error),
+    Io(io::Error),
+    Zip(zip::result::ZipError),
+}
+
+impl std::fmt::Display for PackageError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            PackageError::Description(error) => write!(f, "model description: {error}"),
+            PackageError::Io(error) => write!(f, "{error}"),
+            PackageError::Zip(error) => write!(f, "zip: {error}"),
+        }
+    }
+}
+
+impl std::error::Error for PackageError {}
+
+impl From<io::Error> for PackageError {
+    fn from(error: io::Error) -> Self {
+        PackageError::Io(error)
+    }
+}
+
+impl From<zip::result::ZipError> for PackageError {
+    fn from(error: zip::result::ZipError) -> Self {
+        PackageError::Zip(error)
+    }
+}
+
+impl From<modeldesc::Error> for PackageError {
+    fn from(error: modeldesc::Error) -> Self {
+        PackageError::Description(error)
+    }
+}
+
+/// Write `<out_dir>/<modelIdentifier>.fmu` with `library` (the cdylib's bytes) inside.
+pub fn write_fmu(
+    definition: &dyn FmuDefinition,
+    library: &[u8],
+    out_dir: &Path,
+) -> Result<PathBuf, PackageError> {
+    let description = definition.declaration().build()?;
+    let xml = description.to_xml()?;
+    let html = documentation_html(definition, &description);
+    let id = definition.model_identifier();
+
+    let path = out_dir.join(format!("{id}.fmu"));
+    // Write to a temporary name, then rename: a crashed build never leaves half an FMU.
+    let partial = out_dir.join(format!(".{id}.fmu.partial"));
+    let mut zip = ZipWriter::new(File::create(&partial)?);
+    let options = SimpleFileOptions::default()
+        .compression_method(CompressionMethod::Deflated)
+        .last_modified_time(zip::DateTime::default());
+    zip.start_file("modelDescription.xml", options)?;
+    zip.write_all(xml.as_bytes())?;
+    zip.add_directory("binaries/linux64/", options)?;
+    zip.start_file(format!("binaries/linux64/{id}.so"), options)?;
+    zip.write_all(library)?;
+    zip.add_directory("documentation/", options)?;
+    zip.start_file("documentation/index.html", options)?;
+    zip.write_all(html.as_bytes())?;
+    zip.finish()?;
+    std::fs::rename(&partial, &path)?;
+    Ok(path)
+}
+
+fn escape(text: &str) -> String {
+    text.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// The unit of a Real variable, directly or through its declared type.
+pub fn unit_of<'a>(description: &'a FmiModelDescription, variable: &'a ScalarVariable) -> &'a str {
+    let VariableValue::Real(real) = &variable.value else {
+        return "";
+    };
+    if let Some(unit) = real.unit.as_deref() {
+        return unit;
+    }
+    let declared = real.declared_type.as_deref().and_then(|name| {
+        description
+            .type_definitions
+            .as_ref()?
+            .simple_types
+            .iter()
+            .find(|simple_type| simple_type.name == name)
+    });
+    declared
+        .and_then(|simple_type| simple_type.real.unit.as_deref())
+        .unwrap_or("")
+}
+
+fn start_of(variable: &ScalarVariable) -> String {
+    match &variable.value {
+        VariableValue::Real(real) => real.start.map(|v| v.to_string()),
+        VariableValue::Integer(integer) => integer.start.map(|v| v.to_string()),
+        VariableValue::Boolean(boolean) => boolean.start.map(|v| v.to_string()),
+        VariableValue::String(string) => string.start.clone(),
+    }
+    .unwrap_or_default()
+}
+
+/// `documentation/index.html`: what the FMU is, its variables with units, an example.
+pub fn documentation_html(
+    definition: &dyn FmuDefinition,
+    description: &FmiModelDescription,
+) -> String {
+    let id = escape(&definition.model_identifier());
+    let mut html = String::new();
+    let _ = write!(
+        html,
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head><meta charset=\"utf-8\"><title>{id}</title>\n\
+         <style>body{{font-family:sans-serif;max-width:60em;margin:2em auto}}\
+         table{{border-collapse:collapse}}td,th{{border:1px solid #999;padding:2px 6px}}</style>\
+         </head>\n<body>\n<h1>{id}</h1>\n<p>{summary}</p>\n\
+         <p>FMI 2.0 co-simulation FMU built by robofmu. GUID <code>{guid}</code>. \
+         Variable names are 1-based and structured (<code>q[1]</code>); \
+         an output connects to the input of the same name of another robofmu FMU. \
+         Parameters can be set between fmi2Instantiate and fmi2ExitInitializationMode; \
+         they are checked at fmi2ExitInitializationMode.</p>\n",
+        summary = escape(&definition.summary()),
+        guid = escape(&description.guid),
+    );
+    for (title, causalities) in [
+        ("Inputs", &[Causality::Input][..]),
+        ("Outputs", &[Causality::Output][..]),
+        (
+            "Parameters",
+            &[Causality::Parameter, Causality::CalculatedParameter][..],
+        ),
+        (
+            "Other variables",
+            &[Causality::Local, Causality::Independent][..],
+        ),
+    ] {
+        let variables: Vec<&ScalarVariable> = description
+            .model_variables
+            .variables
+            .iter()
+            .filter(|variable| causalities.contains(&variable.causality))
+            .collect();
+        if variables.is_empty() {
+            continue;
+        }
+        let _ = write!(
+            html,
+            "<h2>{title}</h2>\n<table>\n<tr><th>name</th><th>unit</th><th>start</th>\
+             <th>variability</th><th>description</th></tr>\n"
+        );
+        for variable in variables {
+            let _ = writeln!(
+                html,
+                "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{:?}</td><td>{}</td></tr>",
+                escape(&variable.name),
+                escape(unit_of(description, variable)),
+                escape(&start_of(variable)),
+                variable.variability,
+                escape(variable.description.as_deref().unwrap_or("")),
+            );
+        }
+        html.push_str("</table>\n");
+    }
+    let _ = write!(
+        html,
+        "<h2>Example</h2>\n{}\n</body>\n</html>\n",
+        definition.example_html()
+    );
+    html
+}

@@ -1,0 +1,293 @@
+//! The trajectory FMUs `<robot>_trajectory`: outputs `q_ref[i]`, `qd_ref[i]`, `qdd_ref[i]`
+//! of `offset + amplitude·cos(omega·t + phase)` per joint; outputs depend on time only.
+
+use modeldesc::{FmiModelDescription, ModelDeclaration, VariableDecl};
+
+use super::catalogue::{FmuKind, Robot};
+use super::model::{Model, StateError, StepFailure, ValueReference, VariableError};
+use super::state::{StateReader, StateWriter};
+use super::{FmuDefinition, VrBlock, base_declaration};
+use crate::trajectory::{self, JointSinusoids};
+
+/// The definition of `<robot>_trajectory`.
+pub struct TrajectoryFmu {
+    pub robot: Robot,
+}
+
+/// Declared types of a joint's position, velocity, acceleration (modeldesc's catalogue).
+fn joint_types(prismatic: bool) -> [&'static str; 3] {
+    if prismatic {
+        ["Length", "Velocity", "Acceleration"]
+    } else {
+        ["Angle", "AngularVelocity", "AngularAcceleration"]
+    }
+}
+
+fn thesis_trajectory(robot: Robot) -> Vec<(f64, f64, f64, f64)> {
+    fn terms<const N: usize>(s: JointSinusoids<N>) -> Vec<(f64, f64, f64, f64)> {
+        (0..N)
+            .map(|i| (s.amplitude[i], s.omega[i], s.phase[i], s.offset[i]))
+            .collect()
+    }
+    match robot {
+        Robot::Rr => terms(trajectory::rr()),
+        Robot::Scara => terms(trajectory::scara()),
+        Robot::Ur10 => terms(trajectory::ur10()),
+    }
+}
+
+impl FmuDefinition for TrajectoryFmu {
+    fn model_identifier(&self) -> String {
+        FmuKind::Trajectory(self.robot).model_identifier()
+    }
+
+    fn summary(&self) -> String {
+        format!(
+            "{}: reference trajectory offset + amplitude*cos(omega*t + phase) per joint, \
+             with exact first and second derivatives (thesis defaults)",
+            self.robot.title()
+        )
+    }
+
+    fn declaration(&self) -> ModelDeclaration {
+        let n = self.robot.dof();
+        let types: Vec<[&str; 3]> = (0..n)
+            .map(|j| joint_types(self.robot.is_prismatic(j)))
+            .collect();
+        let output = |name: &str, j: usize, kind: usize, what: &str| {
+            VariableDecl::output(format!("{name}[{}]", j + 1))
+                .declared_type(types[j][kind])
+                .description(format!("Desired {what} of joint {}", j + 1))
+                .depends_on_nothing()
+        };
+        let defaults = thesis_trajectory(self.robot);
+        let parameter = |name: &str, j: usize, start: f64, text: &str| {
+            VariableDecl::parameter(format!("{name}[{}]", j + 1), start)
+                .description(format!("{text} of joint {}", j + 1))
+        };
+        base_declaration(&self.model_identifier(), &self.summary())
+            .variables((0..n).map(|j| output("q_ref", j, 0, "position")))
+            .variables((0..n).map(|j| output("qd_ref", j, 1, "velocity")))
+            .variables((0..n).map(|j| output("qdd_ref", j, 2, "acceleration")))
+            .variables((0..n).map(|j| {
+                parameter("amplitude", j, defaults[j].0, "Amplitude").declared_type(types[j][0])
+            }))
+            .variables(
+                (0..n).map(|j| {
+                    parameter("omega", j, defaults[j].1, "Angular frequency").unit("rad/s")
+                }),
+            )
+            .variables(
+                (0..n)
+                    .map(|j| parameter("phase", j, defaults[j].2, "Phase").declared_type("Angle")),
+            )
+            .variables((0..n).map(|j| {
+                parameter("offset", j, defaults[j].3, "Constant offset").declared_type(types[j][0])
+            }))
+    }
+
+    fn instantiate(&self, description: &FmiModelDescription) -> Result<Box<dyn Model>, String> {
+        Ok(match self.robot {
+            Robot::Rr => Box::new(TrajectoryModel::new(description, trajectory::rr())?),
+            Robot::Scara => Box::new(TrajectoryModel::new(description, trajectory::scara())?),
+            Robot::Ur10 => Box::new(TrajectoryModel::new(description, trajectory::ur10())?),
+        })
+    }
+
+    fn example_html(&self) -> String {
+        let id = self.model_identifier();
+        format!(
+            "<pre>from fmpy import simulate_fmu\n\
+             result = simulate_fmu('{id}.fmu', stop_time=10.0, output_interval=1e-3,\n\
+             \x20                     start_values={{'omega[1]': 2.0}})\n\
+             print(result['q_ref[1]'][:5])</pre>\n\
+             <p>Connect <code>q_ref[i]</code>, <code>qd_ref[i]</code>, <code>qdd_ref[i]</code> \
+             to the inputs of the same names of a <code>{robot}_&lt;law&gt;</code> controller.</p>",
+            robot = self.robot.name()
+        )
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Layout {
+    q_ref: VrBlock,
+    qd_ref: VrBlock,
+    qdd_ref: VrBlock,
+    amplitude: VrBlock,
+    omega: VrBlock,
+    phase: VrBlock,
+    offset: VrBlock,
+}
+
+/// The running trajectory: parameters as set, and the current time.
+struct TrajectoryModel<const N: usize> {
+    layout: Layout,
+    start_values: JointSinusoids<N>,
+    sinusoids: JointSinusoids<N>,
+    time: f64,
+}
+
+impl<const N: usize> TrajectoryModel<N> {
+    fn new(description: &FmiModelDescription, start: JointSinusoids<N>) -> Result<Self, String> {
+        let block = |name| VrBlock::find(description, name, N);
+        Ok(Self {
+            layout: Layout {
+                q_ref: block("q_ref")?,
+                qd_ref: block("qd_ref")?,
+                qdd_ref: block("qdd_ref")?,
+                amplitude: block("amplitude")?,
+                omega: block("omega")?,
+                phase: block("phase")?,
+                offset: block("offset")?,
+            },
+            start_values: start,
+            sinusoids: start,
+            time: 0.0,
+        })
+    }
+
+    /// The parameter slot behind `vr`, if `vr` is a parameter.
+    fn parameter(&mut self, vr: ValueReference) -> Option<&mut f64> {
+        let l = self.layout;
+        let s = &mut self.sinusoids;
+        if let Some(i) = l.amplitude.index_of(vr) {
+            Some(&mut s.amplitude[i])
+        } else if let Some(i) = l.omega.index_of(vr) {
+            Some(&mut s.omega[i])
+        } else if let Some(i) = l.phase.index_of(vr) {
+            Some(&mut s.phase[i])
+        } else if let Some(i) = l.offset.index_of(vr) {
+            Some(&mut s.offset[i])
+        } else {
+            None
+        }
+    }
+}
+
+impl<const N: usize> Model for TrajectoryModel<N> {
+    fn get_real(&mut self, vr: ValueReference) -> Result<f64, VariableError> {
+        let l = self.layout;
+        // One joint's closed form; cheaper than sampling all N joints per call.
+        let joint = |s: &JointSinusoids<N>, i: usize, t: f64| {
+            let (a, w) = (s.amplitude[i], s.omega[i]);
+            let (sin, cos) = (w * t + s.phase[i]).sin_cos();
+            (s.offset[i] + a * cos, -a * w * sin, -a * w * w * cos)
+        };
+        if let Some(i) = l.q_ref.index_of(vr) {
+            Ok(joint(&self.sinusoids, i, self.time).0)
+        } else if let Some(i) = l.qd_ref.index_of(vr) {
+            Ok(joint(&self.sinusoids, i, self.time).1)
+        } else if let Some(i) = l.qdd_ref.index_of(vr) {
+            Ok(joint(&self.sinusoids, i, self.time).2)
+        } else {
+            self.parameter(vr)
+                .map(|value| *value)
+                .ok_or(VariableError::unknown(vr))
+        }
+    }
+
+    fn set_real(&mut self, vr: ValueReference, value: f64) -> Result<(), VariableError> {
+        let slot = self.parameter(vr).ok_or(VariableError::unknown(vr))?;
+        *slot = value;
+        Ok(())
+    }
+
+    fn enter_initialization(&mut self, start_time: f64) {
+        self.time = start_time;
+    }
+
+    fn exit_initialization(&mut self) -> Result<(), VariableError> {
+        let l = self.layout;
+        let s = &self.sinusoids;
+        for i in 0..N {
+            for (block, value) in [
+                (l.amplitude, s.amplitude[i]),
+                (l.omega, s.omega[i]),
+                (l.phase, s.phase[i]),
+                (l.offset, s.offset[i]),
+            ] {
+                if !value.is_finite() {
+                    return Err(VariableError::new(block.get(i), "must be finite"));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepFailure> {
+        self.time = t + h;
+        Ok(())
+    }
+
+    fn reset(&mut self) {
+        self.sinusoids = self.start_values;
+        self.time = 0.0;
+    }
+
+    fn save_state(&self, out: &mut StateWriter) {
+        let s = &self.sinusoids;
+        out.f64(self.time);
+        for vector in [&s.amplitude, &s.omega, &s.phase, &s.offset] {
+            out.vector(vector);
+        }
+    }
+
+    fn restore_state(&mut self, input: &mut StateReader<'_>) -> Result<(), StateError> {
+        let time = input.f64()?;
+        let sinusoids = JointSinusoids {
+            amplitude: input.vector()?,
+            omega: input.vector()?,
+            phase: input.vector()?,
+            offset: input.vector()?,
+        };
+        self.time = time;
+        self.sinusoids = sinusoids;
+        Ok(())
+    }
+}
+
+impl<const N: usize> TrajectoryModel<N> {
+    #[cfg(test)]
+    fn reference(&self) -> crate::trajectory::Reference<N> {
+        use crate::trajectory::Trajectory;
+        self.sinusoids.sample(self.time)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fmu::runtime_description;
+
+    #[test]
+    fn outputs_match_the_closed_form() {
+        let definition = TrajectoryFmu { robot: Robot::Ur10 };
+        let description = runtime_description(&definition).unwrap();
+        let mut model = TrajectoryModel::new(&description, trajectory::ur10()).unwrap();
+        model.enter_initialization(0.0);
+        model.do_step(0.0, 0.75).unwrap();
+        let expected = model.reference();
+        for i in 0..6 {
+            let vr = |name: &str| description.value_reference(&format!("{name}[{}]", i + 1));
+            assert_eq!(model.get_real(vr("q_ref").unwrap()), Ok(expected.q[i]));
+            assert_eq!(model.get_real(vr("qd_ref").unwrap()), Ok(expected.qd[i]));
+            assert_eq!(model.get_real(vr("qdd_ref").unwrap()), Ok(expected.qdd[i]));
+        }
+    }
+
+    #[test]
+    fn every_declared_variable_is_known_to_the_model() {
+        for robot in Robot::ALL {
+            let definition = TrajectoryFmu { robot };
+            let description = runtime_description(&definition).unwrap();
+            let mut model = definition.instantiate(&description).unwrap();
+            for variable in &description.model_variables.variables {
+                assert!(
+                    model.get_real(variable.value_reference).is_ok(),
+                    "{}",
+                    variable.name
+                );
+            }
+        }
+    }
+}
