@@ -143,7 +143,9 @@ pub(crate) fn why_not_settable(mode: Mode, variable: &VariableInfo) -> Option<&'
 /// component) is refused instead of used.
 pub(crate) const COMPONENT_MAGIC: u64 = 0x726f_626f_666d_7532; // "robofmu2"
 
-/// What an `fmi2Component` points to.
+/// What an `fmi2Component` points to. `repr(C)` with the magic first, so that the magic of
+/// any pointer of ours can be read before anything else is assumed about it.
+#[repr(C)]
 pub(crate) struct Component {
     pub(crate) magic: u64,
     pub(crate) instance: Instance,
@@ -155,7 +157,8 @@ pub(crate) struct Component {
     pub(crate) returned_strings: Vec<CString>,
 }
 
-/// What an `fmi2FMUstate` points to.
+/// What an `fmi2FMUstate` points to (`repr(C)`, magic first, as [`Component`]).
+#[repr(C)]
 pub(crate) struct SavedState {
     pub(crate) magic: u64,
     pub(crate) bytes: Vec<u8>,

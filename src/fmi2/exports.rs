@@ -31,11 +31,15 @@ fn component<'a>(c: Fmi2Component) -> Option<&'a mut Component> {
         return None;
     }
     // SAFETY: by the FMI contract a non-NULL component is a pointer returned by
-    // fmi2Instantiate (a live `Box<Component>`) and not yet passed to fmi2FreeInstance, and
-    // the importer never uses one instance from two threads at once, so this is the only
-    // reference. The magic check refuses, best effort, pointers of another kind.
-    let component = unsafe { &mut *pointer };
-    (component.magic == COMPONENT_MAGIC).then_some(component)
+    // fmi2Instantiate (a live `Box<Component>`) and not yet passed to fmi2FreeInstance.
+    // Every pointer this library hands out starts with a u64 magic (`repr(C)`), so reading
+    // it first is in bounds even for a mixed-up FMU-state pointer, which is then refused.
+    if unsafe { pointer.cast::<u64>().read() } != COMPONENT_MAGIC {
+        return None;
+    }
+    // SAFETY: it is a live component (above), and the importer never uses one instance from
+    // two threads at once, so this is the only reference to it during the call.
+    Some(unsafe { &mut *pointer })
 }
 
 fn fits<T>(n: usize) -> bool {
@@ -94,10 +98,13 @@ fn saved_state<'a>(state: Fmi2FmuState) -> Option<&'a mut SavedState> {
         return None;
     }
     // SAFETY: by the FMI contract a non-NULL fmi2FMUstate was returned by fmi2GetFMUstate or
-    // fmi2DeSerializeFMUstate (a live `Box<SavedState>`) and not yet freed; the magic check
-    // refuses, best effort, anything else.
-    let saved = unsafe { &mut *pointer };
-    (saved.magic == STATE_MAGIC).then_some(saved)
+    // fmi2DeSerializeFMUstate (a live `Box<SavedState>`) and not yet freed; like every
+    // pointer of ours it starts with a u64 magic, read first so anything else is refused.
+    if unsafe { pointer.cast::<u64>().read() } != STATE_MAGIC {
+        return None;
+    }
+    // SAFETY: a live saved state (above), used by one call at a time.
+    Some(unsafe { &mut *pointer })
 }
 
 // ---------------------------------------------------------------------------------------

@@ -347,7 +347,8 @@ impl Instance {
     /// Check that `bytes` is a state of this FMU without changing anything.
     pub fn check_state(&self, bytes: &[u8]) -> Result<(), StateError> {
         let mut probe = StateReader::new(bytes);
-        self.read_header(&mut probe).map(|_| ())
+        self.read_header(&mut probe)?;
+        probe.finish()
     }
 
     fn read_header<'a>(&self, input: &mut StateReader<'a>) -> Result<Header<'a>, StateError> {
