@@ -1,1 +1,36 @@
-//! Serial-chain rigid-body dynamics.
+//! Serial-chain rigid-body dynamics of revolute and prismatic joints.
+//!
+//! An [`Arm`] (immutable description: DH rows, link inertias, gravity, friction) is kept
+//! apart from a [`Workspace`] (preallocated scratch), as Pinocchio splits Model and Data.
+//! Sizes are compile-time constants (`Arm<2>`, `Arm<4>`, `Arm<6>`), so every vector and
+//! matrix lives on the stack and no evaluation allocates.
+//!
+//! | quantity | function | thesis |
+//! |---|---|---|
+//! | frames, end-effector pose | [`Arm::forward_kinematics`] | eq. 3.1 |
+//! | geometric Jacobian | [`Arm::jacobian`] | eq. 3.10, 3.11 |
+//! | mass matrix D(q) | [`Arm::mass_matrix`] (CRBA) | eq. 3.14 |
+//! | Coriolis matrix C(q, q̇) | [`Arm::coriolis_matrix`] | eq. 3.18 |
+//! | gravity g(q) | [`Arm::gravity_torque`] | eq. 3.15 |
+//! | inverse dynamics | [`Arm::inverse_dynamics`] (RNEA) | eq. 4.1 |
+//! | forward dynamics | [`Arm::forward_dynamics`] (CRBA + RNEA + Cholesky) | eq. 4.1 |
+//! | energy | [`Arm::total_energy`] | eq. 3.14, 3.15 |
+//! | RK4 | [`Arm::rk4_step`], [`Arm::integrate`] | |
+
+pub mod arms;
+mod coriolis;
+mod crba;
+mod energy;
+mod forward;
+mod integrator;
+mod kinematics;
+pub mod model;
+mod rnea;
+pub mod spatial;
+mod workspace;
+
+pub use arms::{rr, scara, ur10};
+pub use forward::DynamicsError;
+pub use integrator::{ArmState, substep_count};
+pub use model::{Arm, DhRow, JointKind, JointMatrix, JointVector, LinkInertia, STANDARD_GRAVITY};
+pub use workspace::Workspace;

@@ -1,0 +1,44 @@
+//! Forward dynamics: q̈ = D(q)⁻¹ (τ − n(q, q̇)), by CRBA, RNEA and a Cholesky solve.
+
+use super::model::{Arm, JointVector};
+use super::workspace::Workspace;
+
+/// Why a dynamics evaluation has no meaningful result.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DynamicsError {
+    /// D(q) is not positive definite (a massless or otherwise degenerate arm).
+    SingularMassMatrix,
+    /// An input or the result is NaN or infinite.
+    NonFinite,
+}
+
+impl std::fmt::Display for DynamicsError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            DynamicsError::SingularMassMatrix => write!(f, "the mass matrix D(q) is not positive definite"),
+            DynamicsError::NonFinite => write!(f, "a state, effort or acceleration is not finite"),
+        }
+    }
+}
+
+impl std::error::Error for DynamicsError {}
+
+impl<const N: usize> Arm<N> {
+    /// The joint accelerations under efforts `tau` (friction included).
+    pub fn forward_dynamics(
+        &self,
+        q: &JointVector<N>,
+        qd: &JointVector<N>,
+        tau: &JointVector<N>,
+        ws: &mut Workspace<N>,
+    ) -> Result<JointVector<N>, DynamicsError> {
+        let (mass_matrix, bias) = self.mass_matrix_and_nonlinear_effects(q, qd, ws);
+        let cholesky = mass_matrix.cholesky().ok_or(DynamicsError::SingularMassMatrix)?;
+        let qdd = cholesky.solve(&(tau - bias));
+        if qdd.iter().all(|v| v.is_finite()) {
+            Ok(qdd)
+        } else {
+            Err(DynamicsError::NonFinite)
+        }
+    }
+}

@@ -1,0 +1,72 @@
+//! Preallocated scratch space of the dynamics algorithms.
+
+use nalgebra::{Matrix3, Vector3};
+
+use super::spatial::{Force, Motion, SpatialInertia};
+
+/// Every intermediate value of one evaluation, sized at compile time so that no
+/// evaluation allocates. One workspace serves any arm with `N` joints; it holds no
+/// result that outlives a call (each public function recomputes the kinematics it needs).
+#[derive(Clone, Debug)]
+pub struct Workspace<const N: usize> {
+    /// Orientation of frames 1..=N in the base frame.
+    pub(crate) frame_rotations: [Matrix3<f64>; N],
+    /// Origins of frames 1..=N in the base frame.
+    pub(crate) frame_origins: [Vector3<f64>; N],
+    /// Joint i's motion subspace S_i (axis z(i-1) through o(i-1)), in base coordinates.
+    pub(crate) joint_motions: [Motion; N],
+    /// Link i's spatial inertia about the base origin.
+    pub(crate) link_inertias: [SpatialInertia; N],
+    /// Link i's centre of mass in the base frame.
+    pub(crate) link_centers: [Vector3<f64>; N],
+    /// Composite inertia of links i..=N (CRBA).
+    pub(crate) composite_inertias: [SpatialInertia; N],
+    /// Spatial velocity of link i (RNEA forward pass).
+    pub(crate) velocities: [Motion; N],
+    /// Net spatial force on link i (RNEA).
+    pub(crate) forces: [Force; N],
+    /// (α, sin α, cos α) per joint: α is constant for an arm, so its sine and cosine are
+    /// recomputed only when the value changes.
+    pub(crate) twist_trig: [(f64, f64, f64); N],
+}
+
+impl<const N: usize> Workspace<N> {
+    pub fn new() -> Self {
+        Self {
+            frame_rotations: [Matrix3::identity(); N],
+            frame_origins: [Vector3::zeros(); N],
+            joint_motions: [Motion::zero(); N],
+            link_inertias: [SpatialInertia::default(); N],
+            link_centers: [Vector3::zeros(); N],
+            composite_inertias: [SpatialInertia::default(); N],
+            velocities: [Motion::zero(); N],
+            forces: [Force::default(); N],
+            // NaN never equals a real α, so the first evaluation fills the cache.
+            twist_trig: [(f64::NAN, 0.0, 1.0); N],
+        }
+    }
+
+    /// Orientation of frame `i` (0 = base) after the last kinematics evaluation.
+    pub fn frame_rotation(&self, i: usize) -> Matrix3<f64> {
+        if i == 0 {
+            Matrix3::identity()
+        } else {
+            self.frame_rotations[i - 1]
+        }
+    }
+
+    /// Origin of frame `i` (0 = base) after the last kinematics evaluation.
+    pub fn frame_origin(&self, i: usize) -> Vector3<f64> {
+        if i == 0 {
+            Vector3::zeros()
+        } else {
+            self.frame_origins[i - 1]
+        }
+    }
+}
+
+impl<const N: usize> Default for Workspace<N> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
