@@ -6,4 +6,6 @@
 //! `fmi2` (C ABI) → `fmu` (FMU declarations and adapters) → `control`, `trajectory`,
 //! `uncertainty`, `simulate` → `dynamics`.
 
+pub mod control;
 pub mod dynamics;
+pub mod trajectory;

@@ -1,0 +1,138 @@
+//! Reference trajectories: per joint `offset + A cos(ω t + φ)` with exact derivatives,
+//! and the thesis' sinusoids of §5.1.2 (RR), §5.2.2 (SCARA) and §5.3.2 (UR10).
+
+use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, FRAC_PI_6};
+
+use crate::dynamics::JointVector;
+
+/// `offset + amplitude · cos(omega · t + phase)` for one joint.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sinusoid {
+    /// rad (or m for a prismatic joint).
+    pub offset: f64,
+    /// rad (or m).
+    pub amplitude: f64,
+    /// Angular frequency, rad/s.
+    pub omega: f64,
+    /// Phase, rad.
+    pub phase: f64,
+}
+
+impl Sinusoid {
+    pub const fn new(offset: f64, amplitude: f64, omega: f64, phase: f64) -> Self {
+        Self {
+            offset,
+            amplitude,
+            omega,
+            phase,
+        }
+    }
+
+    /// Position, velocity and acceleration at time `t`.
+    #[inline]
+    pub fn sample(&self, t: f64) -> (f64, f64, f64) {
+        let (sin, cos) = (self.omega * t + self.phase).sin_cos();
+        (
+            self.offset + self.amplitude * cos,
+            -self.amplitude * self.omega * sin,
+            -self.amplitude * self.omega * self.omega * cos,
+        )
+    }
+}
+
+/// Desired position, velocity and acceleration of every joint at one instant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Reference<const N: usize> {
+    pub q: JointVector<N>,
+    pub qd: JointVector<N>,
+    pub qdd: JointVector<N>,
+}
+
+impl<const N: usize> Reference<N> {
+    /// A constant set point at `q` (regulation).
+    pub fn at_rest(q: JointVector<N>) -> Self {
+        Self {
+            q,
+            qd: JointVector::zeros(),
+            qdd: JointVector::zeros(),
+        }
+    }
+}
+
+/// One sinusoid per joint.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Trajectory<const N: usize> {
+    pub joints: [Sinusoid; N],
+}
+
+impl<const N: usize> Trajectory<N> {
+    pub const fn new(joints: [Sinusoid; N]) -> Self {
+        Self { joints }
+    }
+
+    /// The reference at time `t`.
+    pub fn sample(&self, t: f64) -> Reference<N> {
+        let mut reference = Reference::at_rest(JointVector::zeros());
+        for (i, joint) in self.joints.iter().enumerate() {
+            let (q, qd, qdd) = joint.sample(t);
+            reference.q[i] = q;
+            reference.qd[i] = qd;
+            reference.qdd[i] = qdd;
+        }
+        reference
+    }
+}
+
+/// §5.1.2: q_d1 = π/4 cos(t + π/2), q_d2 = π/6 cos(2t + π/4).
+pub fn thesis_rr() -> Trajectory<2> {
+    Trajectory::new([
+        Sinusoid::new(0.0, FRAC_PI_4, 1.0, FRAC_PI_2),
+        Sinusoid::new(0.0, FRAC_PI_6, 2.0, FRAC_PI_4),
+    ])
+}
+
+/// §5.2.2: joints 1 and 3 as RR's joint 1, joints 2 and 4 as RR's joint 2. Joint 3 is
+/// prismatic, so its amplitude π/4 is in metres, as printed.
+pub fn thesis_scara() -> Trajectory<4> {
+    let [first, second] = thesis_rr().joints;
+    Trajectory::new([first, second, first, second])
+}
+
+/// §5.3.2.
+pub fn thesis_ur10() -> Trajectory<6> {
+    Trajectory::new([
+        Sinusoid::new(0.0, FRAC_PI_4, 1.0, FRAC_PI_2),
+        Sinusoid::new(0.0, FRAC_PI_6, 2.0, FRAC_PI_4),
+        Sinusoid::new(0.0, FRAC_PI_4, 2.0, FRAC_PI_2),
+        Sinusoid::new(0.0, FRAC_PI_6, 2.0, FRAC_PI_4),
+        Sinusoid::new(0.0, FRAC_PI_4, 2.0, FRAC_PI_6),
+        Sinusoid::new(0.0, FRAC_PI_6, 2.0, FRAC_PI_4),
+    ])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn derivatives_match_finite_differences() {
+        let trajectory = thesis_ur10();
+        let h = 1e-6;
+        for k in 0..50 {
+            let t = 0.173 * k as f64;
+            let (before, now, after) = (trajectory.sample(t - h), trajectory.sample(t), trajectory.sample(t + h));
+            let qd = (after.q - before.q) / (2.0 * h);
+            let qdd = (after.qd - before.qd) / (2.0 * h);
+            assert!((qd - now.qd).abs().max() < 1e-8, "velocity at t = {t}");
+            assert!((qdd - now.qdd).abs().max() < 1e-7, "acceleration at t = {t}");
+        }
+    }
+
+    #[test]
+    fn thesis_rr_starts_where_printed() {
+        let start = thesis_rr().sample(0.0);
+        assert!((start.q[0] - FRAC_PI_4 * FRAC_PI_2.cos()).abs() < 1e-15);
+        assert!((start.q[1] - FRAC_PI_6 * FRAC_PI_4.cos()).abs() < 1e-15);
+        assert!((start.qd[0] + FRAC_PI_4).abs() < 1e-15);
+    }
+}
