@@ -73,3 +73,14 @@ pub trait Controller<const N: usize>: Send {
     /// Returns every internal state to its initial value.
     fn reset(&mut self);
 }
+
+mod common;
+pub mod lyapunov;
+pub mod params;
+
+pub mod fbl;
+pub mod inverse_dynamics;
+
+pub use fbl::{Fbl, FblGains};
+pub use inverse_dynamics::{InverseDynamics, InverseDynamicsGains};
+pub use params::{GainError, Gains, Law, ParameterInfo, ParameterVisitor};

@@ -1,0 +1,155 @@
+//! Small pieces every law shares: the nominal model, sign/sat, the V̇ estimate, and the
+//! checks run on gains at construction.
+
+use crate::dynamics::{Arm, JointMatrix, JointVector, Workspace};
+
+use super::params::GainError;
+
+/// The controller's own copy of the nominal arm (D̂, n̂) and its scratch space.
+#[derive(Clone, Debug)]
+pub(crate) struct NominalModel<const N: usize> {
+    pub arm: Arm<N>,
+    workspace: Workspace<N>,
+}
+
+impl<const N: usize> NominalModel<N> {
+    pub fn new(arm: Arm<N>) -> Result<Self, GainError> {
+        arm.check()
+            .map_err(|reason| GainError(format!("nominal arm: {reason}")))?;
+        Ok(Self {
+            arm,
+            workspace: Workspace::new(),
+        })
+    }
+
+    /// D̂(q) a + n̂(q, q̇), in one RNEA pass (no mass matrix needed: RNEA with q̈ = a is
+    /// exactly D̂(q) a + n̂(q, q̇), friction included).
+    pub fn computed_torque(&mut self, q: &JointVector<N>, qd: &JointVector<N>, a: &JointVector<N>) -> JointVector<N> {
+        self.arm.inverse_dynamics(q, qd, a, &mut self.workspace)
+    }
+
+    /// n̂(q, q̇) = Ĉ q̇ + F̂ q̇ + ĝ.
+    pub fn nonlinear_effects(&mut self, q: &JointVector<N>, qd: &JointVector<N>) -> JointVector<N> {
+        self.arm.nonlinear_effects(q, qd, &mut self.workspace)
+    }
+}
+
+/// sign(x) with sign(0) = 0, so that zero errors give zero switching action.
+pub(crate) fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+/// sat(x) of eq. 4.42 with boundary-layer width `epsilon`; `epsilon = 0` is the sign law.
+pub(crate) fn sat(x: f64, epsilon: f64) -> f64 {
+    if epsilon > 0.0 {
+        (x / epsilon).clamp(-1.0, 1.0)
+    } else {
+        sign(x)
+    }
+}
+
+/// Component-wise [`sat`].
+pub(crate) fn sat_vector<const N: usize>(s: &JointVector<N>, epsilon: f64) -> JointVector<N> {
+    s.map(|x| sat(x, epsilon))
+}
+
+/// The V̇ estimate of every law: the backward difference of V between successive
+/// communication points, `V̇(t_k) ≈ (V(t_k) − V(t_{k−1})) / (t_k − t_{k−1})`.
+///
+/// Why a difference and not eq. 4.18: V̇ = −ξᵀPξ + 2zᵀ(η − w) needs η, i.e. the true q̈,
+/// which a controller does not measure; the part it can evaluate, −ξᵀPξ − 2zᵀw, is
+/// negative by construction and would never let ρ grow. V itself is a function of the
+/// measured error only, so its difference quotient is the exact mean rate of V over the
+/// last step, uncertainty included, at the price of one step of delay (1 ms by default).
+/// `torque` reads the estimate without changing it; `advance` records the new point.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct BackwardDifference {
+    /// (time, V, ξᵀPξ or any companion value) at the last recorded point.
+    last: Option<(f64, f64, f64)>,
+    /// The last rate, returned again when time has not advanced since the record.
+    last_rate: f64,
+}
+
+impl BackwardDifference {
+    /// (V̇ estimate, companion value at the previous point) at `time` for the value `value`.
+    pub fn rate(&self, time: f64, value: f64) -> (f64, Option<f64>) {
+        match self.last {
+            Some((t0, v0, c0)) if time > t0 => ((value - v0) / (time - t0), Some(c0)),
+            Some((_, _, c0)) => (self.last_rate, Some(c0)),
+            None => (0.0, None),
+        }
+    }
+
+    pub fn record(&mut self, time: f64, value: f64, companion: f64) {
+        self.last_rate = self.rate(time, value).0;
+        self.last = Some((time, value, companion));
+    }
+}
+
+pub(crate) fn check_finite(name: &str, value: f64) -> Result<(), GainError> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(GainError(format!("{name} = {value} must be finite")))
+    }
+}
+
+pub(crate) fn check_positive(name: &str, value: f64) -> Result<(), GainError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(GainError(format!("{name} = {value} must be finite and > 0")))
+    }
+}
+
+pub(crate) fn check_non_negative(name: &str, value: f64) -> Result<(), GainError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(GainError(format!("{name} = {value} must be finite and >= 0")))
+    }
+}
+
+pub(crate) fn check_positive_vector<const N: usize>(name: &str, values: &JointVector<N>) -> Result<(), GainError> {
+    for (i, &v) in values.iter().enumerate() {
+        check_positive(&format!("{name}[{}]", i + 1), v)?;
+    }
+    Ok(())
+}
+
+pub(crate) fn check_non_negative_vector<const N: usize>(name: &str, values: &JointVector<N>) -> Result<(), GainError> {
+    for (i, &v) in values.iter().enumerate() {
+        check_non_negative(&format!("{name}[{}]", i + 1), v)?;
+    }
+    Ok(())
+}
+
+/// Symmetric (to rounding) and positive definite (Cholesky succeeds).
+pub(crate) fn check_spd<const N: usize>(name: &str, m: &JointMatrix<N>) -> Result<(), GainError> {
+    if !m.iter().all(|v| v.is_finite()) {
+        return Err(GainError(format!("{name} must be finite")));
+    }
+    if (m - m.transpose()).abs().max() > 1e-12 * (1.0 + m.abs().max()) {
+        return Err(GainError(format!("{name} must be symmetric")));
+    }
+    if m.cholesky().is_none() {
+        return Err(GainError(format!("{name} must be positive definite")));
+    }
+    Ok(())
+}
+
+/// `values` when it has one entry per joint, else `fallback` on every joint: per-arm
+/// default tables fall back to a generic value for an arm of another size.
+pub(crate) fn per_joint<const N: usize>(values: &[f64], fallback: f64) -> JointVector<N> {
+    if values.len() == N {
+        JointVector::from_column_slice(values)
+    } else {
+        JointVector::repeat(fallback)
+    }
+}

@@ -1,0 +1,289 @@
+//! The law factory and the flat parameter view of every gain set.
+//!
+//! One source of truth: each gain struct implements [`Gains`], whose `for_arm` gives the
+//! defaults per arm and whose `visit` walks every gain as a named scalar (`kp[1]`,
+//! `epsilon`, …, 1-based like the FMU's variables). [`Law::parameters`] lists them with
+//! their defaults, [`Law::build`] starts from the defaults and applies overrides by name:
+//! the FMU layer exposes exactly that list as tunable parameters and passes the start
+//! values back, the simulator does the same with a scenario's gains.
+
+use std::fmt;
+
+use crate::dynamics::{Arm, JointMatrix, JointVector};
+
+use super::Controller;
+use super::fbl::{Fbl, FblGains};
+use super::inverse_dynamics::{InverseDynamics, InverseDynamicsGains};
+
+/// A gain set that cannot make a working controller (negative gain, α ≥ 1, unknown
+/// parameter name, …).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct GainError(pub String);
+
+impl fmt::Display for GainError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for GainError {}
+
+/// One scalar gain as an FMU exposes it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParameterInfo {
+    /// FMU variable name, 1-based for vectors: `kp[1]`, `rho`, `epsilon`.
+    pub name: String,
+    /// Default for the arm the list was made for.
+    pub default: f64,
+    /// SI unit for a revolute joint ("" when dimensionless or a flag). Gains that act on
+    /// a joint's effort or variable take the prismatic unit on prismatic joints (the
+    /// description says so).
+    pub unit: &'static str,
+    pub description: &'static str,
+}
+
+/// Walks the scalar gains of a gain set; each call may read or overwrite the value.
+pub struct ParameterVisitor<'a> {
+    visit: &'a mut dyn FnMut(&str, &'static str, &'static str, &mut f64),
+}
+
+impl<'a> ParameterVisitor<'a> {
+    pub fn new(visit: &'a mut dyn FnMut(&str, &'static str, &'static str, &mut f64)) -> Self {
+        Self { visit }
+    }
+
+    pub fn scalar(&mut self, name: &str, unit: &'static str, description: &'static str, value: &mut f64) {
+        (self.visit)(name, unit, description, value);
+    }
+
+    /// A 0/1 flag (any non-zero value reads as true).
+    pub fn flag(&mut self, name: &str, description: &'static str, value: &mut bool) {
+        let mut number = if *value { 1.0 } else { 0.0 };
+        (self.visit)(name, "", description, &mut number);
+        *value = number != 0.0;
+    }
+
+    /// `name[1]` … `name[N]`.
+    pub fn vector<const N: usize>(
+        &mut self,
+        name: &str,
+        unit: &'static str,
+        description: &'static str,
+        values: &mut JointVector<N>,
+    ) {
+        for (i, value) in values.iter_mut().enumerate() {
+            (self.visit)(&format!("{name}[{}]", i + 1), unit, description, value);
+        }
+    }
+
+    /// The diagonal of a gain matrix as `name[1]` … `name[N]`; off-diagonal entries are
+    /// not parameters (they stay as constructed, zero for every default).
+    pub fn diagonal<const N: usize>(
+        &mut self,
+        name: &str,
+        unit: &'static str,
+        description: &'static str,
+        matrix: &mut JointMatrix<N>,
+    ) {
+        for i in 0..N {
+            (self.visit)(&format!("{name}[{}]", i + 1), unit, description, &mut matrix[(i, i)]);
+        }
+    }
+}
+
+/// A law's gain set: per-arm defaults and a flat named-scalar view.
+pub trait Gains<const N: usize>: Clone + Sized {
+    /// The defaults for the arm named `arm_name` ("rr", "scara", "ur10"): the thesis'
+    /// values where it gives them (SPEC.md §4), documented choices otherwise. Any other
+    /// name gets generic defaults.
+    fn for_arm(arm_name: &str) -> Self;
+    /// Visits every scalar gain, in a fixed order.
+    fn visit(&mut self, visitor: &mut ParameterVisitor<'_>);
+
+    /// The parameter list of this gain set as it is now.
+    fn parameter_list(&self) -> Vec<ParameterInfo> {
+        let mut copy = self.clone();
+        let mut list = Vec::new();
+        let mut collect = |name: &str, unit: &'static str, description: &'static str, value: &mut f64| {
+            list.push(ParameterInfo {
+                name: name.to_owned(),
+                default: *value,
+                unit,
+                description,
+            });
+        };
+        copy.visit(&mut ParameterVisitor::new(&mut collect));
+        list
+    }
+
+    /// Sets the named gains; an unknown name is an error (a typo must not pass silently).
+    fn set_by_name(&mut self, values: &[(&str, f64)]) -> Result<(), GainError> {
+        let mut found = vec![false; values.len()];
+        let mut apply = |name: &str, _unit: &'static str, _description: &'static str, value: &mut f64| {
+            for (k, (wanted, new_value)) in values.iter().enumerate() {
+                if *wanted == name {
+                    *value = *new_value;
+                    found[k] = true;
+                }
+            }
+        };
+        self.visit(&mut ParameterVisitor::new(&mut apply));
+        match found.iter().position(|f| !f) {
+            Some(k) => Err(GainError(format!("unknown parameter {:?}", values[k].0))),
+            None => Ok(()),
+        }
+    }
+
+    /// Sets every gain from a slice in [`Gains::parameter_list`] order.
+    fn set_in_order(&mut self, values: &[f64]) -> Result<(), GainError> {
+        let mut index = 0;
+        let mut apply = |_name: &str, _unit: &'static str, _description: &'static str, value: &mut f64| {
+            if let Some(new_value) = values.get(index) {
+                *value = *new_value;
+            }
+            index += 1;
+        };
+        self.visit(&mut ParameterVisitor::new(&mut apply));
+        if index == values.len() {
+            Ok(())
+        } else {
+            Err(GainError(format!(
+                "expected {index} parameter values, got {}",
+                values.len()
+            )))
+        }
+    }
+}
+
+/// The laws of chapter 4, by their FMU names (SPEC.md §4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Law {
+    InverseDynamics,
+    Fbl,
+    Rfbl,
+    Arfbl,
+    Marfbl,
+    Smc,
+    SmcErl,
+    SmcMerl,
+    Asmc,
+}
+
+impl Law {
+    pub const ALL: [Law; 9] = [
+        Law::InverseDynamics,
+        Law::Fbl,
+        Law::Rfbl,
+        Law::Arfbl,
+        Law::Marfbl,
+        Law::Smc,
+        Law::SmcErl,
+        Law::SmcMerl,
+        Law::Asmc,
+    ];
+
+    /// The FMU name: `<robot>_<name>`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Law::InverseDynamics => "inverse_dynamics",
+            Law::Fbl => "fbl",
+            Law::Rfbl => "rfbl",
+            Law::Arfbl => "arfbl",
+            Law::Marfbl => "marfbl",
+            Law::Smc => "smc",
+            Law::SmcErl => "smc_erl",
+            Law::SmcMerl => "smc_merl",
+            Law::Asmc => "asmc",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<Law> {
+        Law::ALL.into_iter().find(|law| law.name() == name)
+    }
+
+    /// One line for documentation and FMU descriptions.
+    pub const fn description(self) -> &'static str {
+        match self {
+            Law::InverseDynamics => "open-loop inverse dynamics, eq. 4.2",
+            Law::Fbl => "feedback linearization (computed torque), eq. 4.4-4.5, 4.9",
+            Law::Rfbl => "robust feedback linearization, eq. 4.11-4.33",
+            Law::Arfbl => "robust feedback linearization with adaptive rho, eq. 4.34",
+            Law::Marfbl => "robust feedback linearization with modified adaptive rho, eq. 4.35",
+            Law::Smc => "sliding mode, linear surface, constant reaching law, eq. 4.36, 4.39, 4.42",
+            Law::SmcErl => "sliding mode, linear surface, exponential reaching law, eq. 4.36, 4.38, 4.40",
+            Law::SmcMerl => "sliding mode, nonlinear surface, exponential reaching law, eq. 4.37, 4.41",
+            Law::Asmc => "sliding mode with per-joint adaptive rho, eq. 4.36, 4.39, 4.42",
+        }
+    }
+
+    /// True for every law that feeds back the measured state (all but inverse dynamics).
+    pub const fn is_feedback(self) -> bool {
+        !matches!(self, Law::InverseDynamics)
+    }
+
+    /// Every gain of the law as a named scalar with its default for `arm_name`.
+    pub fn parameters<const N: usize>(self, arm_name: &str) -> Vec<ParameterInfo> {
+        match self {
+            Law::InverseDynamics => InverseDynamicsGains::<N>::for_arm(arm_name).parameter_list(),
+            Law::Fbl => FblGains::<N>::for_arm(arm_name).parameter_list(),
+            _ => Vec::new(),
+        }
+    }
+
+    /// The law on the nominal arm `nominal`, with the defaults for `nominal.name` and the
+    /// named overrides applied.
+    pub fn build<const N: usize>(
+        self,
+        nominal: Arm<N>,
+        overrides: &[(&str, f64)],
+    ) -> Result<Box<dyn Controller<N>>, GainError> {
+        self.build_with(nominal, |gains| gains.set_by_name(overrides))
+    }
+
+    /// As [`Law::build`], with every parameter given in [`Law::parameters`] order.
+    pub fn build_from_values<const N: usize>(
+        self,
+        nominal: Arm<N>,
+        values: &[f64],
+    ) -> Result<Box<dyn Controller<N>>, GainError> {
+        self.build_with(nominal, |gains| gains.set_in_order(values))
+    }
+
+    fn build_with<const N: usize>(
+        self,
+        nominal: Arm<N>,
+        mut configure: impl FnMut(&mut dyn GainsDyn<N>) -> Result<(), GainError>,
+    ) -> Result<Box<dyn Controller<N>>, GainError> {
+        fn make<const N: usize, G: Gains<N>, C: Controller<N> + 'static>(
+            nominal: Arm<N>,
+            configure: &mut dyn FnMut(&mut dyn GainsDyn<N>) -> Result<(), GainError>,
+            construct: fn(Arm<N>, G) -> Result<C, GainError>,
+        ) -> Result<Box<dyn Controller<N>>, GainError> {
+            let mut gains = G::for_arm(nominal.name);
+            configure(&mut gains)?;
+            Ok(Box::new(construct(nominal, gains)?))
+        }
+        let configure = &mut configure;
+        match self {
+            Law::InverseDynamics => make(nominal, configure, InverseDynamics::new),
+            Law::Fbl => make(nominal, configure, Fbl::new),
+            other => Err(GainError(format!("{} is not implemented yet", other.name()))),
+        }
+    }
+}
+
+/// The object-safe part of [`Gains`] the factory needs.
+trait GainsDyn<const N: usize> {
+    fn set_by_name(&mut self, values: &[(&str, f64)]) -> Result<(), GainError>;
+    fn set_in_order(&mut self, values: &[f64]) -> Result<(), GainError>;
+}
+
+impl<const N: usize, G: Gains<N>> GainsDyn<N> for G {
+    fn set_by_name(&mut self, values: &[(&str, f64)]) -> Result<(), GainError> {
+        Gains::set_by_name(self, values)
+    }
+
+    fn set_in_order(&mut self, values: &[f64]) -> Result<(), GainError> {
+        Gains::set_in_order(self, values)
+    }
+}
