@@ -1,5 +1,7 @@
 //! Closed loops of every feedback law on the three nominal arms (SPEC.md §3 semantics:
 //! h = 1 ms, τ held over the step, RK4 plant, controller `advance` every step).
+//! About 40 closed loops of 10 s: run with `cargo test --release` (a few seconds; the
+//! unoptimised build takes minutes).
 
 use robofmu::control::{ControlInput, Controller, Law};
 use robofmu::dynamics::{Arm, ArmState, JointVector, Workspace, rr, scara, ur10};
@@ -133,4 +135,153 @@ fn fbl_tracking_residual_is_the_zero_order_hold_only() {
     assert!(final_errors[0] < 5e-4, "{final_errors:?}");
     let ratio = final_errors[0] / final_errors[1];
     assert!((1.6..2.4).contains(&ratio), "h-halving ratio {ratio}");
+}
+
+#[test]
+#[ignore = "prints the RMSE table; run with --ignored --nocapture"]
+fn print_rmse_table() {
+    for law in Law::ALL {
+        let a = run_law(law, rr(), &thesis_rr(), &[]);
+        let b = run_law(law, scara(), &thesis_scara(), &[]);
+        let c = run_law(law, ur10(), &thesis_ur10(), &[]);
+        println!(
+            "{:18} rr {:.4e} (fin {:.1e}, ch {:.2e}, rho {:.1}) scara {:.4e} (fin {:.1e}, ch {:.2e}, rho {:.1}) ur10 {:.4e} (fin {:.1e}, ch {:.2e}, rho {:.1}) finite {}",
+            law.name(),
+            a.rmse,
+            a.final_error,
+            a.chattering,
+            a.rho_history.last().unwrap(),
+            b.rmse,
+            b.final_error,
+            b.chattering,
+            b.rho_history.last().unwrap(),
+            c.rmse,
+            c.final_error,
+            c.chattering,
+            c.rho_history.last().unwrap(),
+            a.all_finite && b.all_finite && c.all_finite
+        );
+    }
+}
+
+/// Measured aggregate RMSE (rad/m, 10 s, nominal arm, q(0) = 0, defaults), rounded up by
+/// about 1.5×: rr, scara, ur10.
+const RMSE_BOUNDS: [(Law, [f64; 3]); 8] = [
+    (Law::Fbl, [0.036, 0.029, 0.042]),     // measured 0.0237, 0.0191, 0.0279
+    (Law::Rfbl, [0.041, 0.029, 0.042]),    // 0.0271, 0.0194, 0.0282
+    (Law::Arfbl, [0.036, 0.029, 0.042]),   // 0.0237, 0.0191, 0.0279
+    (Law::Marfbl, [0.036, 0.029, 0.042]),  // 0.0237, 0.0191, 0.0279
+    (Law::Smc, [0.022, 0.044, 0.041]),     // 0.0148, 0.0291, 0.0274
+    (Law::SmcErl, [0.033, 0.033, 0.048]),  // 0.0218, 0.0217, 0.0322
+    (Law::SmcMerl, [0.033, 0.033, 0.050]), // 0.0219, 0.0219, 0.0332
+    (Law::Asmc, [0.021, 0.037, 0.040]),    // 0.0138, 0.0248, 0.0268
+];
+
+#[test]
+fn every_feedback_law_tracks_every_nominal_arm() {
+    for (law, [bound_rr, bound_scara, bound_ur10]) in RMSE_BOUNDS {
+        let runs = [
+            ("rr", run_law(law, rr(), &thesis_rr(), &[]), bound_rr),
+            ("scara", run_law(law, scara(), &thesis_scara(), &[]), bound_scara),
+            ("ur10", run_law(law, ur10(), &thesis_ur10(), &[]), bound_ur10),
+        ];
+        for (arm, run, bound) in runs {
+            println!(
+                "{} {arm}: rmse {:.4e}, final |e| {:.2e}",
+                law.name(),
+                run.rmse,
+                run.final_error
+            );
+            assert!(run.all_finite, "{} {arm}: non-finite signal", law.name());
+            assert!(run.rmse < bound, "{} {arm}: rmse {} >= {bound}", law.name(), run.rmse);
+            // Transients are over after 10 s: the residual is the O(h) hold error.
+            assert!(
+                run.final_error < 1e-3,
+                "{} {arm}: final |e| {}",
+                law.name(),
+                run.final_error
+            );
+        }
+    }
+    assert_eq!(
+        RMSE_BOUNDS.len(),
+        Law::ALL.iter().filter(|law| law.is_feedback()).count()
+    );
+}
+
+#[test]
+fn boundary_layer_removes_the_chattering_of_the_sign_law() {
+    for (law, epsilon) in [
+        (Law::Rfbl, 0.01),
+        (Law::Smc, 1.0),
+        (Law::SmcErl, 0.5),
+        (Law::SmcMerl, 0.5),
+        (Law::Asmc, 1.0),
+    ] {
+        let sign = run_law(law, rr(), &thesis_rr(), &[("epsilon", 0.0)]);
+        let layer = run_law(law, rr(), &thesis_rr(), &[("epsilon", epsilon)]);
+        println!(
+            "{} rr chattering: sign law {:.3e}, epsilon {epsilon} {:.3e} (rmse {:.3e} vs {:.3e})",
+            law.name(),
+            sign.chattering,
+            layer.chattering,
+            sign.rmse,
+            layer.rmse
+        );
+        assert!(sign.all_finite && layer.all_finite);
+        assert!(
+            sign.chattering > 5.0 * layer.chattering,
+            "{}: {} vs {}",
+            law.name(),
+            sign.chattering,
+            layer.chattering
+        );
+    }
+}
+
+/// The nominal RR arm with every link 30 % heavier: the plant the controller does not know.
+fn heavier_rr() -> Arm<2> {
+    let mut arm = rr();
+    for link in arm.links.iter_mut() {
+        link.mass *= 1.3;
+        link.inertia *= 1.3;
+    }
+    arm
+}
+
+#[test]
+fn arfbl_rho_never_decreases_and_marfbl_rho_moves_both_ways() {
+    let plant = heavier_rr();
+    let mut arfbl = Law::Arfbl.build(rr(), &[]).unwrap();
+    let run = simulate(&plant, &thesis_rr(), arfbl.as_mut(), 10.0);
+    assert!(run.all_finite);
+    assert!(run.rho_history.windows(2).all(|w| w[1] >= w[0]), "ARFBL rho decreased");
+    let arfbl_final = *run.rho_history.last().unwrap();
+    assert!(arfbl_final > 0.0, "ARFBL rho never grew");
+
+    let mut marfbl = Law::Marfbl.build(rr(), &[]).unwrap();
+    let run = simulate(&plant, &thesis_rr(), marfbl.as_mut(), 10.0);
+    assert!(run.all_finite);
+    let rises = run.rho_history.windows(2).any(|w| w[1] > w[0]);
+    let falls = run.rho_history.windows(2).any(|w| w[1] < w[0]);
+    let marfbl_final = *run.rho_history.last().unwrap();
+    println!("perturbed rr: ARFBL rho(10) = {arfbl_final:.3}, MARFBL rho(10) = {marfbl_final:.3}");
+    assert!(rises && falls, "MARFBL rho should both rise and fall");
+    assert!(marfbl_final < arfbl_final, "MARFBL should not drift like ARFBL");
+}
+
+#[test]
+fn asmc_rho_grows_from_rho0_and_settles() {
+    let mut asmc = Law::Asmc.build(scara(), &[]).unwrap();
+    let run = simulate(&scara(), &thesis_scara(), asmc.as_mut(), 10.0);
+    let at = |t: f64| run.rho_history[(t / STEP) as usize];
+    println!(
+        "scara asmc max rho: 0 s {:.2}, 2 s {:.2}, 5 s {:.2}, 10 s {:.2}",
+        at(0.0),
+        at(2.0),
+        at(5.0),
+        at(9.999)
+    );
+    assert!(at(2.0) > at(0.0));
+    assert!(at(9.999) - at(5.0) < 0.05 * at(5.0), "rho should have settled");
 }

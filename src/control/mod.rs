@@ -4,6 +4,23 @@
 //! [`Controller::torque`] evaluates the law at the current inputs without changing any
 //! state (an FMU's `tau` is a direct feedthrough of its inputs); [`Controller::advance`]
 //! moves adaptive states (ρ, …) over one communication step with the inputs held.
+//!
+//! | law ([`Law`]) | file | equations |
+//! |---|---|---|
+//! | `inverse_dynamics` | [`inverse_dynamics`] | 4.2 |
+//! | `fbl` | [`fbl`] | 4.4–4.5, 4.9 (model at the measured q) |
+//! | `rfbl` | [`rfbl`] | 4.11–4.33 (Q from 4.17 for any P, K_P, K_D) |
+//! | `arfbl` | [`arfbl`] | 4.34 |
+//! | `marfbl` | [`marfbl`] | 4.35 |
+//! | `smc` | [`smc`] | 4.36, 4.39, 4.42 |
+//! | `smc_erl` | [`smc_erl`] | 4.36, 4.38, 4.40 (K₃ = λ) |
+//! | `smc_merl` | [`smc_merl`] | 4.37, 4.41 (bounded surface slope) |
+//! | `asmc` | [`asmc`] | 4.36, 4.39, 4.42 + per-joint gradient adaptation |
+//!
+//! Gains: every law's gain struct implements [`Gains`] (per-arm defaults, flat named
+//! scalars); [`Law::parameters`] and [`Law::build`] are the factory for the FMU and
+//! simulator layers. V̇ of every law is the backward difference of V over the last
+//! communication step (see `common::BackwardDifference`).
 
 use crate::dynamics::JointVector;
 
@@ -78,9 +95,23 @@ mod common;
 pub mod lyapunov;
 pub mod params;
 
+pub mod arfbl;
+pub mod asmc;
 pub mod fbl;
 pub mod inverse_dynamics;
+pub mod marfbl;
+pub mod rfbl;
+pub mod smc;
+pub mod smc_erl;
+pub mod smc_merl;
 
+pub use arfbl::{Arfbl, ArfblGains};
+pub use asmc::{Asmc, AsmcGains};
 pub use fbl::{Fbl, FblGains};
 pub use inverse_dynamics::{InverseDynamics, InverseDynamicsGains};
+pub use marfbl::{Marfbl, MarfblGains};
 pub use params::{GainError, Gains, Law, ParameterInfo, ParameterVisitor};
+pub use rfbl::{Rfbl, RfblGains};
+pub use smc::{Smc, SmcGains};
+pub use smc_erl::{SmcErl, SmcErlGains};
+pub use smc_merl::{SmcMerl, SmcMerlGains};

@@ -12,8 +12,15 @@ use std::fmt;
 use crate::dynamics::{Arm, JointMatrix, JointVector};
 
 use super::Controller;
+use super::arfbl::{Arfbl, ArfblGains};
+use super::asmc::{Asmc, AsmcGains};
 use super::fbl::{Fbl, FblGains};
 use super::inverse_dynamics::{InverseDynamics, InverseDynamicsGains};
+use super::marfbl::{Marfbl, MarfblGains};
+use super::rfbl::{Rfbl, RfblGains};
+use super::smc::{Smc, SmcGains};
+use super::smc_erl::{SmcErl, SmcErlGains};
+use super::smc_merl::{SmcMerl, SmcMerlGains};
 
 /// A gain set that cannot make a working controller (negative gain, α ≥ 1, unknown
 /// parameter name, …).
@@ -226,7 +233,13 @@ impl Law {
         match self {
             Law::InverseDynamics => InverseDynamicsGains::<N>::for_arm(arm_name).parameter_list(),
             Law::Fbl => FblGains::<N>::for_arm(arm_name).parameter_list(),
-            _ => Vec::new(),
+            Law::Rfbl => RfblGains::<N>::for_arm(arm_name).parameter_list(),
+            Law::Arfbl => ArfblGains::<N>::for_arm(arm_name).parameter_list(),
+            Law::Marfbl => MarfblGains::<N>::for_arm(arm_name).parameter_list(),
+            Law::Smc => SmcGains::<N>::for_arm(arm_name).parameter_list(),
+            Law::SmcErl => SmcErlGains::<N>::for_arm(arm_name).parameter_list(),
+            Law::SmcMerl => SmcMerlGains::<N>::for_arm(arm_name).parameter_list(),
+            Law::Asmc => AsmcGains::<N>::for_arm(arm_name).parameter_list(),
         }
     }
 
@@ -267,7 +280,13 @@ impl Law {
         match self {
             Law::InverseDynamics => make(nominal, configure, InverseDynamics::new),
             Law::Fbl => make(nominal, configure, Fbl::new),
-            other => Err(GainError(format!("{} is not implemented yet", other.name()))),
+            Law::Rfbl => make(nominal, configure, Rfbl::new),
+            Law::Arfbl => make(nominal, configure, Arfbl::new),
+            Law::Marfbl => make(nominal, configure, Marfbl::new),
+            Law::Smc => make(nominal, configure, Smc::new),
+            Law::SmcErl => make(nominal, configure, SmcErl::new),
+            Law::SmcMerl => make(nominal, configure, SmcMerl::new),
+            Law::Asmc => make(nominal, configure, Asmc::new),
         }
     }
 }

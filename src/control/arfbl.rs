@@ -1,0 +1,111 @@
+//! Robust FBL with adaptive ρ (ARFBL), eq. 4.34 on top of eq. 4.11–4.33:
+//!
+//! ρ̇ = k_ρ if V̇ > 0,  0 otherwise (V̇ ≤ 0; V̇ = 0 exactly, e.g. zero error, holds ρ).
+//!
+//! V̇ is the backward difference of V = ξᵀQξ over the last communication step (see
+//! `common::BackwardDifference` for why not eq. 4.18: its model-known part is negative by
+//! construction). ρ only grows, so it never decreases: the monotone drift §4.4.1 and
+//! figure 5.6 report. In `advance` the increment k_ρ·h is applied with the inputs held,
+//! i.e. the rate estimated at the start of the step holds over the step (exact for this
+//! piecewise-constant law).
+
+use crate::dynamics::{Arm, JointVector};
+
+use super::common::BackwardDifference;
+use super::params::{GainError, Gains, ParameterVisitor};
+use super::rfbl::{RfblGains, RobustFblCore};
+use super::{ControlInput, Controller, Diagnostics};
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ArfblGains<const N: usize> {
+    /// K_P, K_D, P, ε, D̂ option as robust FBL; `robust.rho` is ρ(0). The bound mode of
+    /// 4.28 does not apply (ρ is adapted instead).
+    pub robust: RfblGains<N>,
+    /// k_ρ of eq. 4.34, rad/s³.
+    pub k_rho: f64,
+}
+
+impl<const N: usize> Gains<N> for ArfblGains<N> {
+    /// RFBL's gains with ρ(0) = 0 (the law is meant to need no a-priori bound: it starts
+    /// from nothing) and k_ρ = 5 rad/s³ (ρ can reach the RFBL default 10 within ~2 s of
+    /// growing V, and the effective damping ρ q₄/ε stays far below the 1 kHz limit even
+    /// if ρ grew for all 10 s).
+    fn for_arm(arm_name: &str) -> Self {
+        let mut robust = RfblGains::for_arm(arm_name);
+        robust.rho = 0.0;
+        Self { robust, k_rho: 5.0 }
+    }
+
+    fn visit(&mut self, visitor: &mut ParameterVisitor<'_>) {
+        self.robust
+            .visit_common(visitor, "initial robust gain rho(0), eq. 4.34");
+        visitor.scalar(
+            "k_rho",
+            "rad/s3",
+            "growth rate k_rho of rho while Vdot > 0, eq. 4.34",
+            &mut self.k_rho,
+        );
+    }
+}
+
+pub struct Arfbl<const N: usize> {
+    core: RobustFblCore<N>,
+    k_rho: f64,
+    rho: f64,
+    diagnostics: Diagnostics<N>,
+}
+
+impl<const N: usize> Arfbl<N> {
+    pub fn new(nominal: Arm<N>, gains: ArfblGains<N>) -> Result<Self, GainError> {
+        let mut robust = gains.robust;
+        robust.rho_from_bound = false;
+        super::common::check_non_negative("k_rho", gains.k_rho)?;
+        let core = RobustFblCore::new(nominal, robust)?;
+        Ok(Self {
+            rho: core.gains.rho,
+            core,
+            k_rho: gains.k_rho,
+            diagnostics: Diagnostics::default(),
+        })
+    }
+
+    pub fn rho(&self) -> f64 {
+        self.rho
+    }
+}
+
+impl<const N: usize> Controller<N> for Arfbl<N> {
+    fn name(&self) -> &'static str {
+        "arfbl"
+    }
+
+    fn torque(&mut self, input: &ControlInput<N>) -> JointVector<N> {
+        let signals = self.core.signals(input);
+        self.diagnostics = self.core.diagnostics(&signals, input.time, self.rho);
+        self.core.torque(input, &signals.z, self.rho)
+    }
+
+    fn advance(&mut self, input: &ControlInput<N>, step: f64) {
+        let signals = self.core.signals(input);
+        let (lyapunov_rate, _) = self.core.lyapunov_rate.rate(input.time, signals.lyapunov);
+        // Eq. 4.34.
+        if lyapunov_rate > 0.0 && step > 0.0 {
+            self.rho += self.k_rho * step;
+        }
+        self.core
+            .lyapunov_rate
+            .record(input.time, signals.lyapunov, signals.dissipation);
+        self.diagnostics.rho = self.rho;
+        self.diagnostics.rho_joint = JointVector::repeat(self.rho);
+    }
+
+    fn diagnostics(&self) -> Diagnostics<N> {
+        self.diagnostics
+    }
+
+    fn reset(&mut self) {
+        self.rho = self.core.gains.rho;
+        self.core.lyapunov_rate = BackwardDifference::default();
+        self.diagnostics = Diagnostics::default();
+    }
+}

@@ -1,0 +1,143 @@
+//! Robust FBL with the modified adaptive ρ (MARFBL), eq. 4.35 on top of eq. 4.11–4.33:
+//!
+//! ρ̇ = +k_ρ  if V̇ > V̇_id/2
+//!      0    if V̇_id ≤ V̇ ≤ V̇_id/2
+//!     −k_a  if V̇ < V̇_id,           V̇_id = −ξᵀPξ ≤ 0,  ρ ≥ ρ_min.
+//!
+//! The bands, read as printed. V̇_id is the rate V would have with no uncertainty and no
+//! robust term (the first term of 4.18). It is negative, so V̇_id < V̇_id/2 < 0 and the
+//! three bands are ordered and all non-empty: the middle band `V̇_id < V̇ < V̇_id/2` is the
+//! interval (V̇_id, V̇_id/2) (e.g. V̇_id = −2: (−2, −1)), not an empty one. Meaning:
+//! * V̇ > V̇_id/2: V decays at less than half the ideal rate (or grows): the uncertainty
+//!   term 2zᵀ(η − w) of 4.18 eats more than half of the nominal dissipation → raise ρ;
+//! * V̇ < V̇_id: V decays faster than even the ideal loop would: 2zᵀ(η − w) < 0 by a
+//!   margin, ρ over-compensates → lower ρ (this is what stops ARFBL's drift);
+//! * in between: hold. Equalities fall in the hold band; at ξ = 0 both rates are 0: hold.
+//!
+//! ρ(0) and the floor ρ_min are parameters (the printed law does not keep ρ ≥ 0; w with
+//! ρ < 0 would push the error away, so ρ is clamped at ρ_min ≥ 0). The thesis prints k_p
+//! in the first band: it is k_ρ of eq. 4.34.
+//!
+//! Estimates: V̇ is the backward difference of V over the last step (as ARFBL), and V̇_id
+//! is taken over the same interval, −(ξ_kᵀPξ_k + ξ_{k−1}ᵀPξ_{k−1})/2 (trapezoid), so that
+//! both sides of each comparison describe the same step.
+
+use crate::dynamics::{Arm, JointVector};
+
+use super::common::{BackwardDifference, check_non_negative};
+use super::params::{GainError, Gains, ParameterVisitor};
+use super::rfbl::{RfblGains, RobustFblCore};
+use super::{ControlInput, Controller, Diagnostics};
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MarfblGains<const N: usize> {
+    /// K_P, K_D, P (P of V̇_id too), ε, D̂ option as robust FBL; `robust.rho` is ρ(0).
+    pub robust: RfblGains<N>,
+    /// k_ρ of eq. 4.35, rad/s³.
+    pub k_rho: f64,
+    /// k_a of eq. 4.35, rad/s³.
+    pub k_a: f64,
+    /// Lower limit of ρ, rad/s².
+    pub rho_min: f64,
+}
+
+impl<const N: usize> Gains<N> for MarfblGains<N> {
+    /// As ARFBL (ρ(0) = 0, k_ρ = 5 rad/s³) with k_a = k_ρ (no preference between raising
+    /// and lowering) and ρ_min = 0.
+    fn for_arm(arm_name: &str) -> Self {
+        let mut robust = RfblGains::for_arm(arm_name);
+        robust.rho = 0.0;
+        Self {
+            robust,
+            k_rho: 5.0,
+            k_a: 5.0,
+            rho_min: 0.0,
+        }
+    }
+
+    fn visit(&mut self, visitor: &mut ParameterVisitor<'_>) {
+        self.robust
+            .visit_common(visitor, "initial robust gain rho(0), eq. 4.35");
+        visitor.scalar("k_rho", "rad/s3", "rate of increase of rho, eq. 4.35", &mut self.k_rho);
+        visitor.scalar("k_a", "rad/s3", "rate of decrease of rho, eq. 4.35", &mut self.k_a);
+        visitor.scalar("rho_min", "rad/s2", "lower limit of rho", &mut self.rho_min);
+    }
+}
+
+/// ρ̇ of eq. 4.35 for the given rate estimates.
+pub fn modified_rho_rate(lyapunov_rate: f64, ideal_rate: f64, k_rho: f64, k_a: f64) -> f64 {
+    if lyapunov_rate > 0.5 * ideal_rate {
+        k_rho
+    } else if lyapunov_rate < ideal_rate {
+        -k_a
+    } else {
+        0.0
+    }
+}
+
+pub struct Marfbl<const N: usize> {
+    core: RobustFblCore<N>,
+    gains: MarfblGains<N>,
+    rho: f64,
+    diagnostics: Diagnostics<N>,
+}
+
+impl<const N: usize> Marfbl<N> {
+    pub fn new(nominal: Arm<N>, gains: MarfblGains<N>) -> Result<Self, GainError> {
+        let mut robust = gains.robust;
+        robust.rho_from_bound = false;
+        check_non_negative("k_rho", gains.k_rho)?;
+        check_non_negative("k_a", gains.k_a)?;
+        check_non_negative("rho_min", gains.rho_min)?;
+        let core = RobustFblCore::new(nominal, robust)?;
+        Ok(Self {
+            rho: core.gains.rho.max(gains.rho_min),
+            core,
+            gains,
+            diagnostics: Diagnostics::default(),
+        })
+    }
+
+    pub fn rho(&self) -> f64 {
+        self.rho
+    }
+}
+
+impl<const N: usize> Controller<N> for Marfbl<N> {
+    fn name(&self) -> &'static str {
+        "marfbl"
+    }
+
+    fn torque(&mut self, input: &ControlInput<N>) -> JointVector<N> {
+        let signals = self.core.signals(input);
+        self.diagnostics = self.core.diagnostics(&signals, input.time, self.rho);
+        self.core.torque(input, &signals.z, self.rho)
+    }
+
+    fn advance(&mut self, input: &ControlInput<N>, step: f64) {
+        let signals = self.core.signals(input);
+        let (lyapunov_rate, previous_dissipation) = self.core.lyapunov_rate.rate(input.time, signals.lyapunov);
+        if let Some(previous_dissipation) = previous_dissipation
+            && step > 0.0
+        {
+            let ideal_rate = -0.5 * (signals.dissipation + previous_dissipation);
+            let rate = modified_rho_rate(lyapunov_rate, ideal_rate, self.gains.k_rho, self.gains.k_a);
+            self.rho = (self.rho + rate * step).max(self.gains.rho_min);
+        }
+        self.core
+            .lyapunov_rate
+            .record(input.time, signals.lyapunov, signals.dissipation);
+        self.diagnostics.rho = self.rho;
+        self.diagnostics.rho_joint = JointVector::repeat(self.rho);
+    }
+
+    fn diagnostics(&self) -> Diagnostics<N> {
+        self.diagnostics
+    }
+
+    fn reset(&mut self) {
+        self.rho = self.core.gains.rho.max(self.gains.rho_min);
+        self.core.lyapunov_rate = BackwardDifference::default();
+        self.diagnostics = Diagnostics::default();
+    }
+}

@@ -1,0 +1,166 @@
+//! Sliding mode control, linear surface and constant reaching law, eq. 4.36, 4.39, 4.42:
+//!
+//! s = λ e + ė                                                              (4.36)
+//! τ = n̂(q, q̇) + D̂(q)(q̈_d + λ ė) + ρ sat(s/ε)                              (4.39, 4.42)
+//!
+//! Eq. 4.39 prints D̂(q) q̈ where q̈_d is meant (q̈ is not measured; with q̈_d the nominal
+//! loop gives ṡ = −D̂⁻¹ ρ sat(s/ε)). λ and ρ are diagonal (per joint; a scalar ρ is every
+//! entry equal, figure 5.17 vs 5.18); ρ is an effort (N·m, N on prismatic joints) as the
+//! thesis' SCARA values (200 on the prismatic joint carrying the 147 N load) show. ε = 0 is
+//! the pure sign law. sat is component-wise, sign(0) = 0.
+//!
+//! Diagnostics: s, V = ½ sᵀs, V̇ its backward difference over the last step.
+
+use crate::dynamics::{Arm, JointVector};
+
+use super::common::{
+    BackwardDifference, NominalModel, check_non_negative, check_non_negative_vector, check_positive_vector, per_joint,
+    sat_vector,
+};
+use super::params::{GainError, Gains, ParameterVisitor};
+use super::{ControlInput, Controller, Diagnostics};
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SmcGains<const N: usize> {
+    /// λ of eq. 4.36 (diagonal), 1/s.
+    pub lambda: JointVector<N>,
+    /// ρ of eq. 4.39 (diagonal), N·m (N on prismatic joints).
+    pub rho: JointVector<N>,
+    /// Boundary layer ε of eq. 4.42 (units of s: rad/s or m/s); 0 is the sign law.
+    pub epsilon: f64,
+}
+
+/// λ of the linear surface per arm: the thesis' SCARA and UR10 values (§5.2.5, §5.3.5);
+/// for RR (not given) the SCARA values of the first two joints.
+pub(crate) fn thesis_lambda<const N: usize>(arm_name: &str) -> JointVector<N> {
+    match arm_name {
+        "rr" => per_joint(&[20.0, 30.0], 20.0),
+        "scara" => per_joint(&[20.0, 30.0, 50.0, 30.0], 20.0),
+        "ur10" => per_joint(&[20.0, 30.0, 50.0, 30.0, 30.0, 30.0], 20.0),
+        _ => JointVector::repeat(20.0),
+    }
+}
+
+impl<const N: usize> Gains<N> for SmcGains<N> {
+    /// SCARA: the thesis' ρ = diag(70, 30, 200, 10), ε = 3, λ (§5.2.5). RR (not given):
+    /// ρ = (50, 10) N·m, about twice the largest gravity torque of joint 1 (27 N·m) and a
+    /// few times joint 2's (1.8 N·m), ε = 1 (figure 5.8). UR10 (ρ not given): ρ = (100,
+    /// 200, 50, 20, 20, 10) N·m, ≈ the static torques of the shoulder/elbow (119, 38 N·m at
+    /// q = 0) with margin and small values on the wrist; ε = 7 as the thesis' UR10 ASMC.
+    fn for_arm(arm_name: &str) -> Self {
+        let (rho, epsilon) = match arm_name {
+            "rr" => (per_joint(&[50.0, 10.0], 20.0), 1.0),
+            "scara" => (per_joint(&[70.0, 30.0, 200.0, 10.0], 20.0), 3.0),
+            "ur10" => (per_joint(&[100.0, 200.0, 50.0, 20.0, 20.0, 10.0], 20.0), 7.0),
+            _ => (JointVector::repeat(20.0), 1.0),
+        };
+        Self {
+            lambda: thesis_lambda(arm_name),
+            rho,
+            epsilon,
+        }
+    }
+
+    fn visit(&mut self, visitor: &mut ParameterVisitor<'_>) {
+        visitor.vector(
+            "lambda",
+            "1/s",
+            "sliding surface slope lambda (diagonal), eq. 4.36",
+            &mut self.lambda,
+        );
+        visitor.vector(
+            "rho",
+            "N.m",
+            "switching gain rho (diagonal; N on prismatic joints), eq. 4.39",
+            &mut self.rho,
+        );
+        visitor.scalar(
+            "epsilon",
+            "",
+            "boundary layer of sat, eq. 4.42 (units of s); 0 = sign law",
+            &mut self.epsilon,
+        );
+    }
+}
+
+/// s = λ e + ė (eq. 4.36) and the shared V = ½ sᵀs diagnostics.
+pub(crate) fn linear_surface<const N: usize>(lambda: &JointVector<N>, input: &ControlInput<N>) -> JointVector<N> {
+    lambda.component_mul(&input.position_error()) + input.velocity_error()
+}
+
+pub(crate) fn sliding_diagnostics<const N: usize>(
+    s: &JointVector<N>,
+    rho: &JointVector<N>,
+    rate: &BackwardDifference,
+    time: f64,
+) -> Diagnostics<N> {
+    let lyapunov = 0.5 * s.norm_squared();
+    Diagnostics {
+        rho: rho.max(),
+        rho_joint: *rho,
+        lyapunov,
+        lyapunov_rate: rate.rate(time, lyapunov).0,
+        sliding: *s,
+    }
+}
+
+/// τ = n̂ + D̂(q̈_d + λ ė) + ρ ∘ sat(s/ε) (eq. 4.39, 4.42), shared with ASMC.
+pub(crate) fn constant_reaching_torque<const N: usize>(
+    model: &mut NominalModel<N>,
+    input: &ControlInput<N>,
+    lambda: &JointVector<N>,
+    s: &JointVector<N>,
+    rho: &JointVector<N>,
+    epsilon: f64,
+) -> JointVector<N> {
+    let a = input.qdd_ref + lambda.component_mul(&input.velocity_error());
+    model.computed_torque(&input.q, &input.qd, &a) + rho.component_mul(&sat_vector(s, epsilon))
+}
+
+pub struct Smc<const N: usize> {
+    model: NominalModel<N>,
+    gains: SmcGains<N>,
+    rate: BackwardDifference,
+    diagnostics: Diagnostics<N>,
+}
+
+impl<const N: usize> Smc<N> {
+    pub fn new(nominal: Arm<N>, gains: SmcGains<N>) -> Result<Self, GainError> {
+        check_positive_vector("lambda", &gains.lambda)?;
+        check_non_negative_vector("rho", &gains.rho)?;
+        check_non_negative("epsilon", gains.epsilon)?;
+        Ok(Self {
+            model: NominalModel::new(nominal)?,
+            gains,
+            rate: BackwardDifference::default(),
+            diagnostics: Diagnostics::default(),
+        })
+    }
+}
+
+impl<const N: usize> Controller<N> for Smc<N> {
+    fn name(&self) -> &'static str {
+        "smc"
+    }
+
+    fn torque(&mut self, input: &ControlInput<N>) -> JointVector<N> {
+        let g = self.gains;
+        let s = linear_surface(&g.lambda, input);
+        self.diagnostics = sliding_diagnostics(&s, &g.rho, &self.rate, input.time);
+        constant_reaching_torque(&mut self.model, input, &g.lambda, &s, &g.rho, g.epsilon)
+    }
+
+    fn advance(&mut self, input: &ControlInput<N>, _step: f64) {
+        let s = linear_surface(&self.gains.lambda, input);
+        self.rate.record(input.time, 0.5 * s.norm_squared(), 0.0);
+    }
+
+    fn diagnostics(&self) -> Diagnostics<N> {
+        self.diagnostics
+    }
+
+    fn reset(&mut self) {
+        self.rate = BackwardDifference::default();
+        self.diagnostics = Diagnostics::default();
+    }
+}

@@ -1,0 +1,197 @@
+//! Sliding mode with the nonlinear surface and the exponential reaching law (SMC-MERL),
+//! eq. 4.37 and 4.41:
+//!
+//! s = ė + μ₁ sig(e)^{m/p} + μ₂ sig(e)^{k/l},   sig(x)^r = sign(x)|x|^r          (4.37)
+//! τ = D̂(q)(q̈_d + a ∘ ė + K₁ s + K₂ sat(s/ε)) + n̂(q, q̇)                       (4.41)
+//! a_i = μ₁ (m/p) |e_i|^{m/p−1} + μ₂ (k/l) |e_i|^{k/l−1}
+//!
+//! * Fractional powers keep the sign: e^{m/p} with odd m, p is the real odd root, i.e.
+//!   sign(e)|e|^{m/p}; computing it that way avoids the NaN of powf on negative bases and
+//!   lets m, p, k, l be any positive reals.
+//! * a ė is d/dt of the surface terms, so on the nominal plant ṡ = −K₁ s − K₂ sat(s/ε)
+//!   (4.38). D(q) in 4.41 is D̂ (the controller has only the nominal model).
+//! * The bound: with k/l < 1 the second term of a grows as |e|^{k/l−1} → ∞ at e = 0 (and
+//!   the first too if m/p < 1). We evaluate each term whose exponent is below 1 at
+//!   max(|e_i|, δ), δ = `error_floor`: a_i is exact for |e_i| ≥ δ, continuous, and capped
+//!   at μ₂ (k/l) δ^{k/l−1} below (δ = 1e-3, k/l = 3/5: 15.8 μ₂·0.6 ≈ 95 1/s for μ₂ = 10,
+//!   well inside what the 1 kHz loop tolerates). Inside |e_i| < δ the reaching law holds
+//!   only approximately, which a boundary layer does anyway. At e = 0 exactly, a is
+//!   finite and s = ė.
+//!
+//! Diagnostics: s, V = ½ sᵀs, V̇ its backward difference.
+
+use crate::dynamics::{Arm, JointVector};
+
+use super::common::{
+    BackwardDifference, NominalModel, check_non_negative, check_non_negative_vector, check_positive, sat_vector, sign,
+};
+use super::params::{GainError, Gains, ParameterVisitor};
+use super::smc::sliding_diagnostics;
+use super::{ControlInput, Controller, Diagnostics};
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SmcMerlGains<const N: usize> {
+    /// μ₁, μ₂ of eq. 4.37 (per joint).
+    pub mu1: JointVector<N>,
+    pub mu2: JointVector<N>,
+    /// Exponents m/p (> 1 in the thesis) and k/l (< 1), from the odd integers m, p, k, l.
+    pub m: f64,
+    pub p: f64,
+    pub k: f64,
+    pub l: f64,
+    /// K₁ (1/s), K₂ (rad/s²) of the reaching law, per joint.
+    pub k1: JointVector<N>,
+    pub k2: JointVector<N>,
+    /// Boundary layer of sat (units of s); 0 is the sign law.
+    pub epsilon: f64,
+    /// δ: |e| below which the derivative terms with exponent < 1 are held, rad (m).
+    pub error_floor: f64,
+}
+
+impl<const N: usize> Gains<N> for SmcMerlGains<N> {
+    /// m/p = 5/3 and k/l = 3/5: the smallest odd pairs with m > p, l > k. μ₁ = μ₂ = 10:
+    /// near the linear surface's λ (20–50) in effect, since for |e| ~ 0.1 rad the k/l term
+    /// gives a slope μ₂ (k/l)|e|^{−0.4} ≈ 15 1/s, rising as e shrinks (the finite-time
+    /// part). K₁, K₂, ε as SMC-ERL (10 1/s, 5 rad/s², 0.5); δ = 1e-3 (see the module
+    /// note).
+    fn for_arm(_arm_name: &str) -> Self {
+        Self {
+            mu1: JointVector::repeat(10.0),
+            mu2: JointVector::repeat(10.0),
+            m: 5.0,
+            p: 3.0,
+            k: 3.0,
+            l: 5.0,
+            k1: JointVector::repeat(10.0),
+            k2: JointVector::repeat(5.0),
+            epsilon: 0.5,
+            error_floor: 1e-3,
+        }
+    }
+
+    fn visit(&mut self, visitor: &mut ParameterVisitor<'_>) {
+        visitor.vector("mu1", "", "surface gain mu1 of sig(e)^(m/p), eq. 4.37", &mut self.mu1);
+        visitor.vector("mu2", "", "surface gain mu2 of sig(e)^(k/l), eq. 4.37", &mut self.mu2);
+        visitor.scalar("m", "", "exponent numerator m (m/p), eq. 4.37", &mut self.m);
+        visitor.scalar("p", "", "exponent denominator p (m/p), eq. 4.37", &mut self.p);
+        visitor.scalar("k", "", "exponent numerator k (k/l), eq. 4.37", &mut self.k);
+        visitor.scalar("l", "", "exponent denominator l (k/l), eq. 4.37", &mut self.l);
+        visitor.vector("k1", "1/s", "exponential reaching gain K1, eq. 4.41", &mut self.k1);
+        visitor.vector(
+            "k2",
+            "rad/s2",
+            "constant reaching gain K2 (m/s2 on prismatic joints), eq. 4.41",
+            &mut self.k2,
+        );
+        visitor.scalar(
+            "epsilon",
+            "",
+            "boundary layer of sat, eq. 4.42 (units of s); 0 = sign law",
+            &mut self.epsilon,
+        );
+        visitor.scalar(
+            "error_floor",
+            "rad",
+            "|e| below which |e|^(r-1) terms with r < 1 are held (keeps a finite at e = 0)",
+            &mut self.error_floor,
+        );
+    }
+}
+
+pub struct SmcMerl<const N: usize> {
+    model: NominalModel<N>,
+    gains: SmcMerlGains<N>,
+    /// m/p and k/l.
+    first_exponent: f64,
+    second_exponent: f64,
+    rate: BackwardDifference,
+    diagnostics: Diagnostics<N>,
+}
+
+/// sign(x)|x|^r: the real odd root, sign preserved.
+fn signed_power(x: f64, r: f64) -> f64 {
+    sign(x) * x.abs().powf(r)
+}
+
+/// r |x|^{r−1}, with |x| held at `floor` when r < 1 (where it would diverge at 0).
+fn power_slope(x: f64, r: f64, floor: f64) -> f64 {
+    let magnitude = if r < 1.0 { x.abs().max(floor) } else { x.abs() };
+    if r == 1.0 { 1.0 } else { r * magnitude.powf(r - 1.0) }
+}
+
+impl<const N: usize> SmcMerl<N> {
+    pub fn new(nominal: Arm<N>, gains: SmcMerlGains<N>) -> Result<Self, GainError> {
+        check_non_negative_vector("mu1", &gains.mu1)?;
+        check_non_negative_vector("mu2", &gains.mu2)?;
+        for (name, value) in [("m", gains.m), ("p", gains.p), ("k", gains.k), ("l", gains.l)] {
+            check_positive(name, value)?;
+        }
+        check_non_negative_vector("k1", &gains.k1)?;
+        check_non_negative_vector("k2", &gains.k2)?;
+        check_non_negative("epsilon", gains.epsilon)?;
+        let first_exponent = gains.m / gains.p;
+        let second_exponent = gains.k / gains.l;
+        if first_exponent.min(second_exponent) < 1.0 {
+            check_positive("error_floor", gains.error_floor)?;
+        }
+        Ok(Self {
+            model: NominalModel::new(nominal)?,
+            gains,
+            first_exponent,
+            second_exponent,
+            rate: BackwardDifference::default(),
+            diagnostics: Diagnostics::default(),
+        })
+    }
+
+    /// s of eq. 4.37.
+    fn surface(&self, input: &ControlInput<N>) -> JointVector<N> {
+        let e = input.position_error();
+        let g = &self.gains;
+        JointVector::from_fn(|i, _| {
+            g.mu1[i] * signed_power(e[i], self.first_exponent) + g.mu2[i] * signed_power(e[i], self.second_exponent)
+        }) + input.velocity_error()
+    }
+
+    /// a of eq. 4.41, bounded at e = 0.
+    pub fn surface_slope(&self, e: &JointVector<N>) -> JointVector<N> {
+        let g = &self.gains;
+        JointVector::from_fn(|i, _| {
+            g.mu1[i] * power_slope(e[i], self.first_exponent, g.error_floor)
+                + g.mu2[i] * power_slope(e[i], self.second_exponent, g.error_floor)
+        })
+    }
+}
+
+impl<const N: usize> Controller<N> for SmcMerl<N> {
+    fn name(&self) -> &'static str {
+        "smc_merl"
+    }
+
+    fn torque(&mut self, input: &ControlInput<N>) -> JointVector<N> {
+        let s = self.surface(input);
+        self.diagnostics = sliding_diagnostics(&s, &JointVector::zeros(), &self.rate, input.time);
+        let g = &self.gains;
+        let slope = self.surface_slope(&input.position_error());
+        // Eq. 4.41.
+        let a = input.qdd_ref
+            + slope.component_mul(&input.velocity_error())
+            + g.k1.component_mul(&s)
+            + g.k2.component_mul(&sat_vector(&s, g.epsilon));
+        self.model.computed_torque(&input.q, &input.qd, &a)
+    }
+
+    fn advance(&mut self, input: &ControlInput<N>, _step: f64) {
+        let s = self.surface(input);
+        self.rate.record(input.time, 0.5 * s.norm_squared(), 0.0);
+    }
+
+    fn diagnostics(&self) -> Diagnostics<N> {
+        self.diagnostics
+    }
+
+    fn reset(&mut self) {
+        self.rate = BackwardDifference::default();
+        self.diagnostics = Diagnostics::default();
+    }
+}
