@@ -58,10 +58,7 @@ fn vector(out: &mut String, values: impl IntoIterator<Item = f64>) -> Result<(),
     Ok(())
 }
 
-fn matrix<const R: usize, const C: usize>(
-    out: &mut String,
-    m: &SMatrix<f64, R, C>,
-) -> Result<(), String> {
+fn matrix<const R: usize, const C: usize>(out: &mut String, m: &SMatrix<f64, R, C>) -> Result<(), String> {
     out.push('[');
     for r in 0..R {
         if r > 0 {
@@ -83,12 +80,7 @@ fn position_range(arm_name: &str, joint: usize) -> (f64, f64) {
     }
 }
 
-fn dump<const N: usize>(
-    name: &str,
-    arm: &Arm<N>,
-    count: usize,
-    rng: &mut SplitMix64,
-) -> Result<(), String> {
+fn dump<const N: usize>(name: &str, arm: &Arm<N>, count: usize, rng: &mut SplitMix64) -> Result<(), String> {
     let mut ws = Workspace::<N>::new();
     let mut lines = String::new();
     for _ in 0..count {
