@@ -6,10 +6,10 @@ use std::collections::{HashMap, HashSet};
 use crate::Error;
 use crate::guid::{content_guid, generation_date_and_time};
 use crate::model::{
-    BooleanVariable, Category, Causality, CoSimulation, DefaultExperiment, FmiModelDescription,
-    Initial, IntegerVariable, LogCategories, ModelStructure, ModelVariables, RealVariable,
-    ScalarVariable, SimpleType, StringVariable, TypeDefinitions, Unit, UnitDefinitions, Unknown,
-    UnknownList, Variability, VariableNamingConvention, VariableValue,
+    BooleanVariable, Category, Causality, CoSimulation, DefaultExperiment, FmiModelDescription, Initial,
+    IntegerVariable, LogCategories, ModelStructure, ModelVariables, RealVariable, ScalarVariable, SimpleType,
+    StringVariable, TypeDefinitions, Unit, UnitDefinitions, Unknown, UnknownList, Variability,
+    VariableNamingConvention, VariableValue,
 };
 use crate::units::{robot_types, si_units};
 
@@ -369,8 +369,7 @@ impl ModelDeclaration {
                     position + 1
                 )));
             }
-            let index = u32::try_from(position + 1)
-                .map_err(|_| Error::Declaration("too many variables".to_owned()))?;
+            let index = u32::try_from(position + 1).map_err(|_| Error::Declaration("too many variables".to_owned()))?;
             if index_of.insert(variable.name.as_str(), index).is_some() {
                 return Err(Error::Declaration(format!(
                     "variable name {:?} declared twice",
@@ -387,8 +386,7 @@ impl ModelDeclaration {
         for (position, declared) in self.variables.iter().enumerate() {
             let value_reference = match declared.value_reference {
                 Some(value_reference) => value_reference,
-                None => u32::try_from(position)
-                    .map_err(|_| Error::Declaration("too many variables".to_owned()))?,
+                None => u32::try_from(position).map_err(|_| Error::Declaration("too many variables".to_owned()))?,
             };
             // FMI allows aliases (one VR, several names); robofmu has none, so a repeated
             // VR within a base type is a mistake.
@@ -416,15 +414,12 @@ impl ModelDeclaration {
 
     /// Units and simple types that variables reference, in catalogue order; errors on
     /// references the catalogue lacks.
-    fn used_units_and_types(
-        &self,
-    ) -> Result<(Option<UnitDefinitions>, Option<TypeDefinitions>), Error> {
+    fn used_units_and_types(&self) -> Result<(Option<UnitDefinitions>, Option<TypeDefinitions>), Error> {
         let mut used_units: HashSet<&str> = HashSet::new();
         let mut used_types: HashSet<&str> = HashSet::new();
         let find_unit = |name: &str| self.unit_catalogue.iter().find(|unit| unit.name == name);
         let check_display = |owner: &str, unit: &str, display: &str| {
-            let found = find_unit(unit)
-                .is_some_and(|unit| unit.display_units.iter().any(|d| d.name == display));
+            let found = find_unit(unit).is_some_and(|unit| unit.display_units.iter().any(|d| d.name == display));
             if found {
                 Ok(())
             } else {
@@ -467,10 +462,7 @@ impl ModelDeclaration {
             }
             if let Some(display) = real.display_unit.as_deref() {
                 let unit = effective_unit.ok_or_else(|| {
-                    Error::Declaration(format!(
-                        "{}: display unit {display:?} without a unit",
-                        declared.name
-                    ))
+                    Error::Declaration(format!("{}: display unit {display:?} without a unit", declared.name))
                 })?;
                 check_display(&declared.name, unit, display)?;
             }
@@ -486,10 +478,7 @@ impl ModelDeclaration {
             if let (Some(min), Some(max)) = (real.min, real.max)
                 && min > max
             {
-                return Err(Error::Declaration(format!(
-                    "{}: min {min} > max {max}",
-                    declared.name
-                )));
+                return Err(Error::Declaration(format!("{}: min {min} > max {max}", declared.name)));
             }
             if let Some(start) = real.start {
                 let below = real.min.is_some_and(|min| start < min);
@@ -533,9 +522,7 @@ impl ModelDeclaration {
             .collect();
         Ok((
             (!units.is_empty()).then_some(UnitDefinitions { units }),
-            (!types.is_empty()).then_some(TypeDefinitions {
-                simple_types: types,
-            }),
+            (!types.is_empty()).then_some(TypeDefinitions { simple_types: types }),
         ))
     }
 
@@ -549,12 +536,7 @@ impl ModelDeclaration {
     ) -> Result<ModelStructure, Error> {
         let mut outputs = Vec::new();
         let mut initial_unknowns = Vec::new();
-        for (position, (declared, written)) in self
-            .variables
-            .iter()
-            .zip(&model_variables.variables)
-            .enumerate()
-        {
+        for (position, (declared, written)) in self.variables.iter().zip(&model_variables.variables).enumerate() {
             let index = u32::try_from(position + 1).expect("checked in check_names");
             let is_output = declared.causality == Causality::Output;
             if !is_output && declared.output_dependencies != Dependencies::All {
@@ -578,19 +560,14 @@ impl ModelDeclaration {
                 });
             }
             let is_initial_unknown = declared.causality == Causality::CalculatedParameter
-                || (is_output
-                    && matches!(written.initial, Some(Initial::Approx | Initial::Calculated)));
+                || (is_output && matches!(written.initial, Some(Initial::Approx | Initial::Calculated)));
             if is_initial_unknown {
                 // In Initialization Mode the Knowns are inputs, parameters and time.
                 let dependencies = self.resolve(
                     declared,
                     &declared.initial_dependencies,
                     index_of,
-                    &[
-                        Causality::Input,
-                        Causality::Parameter,
-                        Causality::Independent,
-                    ],
+                    &[Causality::Input, Causality::Parameter, Causality::Independent],
                 )?;
                 initial_unknowns.push(Unknown {
                     index,
@@ -604,8 +581,7 @@ impl ModelDeclaration {
                 )));
             }
         }
-        let list =
-            |unknowns: Vec<Unknown>| (!unknowns.is_empty()).then_some(UnknownList { unknowns });
+        let list = |unknowns: Vec<Unknown>| (!unknowns.is_empty()).then_some(UnknownList { unknowns });
         Ok(ModelStructure {
             outputs: list(outputs),
             initial_unknowns: list(initial_unknowns),
@@ -628,10 +604,7 @@ impl ModelDeclaration {
         let mut indices = Vec::with_capacity(names.len());
         for name in names {
             let index = *index_of.get(name.as_str()).ok_or_else(|| {
-                Error::Declaration(format!(
-                    "{}: depends on undeclared variable {name:?}",
-                    unknown.name
-                ))
+                Error::Declaration(format!("{}: depends on undeclared variable {name:?}", unknown.name))
             })?;
             let known = &self.variables[index as usize - 1];
             if !allowed.contains(&known.causality) {
@@ -668,20 +641,15 @@ fn checked_initial(declared: &VariableDecl) -> Result<Option<Initial>, Error> {
         )));
     }
     // (allowed initial values, default); an empty list means `initial` must be absent.
-    let (allowed, default): (&[Initial], Option<Initial>) =
-        match (declared.causality, declared.variability) {
-            (C::Output | C::Local, V::Constant) => (&[Exact], Some(Exact)),
-            (C::Parameter, V::Fixed | V::Tunable) => (&[Exact], Some(Exact)),
-            (C::CalculatedParameter | C::Local, V::Fixed | V::Tunable) => {
-                (&[Approx, Calculated], Some(Calculated))
-            }
-            (C::Input, V::Discrete | V::Continuous) => (&[], None),
-            (C::Independent, V::Continuous) => (&[], None),
-            (C::Output | C::Local, V::Discrete | V::Continuous) => {
-                (&[Exact, Approx, Calculated], Some(Calculated))
-            }
-            _ => return Err(invalid()),
-        };
+    let (allowed, default): (&[Initial], Option<Initial>) = match (declared.causality, declared.variability) {
+        (C::Output | C::Local, V::Constant) => (&[Exact], Some(Exact)),
+        (C::Parameter, V::Fixed | V::Tunable) => (&[Exact], Some(Exact)),
+        (C::CalculatedParameter | C::Local, V::Fixed | V::Tunable) => (&[Approx, Calculated], Some(Calculated)),
+        (C::Input, V::Discrete | V::Continuous) => (&[], None),
+        (C::Independent, V::Continuous) => (&[], None),
+        (C::Output | C::Local, V::Discrete | V::Continuous) => (&[Exact, Approx, Calculated], Some(Calculated)),
+        _ => return Err(invalid()),
+    };
     match declared.initial {
         None => Ok(default),
         Some(initial) if allowed.contains(&initial) => Ok(Some(initial)),
@@ -704,10 +672,7 @@ fn check_start(declared: &VariableDecl, initial: Option<Initial>) -> Result<(), 
         (_, None) => None,
     };
     match requirement {
-        Some(true) if !has_start => Err(Error::Declaration(format!(
-            "{}: needs a start value",
-            declared.name
-        ))),
+        Some(true) if !has_start => Err(Error::Declaration(format!("{}: needs a start value", declared.name))),
         Some(false) if has_start => Err(Error::Declaration(format!(
             "{}: must not have a start value (it is calculated)",
             declared.name

@@ -20,36 +20,20 @@ pub struct FmiModelDescription {
     /// `{8-4-4-4-12}` fingerprint; see [`crate::content_guid`].
     #[serde(rename = "@guid")]
     pub guid: String,
-    #[serde(
-        rename = "@description",
-        skip_serializing_if = "Option::is_none",
-        default
-    )]
+    #[serde(rename = "@description", skip_serializing_if = "Option::is_none", default)]
     pub description: Option<String>,
     #[serde(rename = "@author", skip_serializing_if = "Option::is_none", default)]
     pub author: Option<String>,
     #[serde(rename = "@version", skip_serializing_if = "Option::is_none", default)]
     pub version: Option<String>,
-    #[serde(
-        rename = "@copyright",
-        skip_serializing_if = "Option::is_none",
-        default
-    )]
+    #[serde(rename = "@copyright", skip_serializing_if = "Option::is_none", default)]
     pub copyright: Option<String>,
     #[serde(rename = "@license", skip_serializing_if = "Option::is_none", default)]
     pub license: Option<String>,
-    #[serde(
-        rename = "@generationTool",
-        skip_serializing_if = "Option::is_none",
-        default
-    )]
+    #[serde(rename = "@generationTool", skip_serializing_if = "Option::is_none", default)]
     pub generation_tool: Option<String>,
     /// ISO 8601 `YYYY-MM-DDThh:mm:ssZ`; does not feed the GUID.
-    #[serde(
-        rename = "@generationDateAndTime",
-        skip_serializing_if = "Option::is_none",
-        default
-    )]
+    #[serde(rename = "@generationDateAndTime", skip_serializing_if = "Option::is_none", default)]
     pub generation_date_and_time: Option<String>,
     #[serde(rename = "@variableNamingConvention")]
     pub variable_naming_convention: VariableNamingConvention,
@@ -59,29 +43,13 @@ pub struct FmiModelDescription {
 
     #[serde(rename = "CoSimulation")]
     pub co_simulation: CoSimulation,
-    #[serde(
-        rename = "UnitDefinitions",
-        skip_serializing_if = "Option::is_none",
-        default
-    )]
+    #[serde(rename = "UnitDefinitions", skip_serializing_if = "Option::is_none", default)]
     pub unit_definitions: Option<UnitDefinitions>,
-    #[serde(
-        rename = "TypeDefinitions",
-        skip_serializing_if = "Option::is_none",
-        default
-    )]
+    #[serde(rename = "TypeDefinitions", skip_serializing_if = "Option::is_none", default)]
     pub type_definitions: Option<TypeDefinitions>,
-    #[serde(
-        rename = "LogCategories",
-        skip_serializing_if = "Option::is_none",
-        default
-    )]
+    #[serde(rename = "LogCategories", skip_serializing_if = "Option::is_none", default)]
     pub log_categories: Option<LogCategories>,
-    #[serde(
-        rename = "DefaultExperiment",
-        skip_serializing_if = "Option::is_none",
-        default
-    )]
+    #[serde(rename = "DefaultExperiment", skip_serializing_if = "Option::is_none", default)]
     pub default_experiment: Option<DefaultExperiment>,
     #[serde(rename = "ModelVariables")]
     pub model_variables: ModelVariables,
@@ -219,11 +187,7 @@ pub struct TypeDefinitions {
 pub struct SimpleType {
     #[serde(rename = "@name")]
     pub name: String,
-    #[serde(
-        rename = "@description",
-        skip_serializing_if = "Option::is_none",
-        default
-    )]
+    #[serde(rename = "@description", skip_serializing_if = "Option::is_none", default)]
     pub description: Option<String>,
     #[serde(rename = "Real")]
     pub real: RealType,
@@ -236,17 +200,9 @@ pub struct RealType {
     pub quantity: Option<String>,
     #[serde(rename = "@unit", skip_serializing_if = "Option::is_none", default)]
     pub unit: Option<String>,
-    #[serde(
-        rename = "@displayUnit",
-        skip_serializing_if = "Option::is_none",
-        default
-    )]
+    #[serde(rename = "@displayUnit", skip_serializing_if = "Option::is_none", default)]
     pub display_unit: Option<String>,
-    #[serde(
-        rename = "@relativeQuantity",
-        skip_serializing_if = "Option::is_none",
-        default
-    )]
+    #[serde(rename = "@relativeQuantity", skip_serializing_if = "Option::is_none", default)]
     pub relative_quantity: Option<bool>,
     #[serde(rename = "@min", skip_serializing_if = "Option::is_none", default)]
     pub min: Option<f64>,
@@ -254,11 +210,7 @@ pub struct RealType {
     pub max: Option<f64>,
     #[serde(rename = "@nominal", skip_serializing_if = "Option::is_none", default)]
     pub nominal: Option<f64>,
-    #[serde(
-        rename = "@unbounded",
-        skip_serializing_if = "Option::is_none",
-        default
-    )]
+    #[serde(rename = "@unbounded", skip_serializing_if = "Option::is_none", default)]
     pub unbounded: Option<bool>,
 }
 
@@ -274,30 +226,18 @@ pub struct LogCategories {
 pub struct Category {
     #[serde(rename = "@name")]
     pub name: String,
-    #[serde(
-        rename = "@description",
-        skip_serializing_if = "Option::is_none",
-        default
-    )]
+    #[serde(rename = "@description", skip_serializing_if = "Option::is_none", default)]
     pub description: Option<String>,
 }
 
 /// `<DefaultExperiment>`; for Co-Simulation `stepSize` is the preferred communication step.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DefaultExperiment {
-    #[serde(
-        rename = "@startTime",
-        skip_serializing_if = "Option::is_none",
-        default
-    )]
+    #[serde(rename = "@startTime", skip_serializing_if = "Option::is_none", default)]
     pub start_time: Option<f64>,
     #[serde(rename = "@stopTime", skip_serializing_if = "Option::is_none", default)]
     pub stop_time: Option<f64>,
-    #[serde(
-        rename = "@tolerance",
-        skip_serializing_if = "Option::is_none",
-        default
-    )]
+    #[serde(rename = "@tolerance", skip_serializing_if = "Option::is_none", default)]
     pub tolerance: Option<f64>,
     #[serde(rename = "@stepSize", skip_serializing_if = "Option::is_none", default)]
     pub step_size: Option<f64>,
@@ -362,11 +302,7 @@ pub struct ScalarVariable {
     pub name: String,
     #[serde(rename = "@valueReference")]
     pub value_reference: u32,
-    #[serde(
-        rename = "@description",
-        skip_serializing_if = "Option::is_none",
-        default
-    )]
+    #[serde(rename = "@description", skip_serializing_if = "Option::is_none", default)]
     pub description: Option<String>,
     #[serde(rename = "@causality")]
     pub causality: Causality,
@@ -413,21 +349,13 @@ impl VariableValue {
 /// `<Real>` inside a `<ScalarVariable>` (XSD attribute order).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct RealVariable {
-    #[serde(
-        rename = "@declaredType",
-        skip_serializing_if = "Option::is_none",
-        default
-    )]
+    #[serde(rename = "@declaredType", skip_serializing_if = "Option::is_none", default)]
     pub declared_type: Option<String>,
     #[serde(rename = "@quantity", skip_serializing_if = "Option::is_none", default)]
     pub quantity: Option<String>,
     #[serde(rename = "@unit", skip_serializing_if = "Option::is_none", default)]
     pub unit: Option<String>,
-    #[serde(
-        rename = "@displayUnit",
-        skip_serializing_if = "Option::is_none",
-        default
-    )]
+    #[serde(rename = "@displayUnit", skip_serializing_if = "Option::is_none", default)]
     pub display_unit: Option<String>,
     #[serde(rename = "@min", skip_serializing_if = "Option::is_none", default)]
     pub min: Option<f64>,
@@ -442,11 +370,7 @@ pub struct RealVariable {
 /// `<Integer>` inside a `<ScalarVariable>`.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct IntegerVariable {
-    #[serde(
-        rename = "@declaredType",
-        skip_serializing_if = "Option::is_none",
-        default
-    )]
+    #[serde(rename = "@declaredType", skip_serializing_if = "Option::is_none", default)]
     pub declared_type: Option<String>,
     #[serde(rename = "@quantity", skip_serializing_if = "Option::is_none", default)]
     pub quantity: Option<String>,
@@ -461,11 +385,7 @@ pub struct IntegerVariable {
 /// `<Boolean>` inside a `<ScalarVariable>`.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct BooleanVariable {
-    #[serde(
-        rename = "@declaredType",
-        skip_serializing_if = "Option::is_none",
-        default
-    )]
+    #[serde(rename = "@declaredType", skip_serializing_if = "Option::is_none", default)]
     pub declared_type: Option<String>,
     #[serde(rename = "@start", skip_serializing_if = "Option::is_none", default)]
     pub start: Option<bool>,
@@ -474,11 +394,7 @@ pub struct BooleanVariable {
 /// `<String>` inside a `<ScalarVariable>`.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct StringVariable {
-    #[serde(
-        rename = "@declaredType",
-        skip_serializing_if = "Option::is_none",
-        default
-    )]
+    #[serde(rename = "@declaredType", skip_serializing_if = "Option::is_none", default)]
     pub declared_type: Option<String>,
     #[serde(rename = "@start", skip_serializing_if = "Option::is_none", default)]
     pub start: Option<String>,
@@ -489,11 +405,7 @@ pub struct StringVariable {
 pub struct ModelStructure {
     #[serde(rename = "Outputs", skip_serializing_if = "Option::is_none", default)]
     pub outputs: Option<UnknownList>,
-    #[serde(
-        rename = "InitialUnknowns",
-        skip_serializing_if = "Option::is_none",
-        default
-    )]
+    #[serde(rename = "InitialUnknowns", skip_serializing_if = "Option::is_none", default)]
     pub initial_unknowns: Option<UnknownList>,
 }
 
@@ -582,17 +494,12 @@ fn deserialize_index_list<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Vec<
         .map(Some)
 }
 
-fn serialize_kind_list<S: Serializer>(
-    list: &Option<Vec<DependencyKind>>,
-    s: S,
-) -> Result<S::Ok, S::Error> {
+fn serialize_kind_list<S: Serializer>(list: &Option<Vec<DependencyKind>>, s: S) -> Result<S::Ok, S::Error> {
     let joined = list.iter().flatten().map(|kind| kind.as_str());
     s.serialize_str(&joined.collect::<Vec<_>>().join(" "))
 }
 
-fn deserialize_kind_list<'de, D: Deserializer<'de>>(
-    d: D,
-) -> Result<Option<Vec<DependencyKind>>, D::Error> {
+fn deserialize_kind_list<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Vec<DependencyKind>>, D::Error> {
     let text = String::deserialize(d)?;
     text.split_ascii_whitespace()
         .map(|word| {

@@ -29,14 +29,7 @@ fn degrees(name: &str) -> Vec<DisplayUnit> {
 pub fn si_units() -> Vec<Unit> {
     let base = BaseUnit::default;
     vec![
-        unit(
-            "rad",
-            BaseUnit {
-                rad: Some(1),
-                ..base()
-            },
-            degrees("deg"),
-        ),
+        unit("rad", BaseUnit { rad: Some(1), ..base() }, degrees("deg")),
         unit(
             "rad/s",
             BaseUnit {
@@ -55,14 +48,7 @@ pub fn si_units() -> Vec<Unit> {
             },
             vec![],
         ),
-        unit(
-            "m",
-            BaseUnit {
-                m: Some(1),
-                ..base()
-            },
-            vec![],
-        ),
+        unit("m", BaseUnit { m: Some(1), ..base() }, vec![]),
         unit(
             "m/s",
             BaseUnit {
@@ -101,14 +87,7 @@ pub fn si_units() -> Vec<Unit> {
             },
             vec![],
         ),
-        unit(
-            "kg",
-            BaseUnit {
-                kg: Some(1),
-                ..base()
-            },
-            vec![],
-        ),
+        unit("kg", BaseUnit { kg: Some(1), ..base() }, vec![]),
         unit(
             "kg.m2",
             BaseUnit {
@@ -118,31 +97,10 @@ pub fn si_units() -> Vec<Unit> {
             },
             vec![],
         ),
-        unit(
-            "s",
-            BaseUnit {
-                s: Some(1),
-                ..base()
-            },
-            vec![],
-        ),
+        unit("s", BaseUnit { s: Some(1), ..base() }, vec![]),
         // Gains: Kp in 1/s2 and Kd, λ in 1/s (tau = D(qdd_ref + Kd ė + Kp e) + ...).
-        unit(
-            "1/s",
-            BaseUnit {
-                s: Some(-1),
-                ..base()
-            },
-            vec![],
-        ),
-        unit(
-            "1/s2",
-            BaseUnit {
-                s: Some(-2),
-                ..base()
-            },
-            vec![],
-        ),
+        unit("1/s", BaseUnit { s: Some(-1), ..base() }, vec![]),
+        unit("1/s2", BaseUnit { s: Some(-2), ..base() }, vec![]),
     ]
 }
 

@@ -80,15 +80,11 @@ fn enforces_the_causality_variability_table() {
         "not allowed by FMI 2.0",
     );
     rejects(
-        with(vec![
-            VariableDecl::input("u", 0.0).variability(Variability::Fixed),
-        ]),
+        with(vec![VariableDecl::input("u", 0.0).variability(Variability::Fixed)]),
         "not allowed by FMI 2.0",
     );
     rejects(
-        with(vec![
-            VariableDecl::parameter("p", 1.0).initial(Initial::Calculated),
-        ]),
+        with(vec![VariableDecl::parameter("p", 1.0).initial(Initial::Calculated)]),
         "initial Calculated is not allowed",
     );
     rejects(
@@ -107,25 +103,15 @@ fn enforces_the_causality_variability_table() {
 
 #[test]
 fn checks_units_types_and_bounds() {
+    rejects(with(vec![VariableDecl::output("y").unit("furlong")]), "furlong");
+    rejects(with(vec![VariableDecl::output("y").declared_type("Nope")]), "Nope");
     rejects(
-        with(vec![VariableDecl::output("y").unit("furlong")]),
-        "furlong",
-    );
-    rejects(
-        with(vec![VariableDecl::output("y").declared_type("Nope")]),
-        "Nope",
-    );
-    rejects(
-        with(vec![
-            VariableDecl::output("y").unit("m").display_unit("deg"),
-        ]),
+        with(vec![VariableDecl::output("y").unit("m").display_unit("deg")]),
         "display unit \"deg\"",
     );
-    with(vec![
-        VariableDecl::output("y").unit("rad").display_unit("deg"),
-    ])
-    .build()
-    .unwrap();
+    with(vec![VariableDecl::output("y").unit("rad").display_unit("deg")])
+        .build()
+        .unwrap();
     rejects(
         with(vec![VariableDecl::parameter("p", 5.0).min(0.0).max(1.0)]),
         "outside [min, max]",
@@ -170,8 +156,7 @@ fn checks_dependencies() {
         VariableDecl::input("b", 0.0),
         VariableDecl::output("y").depends_on(["b", "a", "b"]),
         VariableDecl::parameter("p", 0.0),
-        VariableDecl::calculated_parameter("c")
-            .initial_dependencies(Dependencies::On(vec!["p".to_owned()])),
+        VariableDecl::calculated_parameter("c").initial_dependencies(Dependencies::On(vec!["p".to_owned()])),
     ])
     .build()
     .unwrap();
@@ -195,12 +180,8 @@ fn checks_dependencies() {
 fn initial_unknowns_follow_the_standard() {
     // Outputs with initial="exact" are Knowns, not InitialUnknowns.
     let built = with(vec![
-        VariableDecl::output("exact")
-            .initial(Initial::Exact)
-            .start(0.0),
-        VariableDecl::output("approx")
-            .initial(Initial::Approx)
-            .start(0.0),
+        VariableDecl::output("exact").initial(Initial::Exact).start(0.0),
+        VariableDecl::output("approx").initial(Initial::Approx).start(0.0),
         VariableDecl::output("calculated"),
         VariableDecl::local("internal"),
     ])

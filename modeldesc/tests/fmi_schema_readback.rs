@@ -118,18 +118,12 @@ fn units_and_types_are_defined_and_consistent() {
     let rad = unit("rad");
     assert_eq!(rad.base_unit.as_ref().unwrap().rad, Some(1));
     assert_eq!(rad.display_unit[0].name, "deg");
-    assert_eq!(
-        rad.display_unit[0].factor,
-        Some(180.0 / std::f64::consts::PI)
-    );
+    assert_eq!(rad.display_unit[0].factor, Some(180.0 / std::f64::consts::PI));
     let rad_per_s = unit("rad/s");
     assert_eq!(rad_per_s.base_unit.as_ref().unwrap().s, Some(-1));
     assert_eq!(rad_per_s.display_unit[0].name, "deg/s");
     let torque = unit("N.m").base_unit.as_ref().unwrap();
-    assert_eq!(
-        (torque.kg, torque.m, torque.s),
-        (Some(1), Some(2), Some(-2))
-    );
+    assert_eq!((torque.kg, torque.m, torque.s), (Some(1), Some(2), Some(-2)));
     assert_eq!(unit("s").base_unit.as_ref().unwrap().s, Some(1));
     // Only units in use are written: the plant has no forces, masses or gains.
     for unused in ["N", "kg", "kg.m2", "1/s", "m"] {
@@ -161,11 +155,7 @@ fn plant_outputs_have_no_feedthrough() {
         .map(|unknown| &md.model_variables.variables[unknown.index as usize - 1].name)
         .collect();
     assert_eq!(output_names, ["q[1]", "q[2]", "qd[1]", "qd[2]"]);
-    assert!(
-        outputs
-            .iter()
-            .all(|unknown| unknown.dependencies.is_empty())
-    );
+    assert!(outputs.iter().all(|unknown| unknown.dependencies.is_empty()));
     // fmi-schema reads "absent" and "empty" alike; the text must say "empty".
     for unknown in outputs {
         let element = format!(r#"<Unknown index="{}" dependencies=""/>"#, unknown.index);

@@ -72,10 +72,7 @@ fn ignores_the_generation_date() {
     let mut later = common::rr_plant();
     later.generation_date_and_time = Some("2031-05-06T07:08:09Z".to_owned());
     let (base, later) = (base.build().unwrap(), later.build().unwrap());
-    assert_ne!(
-        base.generation_date_and_time,
-        later.generation_date_and_time
-    );
+    assert_ne!(base.generation_date_and_time, later.generation_date_and_time);
     assert_eq!(base.guid, later.guid);
 }
 

@@ -12,10 +12,7 @@ fn plant_xml() -> String {
 fn starts_with_the_utf8_header_and_the_root_element() {
     let xml = plant_xml();
     let mut lines = xml.lines();
-    assert_eq!(
-        lines.next(),
-        Some(r#"<?xml version="1.0" encoding="UTF-8"?>"#)
-    );
+    assert_eq!(lines.next(), Some(r#"<?xml version="1.0" encoding="UTF-8"?>"#));
     assert!(
         lines
             .next()
@@ -28,10 +25,7 @@ fn starts_with_the_utf8_header_and_the_root_element() {
 
 #[test]
 fn is_well_formed() {
-    for xml in [
-        plant_xml(),
-        common::rr_fbl().build().unwrap().to_xml().unwrap(),
-    ] {
+    for xml in [plant_xml(), common::rr_fbl().build().unwrap().to_xml().unwrap()] {
         let mut reader = quick_xml::Reader::from_str(&xml);
         reader.config_mut().check_end_names = true;
         let (mut depth, mut roots) = (0i32, 0);
@@ -113,9 +107,6 @@ fn writes_samples_for_external_validators() {
         std::fs::create_dir_all(&folder).unwrap();
         let path = folder.join("modelDescription.xml");
         std::fs::write(&path, built.to_xml().unwrap()).unwrap();
-        assert_eq!(
-            std::fs::read_to_string(&path).unwrap(),
-            built.to_xml().unwrap()
-        );
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), built.to_xml().unwrap());
     }
 }

@@ -94,16 +94,8 @@ pub fn rr_fbl() -> ModelDeclaration {
                 .unit("N.m")
                 .depends_on(controller_inputs())
         }))
-        .variables(joints().map(|i| {
-            VariableDecl::parameter(format!("Kp[{i}]"), 120.0)
-                .unit("1/s2")
-                .min(0.0)
-        }))
-        .variables(joints().map(|i| {
-            VariableDecl::parameter(format!("Kd[{i}]"), 15.0)
-                .unit("1/s")
-                .min(0.0)
-        }));
+        .variables(joints().map(|i| VariableDecl::parameter(format!("Kp[{i}]"), 120.0).unit("1/s2").min(0.0)))
+        .variables(joints().map(|i| VariableDecl::parameter(format!("Kd[{i}]"), 15.0).unit("1/s").min(0.0)));
     declaration.generation_date_and_time = Some(STAMP.to_owned());
     declaration
 }

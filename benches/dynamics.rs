@@ -1,0 +1,37 @@
+//! Time per call of the dynamics algorithms, per arm:
+//! `taskset -c 1 cargo bench --bench dynamics` (README.md quotes the medians).
+
+use std::hint::black_box;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use robofmu::dynamics::{Arm, ArmState, JointVector, Workspace, rr, scara, ur10};
+
+fn bench_arm<const N: usize>(c: &mut Criterion, arm: &Arm<N>) {
+    let mut group = c.benchmark_group(arm.name);
+    let mut ws = Workspace::<N>::new();
+    let q = JointVector::<N>::from_fn(|i, _| 0.3 + 0.2 * i as f64);
+    let qd = JointVector::<N>::from_fn(|i, _| 0.5 - 0.1 * i as f64);
+    let qdd = JointVector::<N>::from_fn(|i, _| 1.0 - 0.3 * i as f64);
+    let tau = arm.inverse_dynamics(&q, &qd, &qdd, &mut ws);
+    group.bench_function("inverse_dynamics", |b| {
+        b.iter(|| arm.inverse_dynamics(black_box(&q), black_box(&qd), black_box(&qdd), &mut ws))
+    });
+    group.bench_function("mass_matrix", |b| b.iter(|| arm.mass_matrix(black_box(&q), &mut ws)));
+    group.bench_function("forward_dynamics", |b| {
+        b.iter(|| arm.forward_dynamics(black_box(&q), black_box(&qd), black_box(&tau), &mut ws))
+    });
+    let state = ArmState::new(q, qd);
+    group.bench_function("rk4_step", |b| {
+        b.iter(|| arm.rk4_step(0.0, black_box(&state), 1e-3, |_, _| tau, &mut ws))
+    });
+    group.finish();
+}
+
+fn dynamics(c: &mut Criterion) {
+    bench_arm(c, &rr());
+    bench_arm(c, &scara());
+    bench_arm(c, &ur10());
+}
+
+criterion_group!(benches, dynamics);
+criterion_main!(benches);
