@@ -9,3 +9,8 @@
 pub mod control;
 pub mod dynamics;
 pub mod trajectory;
+
+/// The README's code blocks run as doctests, so its examples cannot rot.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

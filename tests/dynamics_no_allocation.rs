@@ -9,6 +9,9 @@ fn allocations_during(f: impl FnMut()) -> u64 {
     allocation_counter::measure(f).count_total
 }
 
+/// One named dynamics call on a workspace, returning a number to keep it alive.
+type Case<'a, const N: usize> = (&'static str, &'a mut dyn FnMut(&mut Workspace<N>) -> f64);
+
 fn check_arm<const N: usize>(arm: &Arm<N>) {
     let mut ws = Workspace::<N>::new();
     let q = JointVector::<N>::from_fn(|i, _| 0.1 + 0.2 * i as f64);
@@ -16,7 +19,7 @@ fn check_arm<const N: usize>(arm: &Arm<N>) {
     let qdd = JointVector::<N>::from_fn(|i, _| 1.0 - 0.3 * i as f64);
     let state = ArmState::new(q, qd);
     let mut sink = 0.0;
-    let cases: [(&str, &mut dyn FnMut(&mut Workspace<N>) -> f64); 11] = [
+    let cases: [Case<N>; 11] = [
         ("forward_kinematics", &mut |ws| {
             arm.forward_kinematics(&q, ws).translation.vector[0]
         }),
