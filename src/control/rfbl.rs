@@ -18,7 +18,7 @@
 //! * D̂ is the model's D̂(q), or (option, eq. 4.23) a constant D̄ I, D̄ = 2/(D_m + D_M);
 //!   n̂ stays the model's n̂(q, q̇).
 //!
-//! The adaptive variants (ARFBL, MARFBL) reuse [`RobustFblCore`] with their own ρ.
+//! The adaptive variants (ARFBL, MARFBL) reuse `RobustFblCore` with their own ρ.
 
 use nalgebra::DMatrix;
 
