@@ -6,7 +6,13 @@
 //! `fmi2` (C ABI) → `fmu` (FMU declarations and adapters) → `control`, `trajectory`,
 //! `uncertainty`, `simulate` → `dynamics`.
 
+pub mod control;
 pub mod dynamics;
 pub mod fmi2;
 pub mod fmu;
 pub mod trajectory;
+
+/// The README's code blocks run as doctests, so its examples cannot rot.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

@@ -1,88 +1,112 @@
-//! Reference trajectories: per joint `offset + amplitude·cos(ω t + φ)`, with exact first
-//! and second derivatives (SPEC.md §3, thesis §5.1.2, §5.2.2, §5.3.2).
+//! Reference trajectories: per joint `offset + A cos(ω t + φ)` with exact derivatives,
+//! and the thesis' sinusoids of §5.1.2 (RR), §5.2.2 (SCARA) and §5.3.2 (UR10).
 
-use nalgebra::SVector;
-use std::f64::consts::PI;
+use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, FRAC_PI_6};
 
-/// Desired joint position, velocity and acceleration at one instant.
+use crate::dynamics::JointVector;
+
+/// `offset + amplitude · cos(omega · t + phase)` for one joint.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sinusoid {
+    /// rad (or m for a prismatic joint).
+    pub offset: f64,
+    /// rad (or m).
+    pub amplitude: f64,
+    /// Angular frequency, rad/s.
+    pub omega: f64,
+    /// Phase, rad.
+    pub phase: f64,
+}
+
+impl Sinusoid {
+    pub const fn new(offset: f64, amplitude: f64, omega: f64, phase: f64) -> Self {
+        Self {
+            offset,
+            amplitude,
+            omega,
+            phase,
+        }
+    }
+
+    /// Position, velocity and acceleration at time `t`.
+    #[inline]
+    pub fn sample(&self, t: f64) -> (f64, f64, f64) {
+        let (sin, cos) = (self.omega * t + self.phase).sin_cos();
+        (
+            self.offset + self.amplitude * cos,
+            -self.amplitude * self.omega * sin,
+            -self.amplitude * self.omega * self.omega * cos,
+        )
+    }
+}
+
+/// Desired position, velocity and acceleration of every joint at one instant.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Reference<const N: usize> {
-    pub q: SVector<f64, N>,
-    pub qd: SVector<f64, N>,
-    pub qdd: SVector<f64, N>,
+    pub q: JointVector<N>,
+    pub qd: JointVector<N>,
+    pub qdd: JointVector<N>,
 }
 
-/// Anything that yields a twice-differentiable reference `q_ref(t)`.
-pub trait Trajectory<const N: usize> {
-    fn sample(&self, t: f64) -> Reference<N>;
-}
-
-/// One sinusoid per joint: `q_i(t) = offset_i + amplitude_i · cos(omega_i · t + phase_i)`.
-///
-/// Units: amplitude and offset in the joint's unit (rad, or m for a prismatic joint),
-/// omega in rad/s, phase in rad.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct JointSinusoids<const N: usize> {
-    pub amplitude: SVector<f64, N>,
-    pub omega: SVector<f64, N>,
-    pub phase: SVector<f64, N>,
-    pub offset: SVector<f64, N>,
-}
-
-impl<const N: usize> JointSinusoids<N> {
-    /// Zero-offset sinusoids from `(amplitude, omega, phase)` per joint.
-    pub fn from_terms(terms: [(f64, f64, f64); N]) -> Self {
+impl<const N: usize> Reference<N> {
+    /// A constant set point at `q` (regulation).
+    pub fn at_rest(q: JointVector<N>) -> Self {
         Self {
-            amplitude: SVector::from_fn(|i, _| terms[i].0),
-            omega: SVector::from_fn(|i, _| terms[i].1),
-            phase: SVector::from_fn(|i, _| terms[i].2),
-            offset: SVector::zeros(),
+            q,
+            qd: JointVector::zeros(),
+            qdd: JointVector::zeros(),
         }
     }
 }
 
-impl<const N: usize> Trajectory<N> for JointSinusoids<N> {
-    fn sample(&self, t: f64) -> Reference<N> {
-        let mut reference = Reference {
-            q: SVector::zeros(),
-            qd: SVector::zeros(),
-            qdd: SVector::zeros(),
-        };
-        for i in 0..N {
-            let (a, w) = (self.amplitude[i], self.omega[i]);
-            let (sin, cos) = (w * t + self.phase[i]).sin_cos();
-            reference.q[i] = self.offset[i] + a * cos;
-            reference.qd[i] = -a * w * sin;
-            reference.qdd[i] = -a * w * w * cos;
+/// One sinusoid per joint.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Trajectory<const N: usize> {
+    pub joints: [Sinusoid; N],
+}
+
+impl<const N: usize> Trajectory<N> {
+    pub const fn new(joints: [Sinusoid; N]) -> Self {
+        Self { joints }
+    }
+
+    /// The reference at time `t`.
+    pub fn sample(&self, t: f64) -> Reference<N> {
+        let mut reference = Reference::at_rest(JointVector::zeros());
+        for (i, joint) in self.joints.iter().enumerate() {
+            let (q, qd, qdd) = joint.sample(t);
+            reference.q[i] = q;
+            reference.qd[i] = qd;
+            reference.qdd[i] = qdd;
         }
         reference
     }
 }
 
-/// RR planar arm, thesis §5.1.2: `π/4 cos(t + π/2)`, `π/6 cos(2t + π/4)`.
-pub fn rr() -> JointSinusoids<2> {
-    JointSinusoids::from_terms([(PI / 4.0, 1.0, PI / 2.0), (PI / 6.0, 2.0, PI / 4.0)])
-}
-
-/// SCARA, thesis §5.2.2. Joint 3 is prismatic: its amplitude π/4 is in metres, as printed.
-pub fn scara() -> JointSinusoids<4> {
-    JointSinusoids::from_terms([
-        (PI / 4.0, 1.0, PI / 2.0),
-        (PI / 6.0, 2.0, PI / 4.0),
-        (PI / 4.0, 1.0, PI / 2.0),
-        (PI / 6.0, 2.0, PI / 4.0),
+/// §5.1.2: q_d1 = π/4 cos(t + π/2), q_d2 = π/6 cos(2t + π/4).
+pub fn thesis_rr() -> Trajectory<2> {
+    Trajectory::new([
+        Sinusoid::new(0.0, FRAC_PI_4, 1.0, FRAC_PI_2),
+        Sinusoid::new(0.0, FRAC_PI_6, 2.0, FRAC_PI_4),
     ])
 }
 
-/// UR10, thesis §5.3.2.
-pub fn ur10() -> JointSinusoids<6> {
-    JointSinusoids::from_terms([
-        (PI / 4.0, 1.0, PI / 2.0),
-        (PI / 6.0, 2.0, PI / 4.0),
-        (PI / 4.0, 2.0, PI / 2.0),
-        (PI / 6.0, 2.0, PI / 4.0),
-        (PI / 4.0, 2.0, PI / 6.0),
-        (PI / 6.0, 2.0, PI / 4.0),
+/// §5.2.2: joints 1 and 3 as RR's joint 1, joints 2 and 4 as RR's joint 2. Joint 3 is
+/// prismatic, so its amplitude π/4 is in metres, as printed.
+pub fn thesis_scara() -> Trajectory<4> {
+    let [first, second] = thesis_rr().joints;
+    Trajectory::new([first, second, first, second])
+}
+
+/// §5.3.2.
+pub fn thesis_ur10() -> Trajectory<6> {
+    Trajectory::new([
+        Sinusoid::new(0.0, FRAC_PI_4, 1.0, FRAC_PI_2),
+        Sinusoid::new(0.0, FRAC_PI_6, 2.0, FRAC_PI_4),
+        Sinusoid::new(0.0, FRAC_PI_4, 2.0, FRAC_PI_2),
+        Sinusoid::new(0.0, FRAC_PI_6, 2.0, FRAC_PI_4),
+        Sinusoid::new(0.0, FRAC_PI_4, 2.0, FRAC_PI_6),
+        Sinusoid::new(0.0, FRAC_PI_6, 2.0, FRAC_PI_4),
     ])
 }
 
@@ -91,40 +115,24 @@ mod tests {
     use super::*;
 
     #[test]
-    fn rr_matches_the_thesis_formula() {
-        let trajectory = rr();
-        for &t in &[0.0, 0.3, 1.7, 9.999] {
-            let r = trajectory.sample(t);
-            assert_eq!(r.q[0], PI / 4.0 * (t + PI / 2.0).cos());
-            assert_eq!(r.q[1], PI / 6.0 * (2.0 * t + PI / 4.0).cos());
+    fn derivatives_match_finite_differences() {
+        let trajectory = thesis_ur10();
+        let h = 1e-6;
+        for k in 0..50 {
+            let t = 0.173 * k as f64;
+            let (before, now, after) = (trajectory.sample(t - h), trajectory.sample(t), trajectory.sample(t + h));
+            let qd = (after.q - before.q) / (2.0 * h);
+            let qdd = (after.qd - before.qd) / (2.0 * h);
+            assert!((qd - now.qd).abs().max() < 1e-8, "velocity at t = {t}");
+            assert!((qdd - now.qdd).abs().max() < 1e-7, "acceleration at t = {t}");
         }
     }
 
     #[test]
-    fn derivatives_agree_with_central_differences() {
-        let mut trajectory = ur10();
-        trajectory.offset[2] = 0.25;
-        let h = 1e-5;
-        for &t in &[0.0, 0.4, 2.5, 7.0] {
-            let (minus, mid, plus) = (
-                trajectory.sample(t - h),
-                trajectory.sample(t),
-                trajectory.sample(t + h),
-            );
-            let qd_fd = (plus.q - minus.q) / (2.0 * h);
-            let qdd_fd = (plus.qd - minus.qd) / (2.0 * h);
-            assert!((qd_fd - mid.qd).amax() < 1e-8, "qd at t = {t}");
-            assert!((qdd_fd - mid.qdd).amax() < 1e-7, "qdd at t = {t}");
-        }
-    }
-
-    #[test]
-    fn offset_shifts_position_only() {
-        let base = scara();
-        let mut shifted = base;
-        shifted.offset = SVector::from_element(0.5);
-        let (a, b) = (base.sample(1.3), shifted.sample(1.3));
-        assert_eq!(b.q - a.q, SVector::<f64, 4>::from_element(0.5));
-        assert_eq!((a.qd, a.qdd), (b.qd, b.qdd));
+    fn thesis_rr_starts_where_printed() {
+        let start = thesis_rr().sample(0.0);
+        assert!((start.q[0] - FRAC_PI_4 * FRAC_PI_2.cos()).abs() < 1e-15);
+        assert!((start.q[1] - FRAC_PI_6 * FRAC_PI_4.cos()).abs() < 1e-15);
+        assert!((start.qd[0] + FRAC_PI_4).abs() < 1e-15);
     }
 }

@@ -7,7 +7,7 @@ use std::ffi::{CStr, CString, c_char, c_int};
 use std::ptr;
 
 use common::*;
-use robofmu::trajectory::{self, Trajectory};
+use robofmu::trajectory;
 
 const ROBOTS: [&str; 3] = ["rr_trajectory", "scara_trajectory", "ur10_trajectory"];
 
@@ -26,15 +26,15 @@ fn closed_form(model: &str, t: f64) -> Vec<f64> {
     let flat = |q: &[f64], qd: &[f64], qdd: &[f64]| [q, qd, qdd].concat();
     match model {
         "rr_trajectory" => {
-            let r = trajectory::rr().sample(t);
+            let r = trajectory::thesis_rr().sample(t);
             flat(r.q.as_slice(), r.qd.as_slice(), r.qdd.as_slice())
         }
         "scara_trajectory" => {
-            let r = trajectory::scara().sample(t);
+            let r = trajectory::thesis_scara().sample(t);
             flat(r.q.as_slice(), r.qd.as_slice(), r.qdd.as_slice())
         }
         _ => {
-            let r = trajectory::ur10().sample(t);
+            let r = trajectory::thesis_ur10().sample(t);
             flat(r.q.as_slice(), r.qd.as_slice(), r.qdd.as_slice())
         }
     }
@@ -73,12 +73,7 @@ fn outputs_equal_the_closed_form_in_initialization_and_over_a_run() {
             let t = 0.5 + k as f64 * h;
             assert_eq!(fmu.step(t, h), OK);
             if k % 97 == 0 {
-                assert_eq!(
-                    fmu.get(&names),
-                    closed_form(model, t + h),
-                    "{model} at {}",
-                    t + h
-                );
+                assert_eq!(fmu.get(&names), closed_form(model, t + h), "{model} at {}", t + h);
             }
         }
     }
@@ -135,10 +130,7 @@ fn calls_in_the_wrong_state_are_refused_with_a_message() {
         assert_eq!((api().fmi2Reset)(fmu.c), OK);
 
         fmu.initialize(0.0, None);
-        assert_eq!(
-            (api().fmi2SetupExperiment)(fmu.c, 0, 0.0, 0.0, 0, 0.0),
-            ERROR
-        );
+        assert_eq!((api().fmi2SetupExperiment)(fmu.c, 0, 0.0, 0.0, 0, 0.0), ERROR);
         fmu.assert_error_logged(&["fmi2SetupExperiment is not allowed in the stepComplete state"]);
         assert_eq!((api().fmi2Reset)(fmu.c), OK);
 
@@ -198,15 +190,8 @@ fn outputs_and_fixed_parameters_cannot_be_set_and_refusals_change_nothing() {
 
     fmu.initialize(0.0, None);
     assert_eq!(fmu.set("amplitude[1]", 2.0), ERROR);
-    fmu.assert_error_logged(&[
-        "amplitude[1]",
-        "fixed parameter",
-        "before fmi2ExitInitializationMode",
-    ]);
-    assert_eq!(
-        fmu.get(&["amplitude[1]"]),
-        vec![std::f64::consts::FRAC_PI_4]
-    );
+    fmu.assert_error_logged(&["amplitude[1]", "fixed parameter", "before fmi2ExitInitializationMode"]);
+    assert_eq!(fmu.get(&["amplitude[1]"]), vec![std::f64::consts::FRAC_PI_4]);
 
     // A batch with one bad value is refused whole.
     unsafe { (api().fmi2Reset)(fmu.c) };
@@ -251,11 +236,7 @@ fn null_pointers_are_refused_without_crashing() {
 
         let fmu = Instance::new("rr_trajectory");
         fmu.initialize(0.0, None);
-        assert_eq!(
-            (api.fmi2GetReal)(fmu.c, ptr::null(), 0, ptr::null_mut()),
-            OK,
-            "n = 0"
-        );
+        assert_eq!((api.fmi2GetReal)(fmu.c, ptr::null(), 0, ptr::null_mut()), OK, "n = 0");
         assert_eq!((api.fmi2GetReal)(fmu.c, ptr::null(), 2, &mut value), ERROR);
         fmu.assert_error_logged(&["fmi2GetReal", "NULL", "nvr = 2"]);
         (api.fmi2Reset)(fmu.c);
@@ -282,10 +263,7 @@ fn null_pointers_are_refused_without_crashing() {
         );
         (api.fmi2Reset)(fmu.c);
         let mut state = ptr::null_mut();
-        assert_eq!(
-            (api.fmi2DeSerializeFMUstate)(fmu.c, ptr::null(), 10, &mut state),
-            ERROR
-        );
+        assert_eq!((api.fmi2DeSerializeFMUstate)(fmu.c, ptr::null(), 10, &mut state), ERROR);
         // A component pointer that is not one (an FMU state) is refused too.
         (api.fmi2Reset)(fmu.c);
         assert_eq!((api.fmi2GetFMUstate)(fmu.c, &mut state), OK);
@@ -297,46 +275,27 @@ fn null_pointers_are_refused_without_crashing() {
 
 #[test]
 fn instantiate_refuses_bad_arguments_with_a_message() {
-    let log = Instance::with(
-        "rr_trajectory",
-        "{00000000-bad-guid}",
-        CO_SIMULATION,
-        None,
-        true,
-    )
-    .err()
-    .expect("a bad GUID must be refused");
+    let log = Instance::with("rr_trajectory", "{00000000-bad-guid}", CO_SIMULATION, None, true)
+        .err()
+        .expect("a bad GUID must be refused");
     let last = log.last().expect("logged");
     assert_eq!(last.status, ERROR);
     assert!(
         last.text.contains("{00000000-bad-guid}") && last.text.contains("belongs to no FMU"),
         "{last:?}"
     );
-    assert!(
-        last.text.contains("rr_trajectory"),
-        "lists the known FMUs: {last:?}"
-    );
+    assert!(last.text.contains("rr_trajectory"), "lists the known FMUs: {last:?}");
 
-    let log = Instance::with(
-        "rr_trajectory",
-        &guid("rr_trajectory"),
-        MODEL_EXCHANGE,
-        None,
-        true,
-    )
-    .err()
-    .expect("model exchange must be refused");
+    let log = Instance::with("rr_trajectory", &guid("rr_trajectory"), MODEL_EXCHANGE, None, true)
+        .err()
+        .expect("model exchange must be refused");
     assert!(log.last().unwrap().text.contains("co-simulation only"));
 
     // `%` and `#` reach the printf-like logger escaped.
     let log = Instance::with("rr_trajectory", "50%s#r1#", CO_SIMULATION, None, true)
         .err()
         .unwrap();
-    assert!(
-        log.last().unwrap().text.contains("50%%s##r1##"),
-        "{:?}",
-        log.last()
-    );
+    assert!(log.last().unwrap().text.contains("50%%s##r1##"), "{:?}", log.last());
 
     unsafe {
         let guid = CString::new(guid("rr_trajectory")).unwrap();
@@ -362,59 +321,19 @@ fn instantiate_refuses_bad_arguments_with_a_message() {
             component_environment: std::sync::Arc::as_ptr(&log) as *mut _,
         };
         assert!(
-            (api().fmi2Instantiate)(
-                ptr::null(),
-                CO_SIMULATION,
-                guid.as_ptr(),
-                ptr::null(),
-                &callbacks,
-                0,
-                0
-            )
-            .is_null()
+            (api().fmi2Instantiate)(ptr::null(), CO_SIMULATION, guid.as_ptr(), ptr::null(), &callbacks, 0, 0).is_null()
         );
+        assert!(log.lock().unwrap().last().unwrap().text.contains("instanceName"));
         assert!(
-            log.lock()
-                .unwrap()
-                .last()
-                .unwrap()
-                .text
-                .contains("instanceName")
+            (api().fmi2Instantiate)(name.as_ptr(), CO_SIMULATION, ptr::null(), ptr::null(), &callbacks, 0, 0).is_null()
         );
-        assert!(
-            (api().fmi2Instantiate)(
-                name.as_ptr(),
-                CO_SIMULATION,
-                ptr::null(),
-                ptr::null(),
-                &callbacks,
-                0,
-                0
-            )
-            .is_null()
-        );
-        assert!(
-            log.lock()
-                .unwrap()
-                .last()
-                .unwrap()
-                .text
-                .contains("fmuGUID is NULL")
-        );
+        assert!(log.lock().unwrap().last().unwrap().text.contains("fmuGUID is NULL"));
         // Without a logger at all, instantiation still works.
         let silent = CallbackFunctions {
             logger: None,
             ..callbacks
         };
-        let c = (api().fmi2Instantiate)(
-            name.as_ptr(),
-            CO_SIMULATION,
-            guid.as_ptr(),
-            ptr::null(),
-            &silent,
-            0,
-            1,
-        );
+        let c = (api().fmi2Instantiate)(name.as_ptr(), CO_SIMULATION, guid.as_ptr(), ptr::null(), &silent, 0, 1);
         assert!(!c.is_null());
         assert_eq!((api().fmi2DoStep)(c, 0.0, 1.0, 0), ERROR);
         (api().fmi2FreeInstance)(c);
@@ -431,19 +350,12 @@ fn step_size_time_and_stop_time_are_checked() {
     reset_and_init(None);
     for h in [0.0, -1e-3, f64::NAN, f64::INFINITY] {
         assert_eq!(fmu.step(0.0, h), ERROR, "h = {h}");
-        fmu.assert_error_logged(&[
-            "fmi2DoStep",
-            "communicationStepSize",
-            "must be finite and > 0",
-        ]);
+        fmu.assert_error_logged(&["fmi2DoStep", "communicationStepSize", "must be finite and > 0"]);
         reset_and_init(None);
     }
     assert_eq!(fmu.step(0.0, 1e-3), OK);
     assert_eq!(fmu.step(0.5, 1e-3), ERROR);
-    fmu.assert_error_logged(&[
-        "currentCommunicationPoint = 0.5",
-        "does not match the FMU's time 0.001",
-    ]);
+    fmu.assert_error_logged(&["currentCommunicationPoint = 0.5", "does not match the FMU's time 0.001"]);
     reset_and_init(None);
     assert_eq!(fmu.step(f64::NAN, 1e-3), ERROR);
 
@@ -477,12 +389,7 @@ fn a_million_steps_do_not_drift() {
         summed += h;
     }
     let mut t = 0.0;
-    unsafe {
-        assert_eq!(
-            (api().fmi2GetRealStatus)(fmu.c, LAST_SUCCESSFUL_TIME, &mut t),
-            OK
-        )
-    };
+    unsafe { assert_eq!((api().fmi2GetRealStatus)(fmu.c, LAST_SUCCESSFUL_TIME, &mut t), OK) };
     assert!((t - 1000.0).abs() < 1e-6, "t = {t}");
 }
 
@@ -518,19 +425,9 @@ fn fmu_state_rollback_is_bit_identical() {
 
     // Serialized, it restores into another instance of the same FMU.
     let mut size = 0;
-    unsafe {
-        assert_eq!(
-            (api.fmi2SerializedFMUstateSize)(fmu.c, state, &mut size),
-            OK
-        )
-    };
+    unsafe { assert_eq!((api.fmi2SerializedFMUstateSize)(fmu.c, state, &mut size), OK) };
     let mut bytes = vec![0 as c_char; size];
-    unsafe {
-        assert_eq!(
-            (api.fmi2SerializeFMUstate)(fmu.c, state, bytes.as_mut_ptr(), size),
-            OK
-        )
-    };
+    unsafe { assert_eq!((api.fmi2SerializeFMUstate)(fmu.c, state, bytes.as_mut_ptr(), size), OK) };
     let other = Instance::new("ur10_trajectory");
     let mut restored = ptr::null_mut();
     unsafe {
@@ -570,10 +467,7 @@ fn foreign_or_corrupt_states_are_refused() {
         scara.assert_error_logged(&["fmi2SetFMUstate", "belongs to another FMU"]);
         assert_eq!((api.fmi2SerializedFMUstateSize)(rr.c, state, &mut size), OK);
         let mut bytes = vec![0 as c_char; size];
-        assert_eq!(
-            (api.fmi2SerializeFMUstate)(rr.c, state, bytes.as_mut_ptr(), size),
-            OK
-        );
+        assert_eq!((api.fmi2SerializeFMUstate)(rr.c, state, bytes.as_mut_ptr(), size), OK);
         let mut restored = ptr::null_mut();
         assert_eq!(
             (api.fmi2DeSerializeFMUstate)(scara.c, bytes.as_ptr(), size, &mut restored),
@@ -604,10 +498,7 @@ fn foreign_or_corrupt_states_are_refused() {
             );
             rr.assert_error_logged(&["fmi2DeSerializeFMUstate"]);
             let text = rr.messages().last().unwrap().text.clone();
-            assert!(
-                text.contains(what.split(' ').next_back().unwrap()),
-                "{what}: {text}"
-            );
+            assert!(text.contains(what.split(' ').next_back().unwrap()), "{what}: {text}");
             (api.fmi2Reset)(rr.c);
         }
         assert_eq!((api.fmi2FreeFMUstate)(rr.c, &mut state), OK);
@@ -630,12 +521,9 @@ fn two_instances_do_not_interfere() {
     // The FMU's time is the importer's last communication point plus the step.
     let end = (2.0 + 299.0 * 2e-3) + 2e-3;
     assert_eq!(b.get(&names), closed_form("rr_trajectory", end));
-    let mut expected = trajectory::rr();
-    expected.amplitude[0] = 0.1;
-    assert_eq!(
-        a.get(&["q_ref[1]"])[0],
-        expected.sample(299.0 * 1e-3 + 1e-3).q[0]
-    );
+    let mut expected = trajectory::thesis_rr();
+    expected.joints[0].amplitude = 0.1;
+    assert_eq!(a.get(&["q_ref[1]"])[0], expected.sample(299.0 * 1e-3 + 1e-3).q[0]);
     // Each instance logs under its own environment.
     unsafe { (api().fmi2DoStep)(a.c, 12345.678, 1e-3, 0) };
     assert!(a.messages().iter().any(|m| m.text.contains("12345.678")));
@@ -675,14 +563,9 @@ fn debug_logging_categories() {
         .filter(|m| m.category == "logCalls")
         .map(|m| m.text)
         .collect();
+    assert!(calls.iter().any(|t| t == "fmi2EnterInitializationMode"), "{calls:?}");
     assert!(
-        calls.iter().any(|t| t == "fmi2EnterInitializationMode"),
-        "{calls:?}"
-    );
-    assert!(
-        calls
-            .iter()
-            .any(|t| t.contains("communicationStepSize = 0.001")),
+        calls.iter().any(|t| t.contains("communicationStepSize = 0.001")),
         "{calls:?}"
     );
 
@@ -716,10 +599,7 @@ fn unsupported_functions_say_so() {
         );
         fmu.assert_error_logged(&["fmi2GetDirectionalDerivative is not supported"]);
         (api.fmi2Reset)(fmu.c);
-        assert_eq!(
-            (api.fmi2SetRealInputDerivatives)(fmu.c, &0, 1, &order, &1.0),
-            ERROR
-        );
+        assert_eq!((api.fmi2SetRealInputDerivatives)(fmu.c, &0, 1, &order, &1.0), ERROR);
         fmu.assert_error_logged(&["canInterpolateInputs = false"]);
         (api.fmi2Reset)(fmu.c);
         fmu.initialize(0.0, None);
@@ -747,24 +627,12 @@ fn status_functions() {
     let mut integer = 0;
     let mut string = ptr::null();
     unsafe {
-        assert_eq!(
-            (api.fmi2GetRealStatus)(fmu.c, LAST_SUCCESSFUL_TIME, &mut real),
-            OK
-        );
+        assert_eq!((api.fmi2GetRealStatus)(fmu.c, LAST_SUCCESSFUL_TIME, &mut real), OK);
         assert_eq!(real, 1.25);
-        assert_eq!(
-            (api.fmi2GetBooleanStatus)(fmu.c, TERMINATED, &mut boolean),
-            OK
-        );
+        assert_eq!((api.fmi2GetBooleanStatus)(fmu.c, TERMINATED, &mut boolean), OK);
         assert_eq!(boolean, 0);
-        assert_eq!(
-            (api.fmi2GetStatus)(fmu.c, DO_STEP_STATUS, &mut status),
-            DISCARD
-        );
-        assert_eq!(
-            (api.fmi2GetIntegerStatus)(fmu.c, DO_STEP_STATUS, &mut integer),
-            DISCARD
-        );
+        assert_eq!((api.fmi2GetStatus)(fmu.c, DO_STEP_STATUS, &mut status), DISCARD);
+        assert_eq!((api.fmi2GetIntegerStatus)(fmu.c, DO_STEP_STATUS, &mut integer), DISCARD);
         assert_eq!((api.fmi2GetStringStatus)(fmu.c, 1, &mut string), DISCARD);
         assert_eq!((api.fmi2GetRealStatus)(fmu.c, 77, &mut real), ERROR);
         fmu.assert_error_logged(&["77 is not an fmi2StatusKind"]);
@@ -774,23 +642,14 @@ fn status_functions() {
 #[test]
 fn resource_locations_are_decoded() {
     let uri = "file:///tmp/with%20space/umlaut_%C3%BC/hash%23pct%2541/resources";
-    let fmu = Instance::with(
-        "rr_trajectory",
-        &guid("rr_trajectory"),
-        CO_SIMULATION,
-        Some(uri),
-        true,
-    )
-    .unwrap();
+    let fmu = Instance::with("rr_trajectory", &guid("rr_trajectory"), CO_SIMULATION, Some(uri), true).unwrap();
     let trace = fmu
         .messages()
         .into_iter()
         .find(|m| m.text.starts_with("fmi2Instantiate"))
         .unwrap();
     assert!(
-        trace
-            .text
-            .contains("/tmp/with space/umlaut_ü/hash##pct%%41/resources"),
+        trace.text.contains("/tmp/with space/umlaut_ü/hash##pct%%41/resources"),
         "{}",
         trace.text
     );

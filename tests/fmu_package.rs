@@ -13,9 +13,7 @@ fn library() -> Vec<u8> {
 }
 
 fn entry(archive: &mut zip::ZipArchive<std::fs::File>, name: &str) -> Vec<u8> {
-    let mut file = archive
-        .by_name(name)
-        .unwrap_or_else(|e| panic!("{name}: {e}"));
+    let mut file = archive.by_name(name).unwrap_or_else(|e| panic!("{name}: {e}"));
     let mut bytes = Vec::new();
     file.read_to_end(&mut bytes).unwrap();
     bytes
@@ -33,10 +31,7 @@ fn every_implemented_fmu_packages_with_matching_description_and_binary() {
         };
         let id = kind.model_identifier();
         let path = package::write_fmu(definition.as_ref(), &library, &out).unwrap();
-        assert_eq!(
-            path.file_name().unwrap().to_str().unwrap(),
-            format!("{id}.fmu")
-        );
+        assert_eq!(path.file_name().unwrap().to_str().unwrap(), format!("{id}.fmu"));
         let mut archive = zip::ZipArchive::new(std::fs::File::open(&path).unwrap()).unwrap();
 
         let xml = String::from_utf8(entry(&mut archive, "modelDescription.xml")).unwrap();
@@ -58,10 +53,7 @@ fn every_implemented_fmu_packages_with_matching_description_and_binary() {
         let expected: Vec<&str> = robofmu::fmu::LOG_CATEGORIES.iter().map(|c| c.0).collect();
         assert_eq!(categories, expected);
 
-        assert_eq!(
-            entry(&mut archive, &format!("binaries/linux64/{id}.so")),
-            library
-        );
+        assert_eq!(entry(&mut archive, &format!("binaries/linux64/{id}.so")), library);
 
         let html = String::from_utf8(entry(&mut archive, "documentation/index.html")).unwrap();
         for variable in &runtime.model_variables.variables {
@@ -102,12 +94,7 @@ fn trajectory_declarations_follow_spec_section_4() {
         // Outputs depend on time only: dependencies="" for every output.
         let outputs = description.model_structure.outputs.as_ref().unwrap();
         assert_eq!(outputs.unknowns.len(), 3 * n);
-        assert!(
-            outputs
-                .unknowns
-                .iter()
-                .all(|u| u.dependencies == Some(vec![]))
-        );
+        assert!(outputs.unknowns.iter().all(|u| u.dependencies == Some(vec![])));
     }
     // SCARA joint 3 is prismatic: metres.
     let scara = runtime_description(
@@ -119,8 +106,5 @@ fn trajectory_declarations_follow_spec_section_4() {
     .unwrap();
     let q3 = scara.variable("q_ref[3]").unwrap();
     assert_eq!(package::unit_of(&scara, q3), "m");
-    assert_eq!(
-        package::unit_of(&scara, scara.variable("q_ref[2]").unwrap()),
-        "rad"
-    );
+    assert_eq!(package::unit_of(&scara, scara.variable("q_ref[2]").unwrap()), "rad");
 }

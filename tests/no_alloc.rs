@@ -54,26 +54,14 @@ fn stepping_getting_and_setting_do_not_allocate() {
     };
     let mut values = vec![0.0; outputs.len()];
     unsafe {
-        let c = fmi2Instantiate(
-            c"x".as_ptr(),
-            1,
-            guid.as_ptr(),
-            ptr::null(),
-            &callbacks,
-            0,
-            0,
-        );
+        let c = fmi2Instantiate(c"x".as_ptr(), 1, guid.as_ptr(), ptr::null(), &callbacks, 0, 0);
         assert!(!c.is_null());
 
         let before = ALLOCATIONS.load(Ordering::SeqCst);
         for _ in 0..100 {
             assert_eq!(fmi2SetReal(c, &omega, 1, &1.5), Fmi2Status::Ok);
         }
-        assert_eq!(
-            ALLOCATIONS.load(Ordering::SeqCst),
-            before,
-            "fmi2SetReal allocated"
-        );
+        assert_eq!(ALLOCATIONS.load(Ordering::SeqCst), before, "fmi2SetReal allocated");
 
         assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), Fmi2Status::Ok);
         assert_eq!(fmi2EnterInitializationMode(c), Fmi2Status::Ok);

@@ -142,10 +142,7 @@ impl fmt::Display for FmuKind {
 
 /// Every FMU that is implemented, in catalogue order.
 pub fn implemented() -> Vec<Box<dyn FmuDefinition>> {
-    FmuKind::all()
-        .into_iter()
-        .filter_map(FmuKind::definition)
-        .collect()
+    FmuKind::all().into_iter().filter_map(FmuKind::definition).collect()
 }
 
 #[cfg(test)]
@@ -155,10 +152,7 @@ mod tests {
 
     #[test]
     fn thirty_three_distinct_identifiers() {
-        let names: HashSet<String> = FmuKind::all()
-            .into_iter()
-            .map(FmuKind::model_identifier)
-            .collect();
+        let names: HashSet<String> = FmuKind::all().into_iter().map(FmuKind::model_identifier).collect();
         assert_eq!(names.len(), 33);
         assert!(names.contains("ur10_smc_merl"));
         assert!(names.contains("scara_trajectory"));

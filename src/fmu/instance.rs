@@ -58,14 +58,8 @@ pub struct VariableInfo {
 /// Why no instance could be made.
 #[derive(Debug, Clone, PartialEq)]
 pub enum InstantiateError {
-    UnknownGuid {
-        guid: String,
-        known: Vec<String>,
-    },
-    Broken {
-        model_identifier: String,
-        reason: String,
-    },
+    UnknownGuid { guid: String, known: Vec<String> },
+    Broken { model_identifier: String, reason: String },
 }
 
 impl fmt::Display for InstantiateError {
@@ -152,11 +146,9 @@ impl Instance {
             let Some(definition) = kind.definition() else {
                 continue;
             };
-            let description = runtime_description(definition.as_ref()).map_err(|error| {
-                InstantiateError::Broken {
-                    model_identifier: kind.model_identifier(),
-                    reason: error.to_string(),
-                }
+            let description = runtime_description(definition.as_ref()).map_err(|error| InstantiateError::Broken {
+                model_identifier: kind.model_identifier(),
+                reason: error.to_string(),
             })?;
             if description.guid == guid {
                 return Self::new(definition.as_ref(), description);
@@ -169,10 +161,7 @@ impl Instance {
         })
     }
 
-    fn new(
-        definition: &dyn FmuDefinition,
-        description: FmiModelDescription,
-    ) -> Result<Self, InstantiateError> {
+    fn new(definition: &dyn FmuDefinition, description: FmiModelDescription) -> Result<Self, InstantiateError> {
         let model_identifier = definition.model_identifier();
         let broken = |reason: String| InstantiateError::Broken {
             model_identifier: model_identifier.clone(),
@@ -239,11 +228,7 @@ impl Instance {
         self.last_successful_time
     }
 
-    pub fn setup_experiment(
-        &mut self,
-        start_time: f64,
-        stop_time: Option<f64>,
-    ) -> Result<(), &'static str> {
+    pub fn setup_experiment(&mut self, start_time: f64, stop_time: Option<f64>) -> Result<(), &'static str> {
         if !start_time.is_finite() {
             return Err("startTime must be finite");
         }
@@ -301,8 +286,7 @@ impl Instance {
             }
             Err(failure) => {
                 if let StepFailure::Discard {
-                    last_successful_time,
-                    ..
+                    last_successful_time, ..
                 } = failure
                 {
                     self.last_successful_time = last_successful_time;
@@ -363,9 +347,7 @@ impl Instance {
             ));
         }
         if input.bytes()? != self.guid().as_bytes() {
-            return Err(StateError(
-                "the FMU state belongs to another FMU (its GUID differs)",
-            ));
+            return Err(StateError("the FMU state belongs to another FMU (its GUID differs)"));
         }
         let header = Header {
             host_tag: input.u8()?,
@@ -399,9 +381,7 @@ impl Instance {
         if let Err(error) = restored {
             let mut backup_input = StateReader::new(&backup);
             let backup_header = self.read_header(&mut backup_input)?;
-            let _ = self
-                .model
-                .restore_state(&mut StateReader::new(backup_header.model));
+            let _ = self.model.restore_state(&mut StateReader::new(backup_header.model));
             return Err(error);
         }
         self.start_time = header.start_time;

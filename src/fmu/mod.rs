@@ -139,15 +139,10 @@ impl VrBlock {
         let first = vr_of(1)?;
         for i in 2..=n {
             if vr_of(i)? != first + (i as u32 - 1) {
-                return Err(format!(
-                    "{name}[1..{n}] have non-consecutive value references"
-                ));
+                return Err(format!("{name}[1..{n}] have non-consecutive value references"));
             }
         }
-        Ok(Self {
-            first,
-            len: n as u32,
-        })
+        Ok(Self { first, len: n as u32 })
     }
 
     /// The 0-based joint index of `vr`, if it is in this block.
@@ -165,11 +160,8 @@ impl VrBlock {
 
 /// The model description of `definition` as it runs: the generation date is pinned so
 /// that no environment variable can make instantiation fail (it does not enter the GUID).
-pub fn runtime_description(
-    definition: &dyn FmuDefinition,
-) -> Result<FmiModelDescription, modeldesc::Error> {
+pub fn runtime_description(definition: &dyn FmuDefinition) -> Result<FmiModelDescription, modeldesc::Error> {
     let mut declaration = definition.declaration();
-    declaration.generation_date_and_time =
-        Some(modeldesc::FALLBACK_GENERATION_DATE_AND_TIME.to_owned());
+    declaration.generation_date_and_time = Some(modeldesc::FALLBACK_GENERATION_DATE_AND_TIME.to_owned());
     declaration.build()
 }

@@ -27,10 +27,7 @@ impl VariableError {
 
     /// The model has no variable of this type at this value reference.
     pub fn unknown(value_reference: ValueReference) -> Self {
-        Self::new(
-            value_reference,
-            "is not a variable of this type in this FMU",
-        )
+        Self::new(value_reference, "is not a variable of this type in this FMU")
     }
 }
 

@@ -52,11 +52,7 @@ impl From<modeldesc::Error> for PackageError {
 }
 
 /// Write `<out_dir>/<modelIdentifier>.fmu` with `library` (the cdylib's bytes) inside.
-pub fn write_fmu(
-    definition: &dyn FmuDefinition,
-    library: &[u8],
-    out_dir: &Path,
-) -> Result<PathBuf, PackageError> {
+pub fn write_fmu(definition: &dyn FmuDefinition, library: &[u8], out_dir: &Path) -> Result<PathBuf, PackageError> {
     let description = definition.declaration().build()?;
     let xml = description.to_xml()?;
     let html = documentation_html(definition, &description);
@@ -121,10 +117,7 @@ fn start_of(variable: &ScalarVariable) -> String {
 }
 
 /// `documentation/index.html`: what the FMU is, its variables with units, an example.
-pub fn documentation_html(
-    definition: &dyn FmuDefinition,
-    description: &FmiModelDescription,
-) -> String {
+pub fn documentation_html(definition: &dyn FmuDefinition, description: &FmiModelDescription) -> String {
     let id = escape(&definition.model_identifier());
     let mut html = String::new();
     let _ = write!(
@@ -148,10 +141,7 @@ pub fn documentation_html(
             "Parameters",
             &[Causality::Parameter, Causality::CalculatedParameter][..],
         ),
-        (
-            "Other variables",
-            &[Causality::Local, Causality::Independent][..],
-        ),
+        ("Other variables", &[Causality::Local, Causality::Independent][..]),
     ] {
         let variables: Vec<&ScalarVariable> = description
             .model_variables

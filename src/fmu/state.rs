@@ -163,10 +163,7 @@ mod tests {
         assert_eq!(reader.f64().unwrap().to_bits(), (-0.0f64).to_bits());
         assert_eq!(reader.bytes().unwrap(), b"guid");
         assert!(reader.bool().unwrap());
-        assert_eq!(
-            reader.vector::<3>().unwrap(),
-            SVector::<f64, 3>::new(1.0, 2.0, 3.0)
-        );
+        assert_eq!(reader.vector::<3>().unwrap(), SVector::<f64, 3>::new(1.0, 2.0, 3.0));
         reader.finish().unwrap();
     }
 

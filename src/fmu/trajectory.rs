@@ -7,7 +7,7 @@ use super::catalogue::{FmuKind, Robot};
 use super::model::{Model, StateError, StepFailure, ValueReference, VariableError};
 use super::state::{StateReader, StateWriter};
 use super::{FmuDefinition, VrBlock, base_declaration};
-use crate::trajectory::{self, JointSinusoids};
+use crate::trajectory::{self, Trajectory};
 
 /// The definition of `<robot>_trajectory`.
 pub struct TrajectoryFmu {
@@ -23,16 +23,19 @@ fn joint_types(prismatic: bool) -> [&'static str; 3] {
     }
 }
 
+/// The thesis' sinusoids as `(amplitude, omega, phase, offset)` per joint: the start values.
 fn thesis_trajectory(robot: Robot) -> Vec<(f64, f64, f64, f64)> {
-    fn terms<const N: usize>(s: JointSinusoids<N>) -> Vec<(f64, f64, f64, f64)> {
-        (0..N)
-            .map(|i| (s.amplitude[i], s.omega[i], s.phase[i], s.offset[i]))
+    fn terms<const N: usize>(trajectory: Trajectory<N>) -> Vec<(f64, f64, f64, f64)> {
+        trajectory
+            .joints
+            .iter()
+            .map(|joint| (joint.amplitude, joint.omega, joint.phase, joint.offset))
             .collect()
     }
     match robot {
-        Robot::Rr => terms(trajectory::rr()),
-        Robot::Scara => terms(trajectory::scara()),
-        Robot::Ur10 => terms(trajectory::ur10()),
+        Robot::Rr => terms(trajectory::thesis_rr()),
+        Robot::Scara => terms(trajectory::thesis_scara()),
+        Robot::Ur10 => terms(trajectory::thesis_ur10()),
     }
 }
 
@@ -51,9 +54,7 @@ impl FmuDefinition for TrajectoryFmu {
 
     fn declaration(&self) -> ModelDeclaration {
         let n = self.robot.dof();
-        let types: Vec<[&str; 3]> = (0..n)
-            .map(|j| joint_types(self.robot.is_prismatic(j)))
-            .collect();
+        let types: Vec<[&str; 3]> = (0..n).map(|j| joint_types(self.robot.is_prismatic(j))).collect();
         let output = |name: &str, j: usize, kind: usize, what: &str| {
             VariableDecl::output(format!("{name}[{}]", j + 1))
                 .declared_type(types[j][kind])
@@ -69,28 +70,19 @@ impl FmuDefinition for TrajectoryFmu {
             .variables((0..n).map(|j| output("q_ref", j, 0, "position")))
             .variables((0..n).map(|j| output("qd_ref", j, 1, "velocity")))
             .variables((0..n).map(|j| output("qdd_ref", j, 2, "acceleration")))
-            .variables((0..n).map(|j| {
-                parameter("amplitude", j, defaults[j].0, "Amplitude").declared_type(types[j][0])
-            }))
+            .variables((0..n).map(|j| parameter("amplitude", j, defaults[j].0, "Amplitude").declared_type(types[j][0])))
+            .variables((0..n).map(|j| parameter("omega", j, defaults[j].1, "Angular frequency").unit("rad/s")))
+            .variables((0..n).map(|j| parameter("phase", j, defaults[j].2, "Phase").declared_type("Angle")))
             .variables(
-                (0..n).map(|j| {
-                    parameter("omega", j, defaults[j].1, "Angular frequency").unit("rad/s")
-                }),
+                (0..n).map(|j| parameter("offset", j, defaults[j].3, "Constant offset").declared_type(types[j][0])),
             )
-            .variables(
-                (0..n)
-                    .map(|j| parameter("phase", j, defaults[j].2, "Phase").declared_type("Angle")),
-            )
-            .variables((0..n).map(|j| {
-                parameter("offset", j, defaults[j].3, "Constant offset").declared_type(types[j][0])
-            }))
     }
 
     fn instantiate(&self, description: &FmiModelDescription) -> Result<Box<dyn Model>, String> {
         Ok(match self.robot {
-            Robot::Rr => Box::new(TrajectoryModel::new(description, trajectory::rr())?),
-            Robot::Scara => Box::new(TrajectoryModel::new(description, trajectory::scara())?),
-            Robot::Ur10 => Box::new(TrajectoryModel::new(description, trajectory::ur10())?),
+            Robot::Rr => Box::new(TrajectoryModel::new(description, trajectory::thesis_rr())?),
+            Robot::Scara => Box::new(TrajectoryModel::new(description, trajectory::thesis_scara())?),
+            Robot::Ur10 => Box::new(TrajectoryModel::new(description, trajectory::thesis_ur10())?),
         })
     }
 
@@ -122,13 +114,13 @@ struct Layout {
 /// The running trajectory: parameters as set, and the current time.
 struct TrajectoryModel<const N: usize> {
     layout: Layout,
-    start_values: JointSinusoids<N>,
-    sinusoids: JointSinusoids<N>,
+    start_values: Trajectory<N>,
+    trajectory: Trajectory<N>,
     time: f64,
 }
 
 impl<const N: usize> TrajectoryModel<N> {
-    fn new(description: &FmiModelDescription, start: JointSinusoids<N>) -> Result<Self, String> {
+    fn new(description: &FmiModelDescription, start: Trajectory<N>) -> Result<Self, String> {
         let block = |name| VrBlock::find(description, name, N);
         Ok(Self {
             layout: Layout {
@@ -141,7 +133,7 @@ impl<const N: usize> TrajectoryModel<N> {
                 offset: block("offset")?,
             },
             start_values: start,
-            sinusoids: start,
+            trajectory: start,
             time: 0.0,
         })
     }
@@ -149,15 +141,15 @@ impl<const N: usize> TrajectoryModel<N> {
     /// The parameter slot behind `vr`, if `vr` is a parameter.
     fn parameter(&mut self, vr: ValueReference) -> Option<&mut f64> {
         let l = self.layout;
-        let s = &mut self.sinusoids;
+        let joints = &mut self.trajectory.joints;
         if let Some(i) = l.amplitude.index_of(vr) {
-            Some(&mut s.amplitude[i])
+            Some(&mut joints[i].amplitude)
         } else if let Some(i) = l.omega.index_of(vr) {
-            Some(&mut s.omega[i])
+            Some(&mut joints[i].omega)
         } else if let Some(i) = l.phase.index_of(vr) {
-            Some(&mut s.phase[i])
+            Some(&mut joints[i].phase)
         } else if let Some(i) = l.offset.index_of(vr) {
-            Some(&mut s.offset[i])
+            Some(&mut joints[i].offset)
         } else {
             None
         }
@@ -167,22 +159,16 @@ impl<const N: usize> TrajectoryModel<N> {
 impl<const N: usize> Model for TrajectoryModel<N> {
     fn get_real(&mut self, vr: ValueReference) -> Result<f64, VariableError> {
         let l = self.layout;
-        // One joint's closed form; cheaper than sampling all N joints per call.
-        let joint = |s: &JointSinusoids<N>, i: usize, t: f64| {
-            let (a, w) = (s.amplitude[i], s.omega[i]);
-            let (sin, cos) = (w * t + s.phase[i]).sin_cos();
-            (s.offset[i] + a * cos, -a * w * sin, -a * w * w * cos)
-        };
+        // One joint's closed form: cheaper than sampling all N joints per call.
+        let joint = |i: usize| self.trajectory.joints[i].sample(self.time);
         if let Some(i) = l.q_ref.index_of(vr) {
-            Ok(joint(&self.sinusoids, i, self.time).0)
+            Ok(joint(i).0)
         } else if let Some(i) = l.qd_ref.index_of(vr) {
-            Ok(joint(&self.sinusoids, i, self.time).1)
+            Ok(joint(i).1)
         } else if let Some(i) = l.qdd_ref.index_of(vr) {
-            Ok(joint(&self.sinusoids, i, self.time).2)
+            Ok(joint(i).2)
         } else {
-            self.parameter(vr)
-                .map(|value| *value)
-                .ok_or(VariableError::unknown(vr))
+            self.parameter(vr).map(|value| *value).ok_or(VariableError::unknown(vr))
         }
     }
 
@@ -198,13 +184,12 @@ impl<const N: usize> Model for TrajectoryModel<N> {
 
     fn exit_initialization(&mut self) -> Result<(), VariableError> {
         let l = self.layout;
-        let s = &self.sinusoids;
-        for i in 0..N {
+        for (i, joint) in self.trajectory.joints.iter().enumerate() {
             for (block, value) in [
-                (l.amplitude, s.amplitude[i]),
-                (l.omega, s.omega[i]),
-                (l.phase, s.phase[i]),
-                (l.offset, s.offset[i]),
+                (l.amplitude, joint.amplitude),
+                (l.omega, joint.omega),
+                (l.phase, joint.phase),
+                (l.offset, joint.offset),
             ] {
                 if !value.is_finite() {
                     return Err(VariableError::new(block.get(i), "must be finite"));
@@ -220,28 +205,31 @@ impl<const N: usize> Model for TrajectoryModel<N> {
     }
 
     fn reset(&mut self) {
-        self.sinusoids = self.start_values;
+        self.trajectory = self.start_values;
         self.time = 0.0;
     }
 
     fn save_state(&self, out: &mut StateWriter) {
-        let s = &self.sinusoids;
         out.f64(self.time);
-        for vector in [&s.amplitude, &s.omega, &s.phase, &s.offset] {
-            out.vector(vector);
+        for joint in &self.trajectory.joints {
+            for value in [joint.amplitude, joint.omega, joint.phase, joint.offset] {
+                out.f64(value);
+            }
         }
     }
 
     fn restore_state(&mut self, input: &mut StateReader<'_>) -> Result<(), StateError> {
+        // Read everything first, then commit: a short payload changes nothing.
         let time = input.f64()?;
-        let sinusoids = JointSinusoids {
-            amplitude: input.vector()?,
-            omega: input.vector()?,
-            phase: input.vector()?,
-            offset: input.vector()?,
-        };
+        let mut trajectory = self.trajectory;
+        for joint in &mut trajectory.joints {
+            joint.amplitude = input.f64()?;
+            joint.omega = input.f64()?;
+            joint.phase = input.f64()?;
+            joint.offset = input.f64()?;
+        }
         self.time = time;
-        self.sinusoids = sinusoids;
+        self.trajectory = trajectory;
         Ok(())
     }
 }
@@ -249,8 +237,7 @@ impl<const N: usize> Model for TrajectoryModel<N> {
 impl<const N: usize> TrajectoryModel<N> {
     #[cfg(test)]
     fn reference(&self) -> crate::trajectory::Reference<N> {
-        use crate::trajectory::Trajectory;
-        self.sinusoids.sample(self.time)
+        self.trajectory.sample(self.time)
     }
 }
 
@@ -263,7 +250,7 @@ mod tests {
     fn outputs_match_the_closed_form() {
         let definition = TrajectoryFmu { robot: Robot::Ur10 };
         let description = runtime_description(&definition).unwrap();
-        let mut model = TrajectoryModel::new(&description, trajectory::ur10()).unwrap();
+        let mut model = TrajectoryModel::new(&description, trajectory::thesis_ur10()).unwrap();
         model.enter_initialization(0.0);
         model.do_step(0.0, 0.75).unwrap();
         let expected = model.reference();
@@ -282,11 +269,7 @@ mod tests {
             let description = runtime_description(&definition).unwrap();
             let mut model = definition.instantiate(&description).unwrap();
             for variable in &description.model_variables.variables {
-                assert!(
-                    model.get_real(variable.value_reference).is_ok(),
-                    "{}",
-                    variable.name
-                );
+                assert!(model.get_real(variable.value_reference).is_ok(), "{}", variable.name);
             }
         }
     }

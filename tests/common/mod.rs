@@ -23,8 +23,7 @@ pub const DO_STEP_STATUS: c_int = 0;
 pub const LAST_SUCCESSFUL_TIME: c_int = 2;
 pub const TERMINATED: c_int = 3;
 
-type Logger =
-    unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, ...);
+type Logger = unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, ...);
 
 #[repr(C)]
 pub struct CallbackFunctions {
@@ -75,8 +74,7 @@ unsafe extern "C" fn record(
 }
 
 pub fn logger() -> Logger {
-    type Fixed =
-        unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char);
+    type Fixed = unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char);
     let fixed: Fixed = record;
     // SAFETY (test code): see `record`.
     unsafe { std::mem::transmute::<Fixed, Logger>(fixed) }
@@ -194,14 +192,7 @@ pub struct Instance {
 
 impl Instance {
     pub fn new(model_identifier: &str) -> Instance {
-        Self::with(
-            model_identifier,
-            &guid(model_identifier),
-            CO_SIMULATION,
-            None,
-            true,
-        )
-        .expect("instantiation failed")
+        Self::with(model_identifier, &guid(model_identifier), CO_SIMULATION, None, true).expect("instantiation failed")
     }
 
     /// `fmi2Instantiate` with the given arguments; `Err(log)` if it returned NULL.
@@ -253,14 +244,7 @@ impl Instance {
     pub fn initialize(&self, start: f64, stop: Option<f64>) {
         unsafe {
             assert_eq!(
-                (api().fmi2SetupExperiment)(
-                    self.c,
-                    0,
-                    0.0,
-                    start,
-                    c_int::from(stop.is_some()),
-                    stop.unwrap_or(0.0)
-                ),
+                (api().fmi2SetupExperiment)(self.c, 0, 0.0, start, c_int::from(stop.is_some()), stop.unwrap_or(0.0)),
                 OK
             );
             assert_eq!((api().fmi2EnterInitializationMode)(self.c), OK);
@@ -271,8 +255,7 @@ impl Instance {
     pub fn get(&self, names: &[&str]) -> Vec<f64> {
         let vrs: Vec<Vr> = names.iter().map(|name| self.vr(name)).collect();
         let mut values = vec![f64::NAN; vrs.len()];
-        let status =
-            unsafe { (api().fmi2GetReal)(self.c, vrs.as_ptr(), vrs.len(), values.as_mut_ptr()) };
+        let status = unsafe { (api().fmi2GetReal)(self.c, vrs.as_ptr(), vrs.len(), values.as_mut_ptr()) };
         assert_eq!(status, OK, "fmi2GetReal: {:?}", self.messages());
         values
     }
@@ -305,11 +288,7 @@ impl Instance {
         assert_eq!(last.category, "logStatusError", "{last:?}");
         assert_eq!(last.instance, format!("test_{}", self.model));
         for fragment in fragments {
-            assert!(
-                last.text.contains(fragment),
-                "{:?} lacks {fragment:?}",
-                last.text
-            );
+            assert!(last.text.contains(fragment), "{:?} lacks {fragment:?}", last.text);
         }
     }
 }
