@@ -97,10 +97,7 @@ fn build(args: &[String]) -> Result<(), String> {
         )
     })?;
     if !library.starts_with(b"\x7fELF") {
-        return Err(format!(
-            "{} is not an ELF shared library",
-            library_path.display()
-        ));
+        return Err(format!("{} is not an ELF shared library", library_path.display()));
     }
     if library_path.components().any(|c| c.as_os_str() == "debug") {
         eprintln!(
@@ -108,16 +105,14 @@ fn build(args: &[String]) -> Result<(), String> {
             library_path.display()
         );
     }
-    std::fs::create_dir_all(&out_dir)
-        .map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
+    std::fs::create_dir_all(&out_dir).map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
 
     let mut written = 0;
     for kind in FmuKind::all() {
         let Some(definition) = kind.definition() else {
             continue;
         };
-        let path = package::write_fmu(definition.as_ref(), &library, &out_dir)
-            .map_err(|e| format!("{kind}: {e}"))?;
+        let path = package::write_fmu(definition.as_ref(), &library, &out_dir).map_err(|e| format!("{kind}: {e}"))?;
         println!("{}", path.display());
         written += 1;
     }
@@ -151,9 +146,7 @@ fn guid_of(definition: &dyn FmuDefinition) -> Result<String, String> {
 }
 
 fn info(args: &[String]) -> Result<(), String> {
-    let id = args
-        .first()
-        .ok_or(format!("info needs a modelIdentifier\n{USAGE}"))?;
+    let id = args.first().ok_or(format!("info needs a modelIdentifier\n{USAGE}"))?;
     let kind = FmuKind::all()
         .into_iter()
         .find(|kind| kind.model_identifier() == *id)
@@ -161,10 +154,7 @@ fn info(args: &[String]) -> Result<(), String> {
     let definition = kind
         .definition()
         .ok_or(format!("{id} is in the catalogue but not implemented yet"))?;
-    let description = definition
-        .declaration()
-        .build()
-        .map_err(|e| format!("{id}: {e}"))?;
+    let description = definition.declaration().build().map_err(|e| format!("{id}: {e}"))?;
     if args.iter().any(|arg| arg == "--xml") {
         print!("{}", description.to_xml().map_err(|e| e.to_string())?);
         return Ok(());
@@ -177,9 +167,7 @@ fn info(args: &[String]) -> Result<(), String> {
     );
     for variable in &description.model_variables.variables {
         let start = match &variable.value {
-            modeldesc::VariableValue::Real(real) => {
-                real.start.map(|v| v.to_string()).unwrap_or_default()
-            }
+            modeldesc::VariableValue::Real(real) => real.start.map(|v| v.to_string()).unwrap_or_default(),
             _ => String::new(),
         };
         println!(

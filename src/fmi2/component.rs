@@ -91,12 +91,10 @@ pub(crate) const ONLY_INSTANTIATED: Modes = Modes::of(&[Instantiated]);
 pub(crate) const ONLY_INITIALIZATION: Modes = Modes::of(&[Initialization]);
 pub(crate) const ONLY_STEP_COMPLETE: Modes = Modes::of(&[StepComplete]);
 pub(crate) const TERMINATE: Modes = Modes::of(&[StepComplete, StepFailed]);
-pub(crate) const GET_VALUES: Modes =
-    Modes::of(&[Initialization, StepComplete, StepFailed, Terminated, Error]);
+pub(crate) const GET_VALUES: Modes = Modes::of(&[Initialization, StepComplete, StepFailed, Terminated, Error]);
 pub(crate) const SET_VALUES: Modes = Modes::of(&[Instantiated, Initialization, StepComplete]);
 pub(crate) const STATUS: Modes = Modes::of(&[StepComplete, StepFailed, Terminated]);
-pub(crate) const OUTPUT_DERIVATIVES: Modes =
-    Modes::of(&[StepComplete, StepFailed, Terminated, Error]);
+pub(crate) const OUTPUT_DERIVATIVES: Modes = Modes::of(&[StepComplete, StepFailed, Terminated, Error]);
 
 /// Why `variable` cannot be set in `mode`, or `None` if it can (FMI 2.0 section 4.2.4,
 /// footnotes of the fmi2SetXXX row).
@@ -117,9 +115,7 @@ pub(crate) fn why_not_settable(mode: Mode, variable: &VariableInfo) -> Option<&'
         Instantiated => is_input || matches!(initial, Some(Initial::Exact | Initial::Approx)),
         Initialization => is_input || initial == Some(Initial::Exact),
         StepComplete => {
-            is_input
-                || (variable.causality == Causality::Parameter
-                    && variable.variability == Variability::Tunable)
+            is_input || (variable.causality == Causality::Parameter && variable.variability == Variability::Tunable)
         }
         _ => false,
     };

@@ -10,9 +10,8 @@ use std::fmt;
 use std::ptr;
 
 use super::component::{
-    ANY_BUT_FATAL, COMPONENT_MAGIC, Component, GET_VALUES, Mode, Modes, ONLY_INITIALIZATION,
-    ONLY_INSTANTIATED, ONLY_STEP_COMPLETE, OUTPUT_DERIVATIVES, SET_VALUES, STATE_MAGIC, STATUS,
-    SavedState, TERMINATE, why_not_settable,
+    ANY_BUT_FATAL, COMPONENT_MAGIC, Component, GET_VALUES, Mode, Modes, ONLY_INITIALIZATION, ONLY_INSTANTIATED,
+    ONLY_STEP_COMPLETE, OUTPUT_DERIVATIVES, SET_VALUES, STATE_MAGIC, STATUS, SavedState, TERMINATE, why_not_settable,
 };
 use super::logger::{Category, Logger};
 use super::panic;
@@ -154,10 +153,7 @@ fn call(
         };
         if !allowed.contains(component.mode) {
             let mode = component.mode;
-            let status = component.fail(format_args!(
-                "{function} is not allowed in {}",
-                mode.phrase()
-            ));
+            let status = component.fail(format_args!("{function} is not allowed in {}", mode.phrase()));
             if mode != Mode::Fatal {
                 component.mode = Mode::Error;
             }
@@ -219,9 +215,7 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
     const F: &str = "fmi2SetDebugLogging";
     call(c, F, ANY_BUT_FATAL, |component| {
         let Some(pointers) = array_in(categories, n_categories) else {
-            return component.fail(format_args!(
-                "{F}: categories is NULL but nCategories = {n_categories}"
-            ));
+            return component.fail(format_args!("{F}: categories is NULL but nCategories = {n_categories}"));
         };
         let mut names: Vec<&[u8]> = Vec::with_capacity(pointers.len());
         for (i, &pointer) in pointers.iter().enumerate() {
@@ -230,10 +224,7 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
                 None => return component.fail(format_args!("{F}: categories[{i}] is NULL")),
             }
         }
-        match component
-            .logger
-            .set_debug_logging(logging_on != FMI2_FALSE, &names)
-        {
+        match component.logger.set_debug_logging(logging_on != FMI2_FALSE, &names) {
             Ok(()) => Fmi2Status::Ok,
             Err(unknown) => {
                 let unknown = String::from_utf8_lossy(unknown).into_owned();
@@ -269,9 +260,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
             // that lives for the call; copied, so we keep no pointer to it.
             unsafe { *functions }
         };
-        let name = c_str(instance_name)
-            .filter(|name| !name.is_empty())
-            .map(CString::from);
+        let name = c_str(instance_name).filter(|name| !name.is_empty()).map(CString::from);
         let has_name = name.is_some();
         let mut logger = Logger::new(
             callbacks.logger,
@@ -284,9 +273,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
             ptr::null_mut()
         };
         if !has_name {
-            return refuse(format_args!(
-                "fmi2Instantiate: instanceName must be a non-empty string"
-            ));
+            return refuse(format_args!("fmi2Instantiate: instanceName must be a non-empty string"));
         }
         if fmu_type != FMI2_CO_SIMULATION {
             return refuse(format_args!(
@@ -379,16 +366,11 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2EnterInitializationMode(c: Fmi2Component) -> Fmi2Status {
-    call(
-        c,
-        "fmi2EnterInitializationMode",
-        ONLY_INSTANTIATED,
-        |component| {
-            component.instance.enter_initialization();
-            component.mode = Mode::Initialization;
-            Fmi2Status::Ok
-        },
-    )
+    call(c, "fmi2EnterInitializationMode", ONLY_INSTANTIATED, |component| {
+        component.instance.enter_initialization();
+        component.mode = Mode::Initialization;
+        Fmi2Status::Ok
+    })
 }
 
 #[unsafe(no_mangle)]
@@ -449,9 +431,7 @@ fn get_values<T>(
 ) -> Fmi2Status {
     call(c, function, GET_VALUES, |component| {
         let (Some(vrs), Some(values)) = (array_in(vr, nvr), array_out(value, nvr)) else {
-            return component.fail(format_args!(
-                "{function}: vr or value is NULL with nvr = {nvr}"
-            ));
+            return component.fail(format_args!("{function}: vr or value is NULL with nvr = {nvr}"));
         };
         for (&vr, slot) in vrs.iter().zip(values.iter_mut()) {
             if component.instance.variable(base, vr).is_none() {
@@ -485,9 +465,7 @@ fn set_values<T: Copy + fmt::Debug>(
 ) -> Fmi2Status {
     call(c, function, SET_VALUES, |component| {
         let (Some(vrs), Some(values)) = (array_in(vr, nvr), array_in(value, nvr)) else {
-            return component.fail(format_args!(
-                "{function}: vr or value is NULL with nvr = {nvr}"
-            ));
+            return component.fail(format_args!("{function}: vr or value is NULL with nvr = {nvr}"));
         };
         for (&vr, &v) in vrs.iter().zip(values) {
             let mode = component.instance_mode();
@@ -505,9 +483,7 @@ fn set_values<T: Copy + fmt::Debug>(
             }
             if let Some(problem) = refuse(v) {
                 let label = Label(&component.instance, base, vr).to_string();
-                return component.fail(format_args!(
-                    "{function}: value {v:?} for {label} {problem}"
-                ));
+                return component.fail(format_args!("{function}: value {v:?} for {label} {problem}"));
             }
         }
         for (&vr, &v) in vrs.iter().zip(values) {
@@ -582,10 +558,7 @@ pub unsafe extern "C" fn fmi2GetBoolean(
         vr,
         nvr,
         value,
-        |m, vr| {
-            m.get_boolean(vr)
-                .map(|b| if b { FMI2_TRUE } else { FMI2_FALSE })
-        },
+        |m, vr| m.get_boolean(vr).map(|b| if b { FMI2_TRUE } else { FMI2_FALSE }),
     )
 }
 
@@ -709,9 +682,7 @@ pub unsafe extern "C" fn fmi2SetString(
         value,
         |pointer| pointer.is_null().then_some("is NULL"),
         |m, vr, pointer| {
-            let text = c_str(pointer)
-                .map(CStr::to_string_lossy)
-                .unwrap_or_default();
+            let text = c_str(pointer).map(CStr::to_string_lossy).unwrap_or_default();
             m.set_string(vr, &text)
         },
     )
@@ -721,10 +692,7 @@ pub unsafe extern "C" fn fmi2SetString(
 // FMU state: get, set, free, serialize.
 
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetFMUstate(
-    c: Fmi2Component,
-    fmu_state: *mut Fmi2FmuState,
-) -> Fmi2Status {
+pub unsafe extern "C" fn fmi2GetFMUstate(c: Fmi2Component, fmu_state: *mut Fmi2FmuState) -> Fmi2Status {
     const F: &str = "fmi2GetFMUstate";
     call(c, F, ANY_BUT_FATAL, |component| {
         let Some(slot) = out_value(fmu_state) else {
@@ -780,10 +748,7 @@ fn restore(component: &mut Component, function: &str, bytes: &[u8]) -> Fmi2Statu
 }
 
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2FreeFMUstate(
-    c: Fmi2Component,
-    fmu_state: *mut Fmi2FmuState,
-) -> Fmi2Status {
+pub unsafe extern "C" fn fmi2FreeFMUstate(c: Fmi2Component, fmu_state: *mut Fmi2FmuState) -> Fmi2Status {
     const F: &str = "fmi2FreeFMUstate";
     call(c, F, ANY_BUT_FATAL, |component| {
         let Some(slot) = out_value(fmu_state) else {
@@ -855,10 +820,7 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
 ) -> Fmi2Status {
     const F: &str = "fmi2DeSerializeFMUstate";
     call(c, F, ANY_BUT_FATAL, |component| {
-        let (Some(bytes), Some(slot)) = (
-            array_in(serialized_state.cast::<u8>(), size),
-            out_value(fmu_state),
-        ) else {
+        let (Some(bytes), Some(slot)) = (array_in(serialized_state.cast::<u8>(), size), out_value(fmu_state)) else {
             return component.fail(format_args!(
                 "{F}: serializedState (with size = {size}) or FMUstate is NULL"
             ));
@@ -923,9 +885,7 @@ pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
 ) -> Fmi2Status {
     const F: &str = "fmi2GetRealOutputDerivatives";
     call(c, F, OUTPUT_DERIVATIVES, |component| {
-        component.fail(format_args!(
-            "{F} is not supported (maxOutputDerivativeOrder = 0)"
-        ))
+        component.fail(format_args!("{F} is not supported (maxOutputDerivativeOrder = 0)"))
     })
 }
 
@@ -952,11 +912,7 @@ pub unsafe extern "C" fn fmi2DoStep(
             Ok(()) => Fmi2Status::Ok,
             Err(rejection @ StepRejection::Model(StepFailure::Discard { .. })) => {
                 component.mode = Mode::StepFailed;
-                component.log(
-                    Fmi2Status::Discard,
-                    Category::Discard,
-                    format_args!("{F}: {rejection}"),
-                );
+                component.log(Fmi2Status::Discard, Category::Discard, format_args!("{F}: {rejection}"));
                 Fmi2Status::Discard
             }
             Err(rejection) => component.fail(format_args!("{F}: {rejection}")),
@@ -996,11 +952,7 @@ fn status_not_available(component: &mut Component, function: &str, kind: c_int) 
 }
 
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetStatus(
-    c: Fmi2Component,
-    kind: c_int,
-    value: *mut Fmi2Status,
-) -> Fmi2Status {
+pub unsafe extern "C" fn fmi2GetStatus(c: Fmi2Component, kind: c_int, value: *mut Fmi2Status) -> Fmi2Status {
     const F: &str = "fmi2GetStatus";
     call(c, F, STATUS, |component| {
         if out_value(value).is_none() {
@@ -1011,11 +963,7 @@ pub unsafe extern "C" fn fmi2GetStatus(
 }
 
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetRealStatus(
-    c: Fmi2Component,
-    kind: c_int,
-    value: *mut Fmi2Real,
-) -> Fmi2Status {
+pub unsafe extern "C" fn fmi2GetRealStatus(c: Fmi2Component, kind: c_int, value: *mut Fmi2Real) -> Fmi2Status {
     const F: &str = "fmi2GetRealStatus";
     call(c, F, STATUS, |component| {
         let Some(value) = out_value(value) else {
@@ -1030,11 +978,7 @@ pub unsafe extern "C" fn fmi2GetRealStatus(
 }
 
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetIntegerStatus(
-    c: Fmi2Component,
-    kind: c_int,
-    value: *mut Fmi2Integer,
-) -> Fmi2Status {
+pub unsafe extern "C" fn fmi2GetIntegerStatus(c: Fmi2Component, kind: c_int, value: *mut Fmi2Integer) -> Fmi2Status {
     const F: &str = "fmi2GetIntegerStatus";
     call(c, F, STATUS, |component| {
         if out_value(value).is_none() {
@@ -1045,11 +989,7 @@ pub unsafe extern "C" fn fmi2GetIntegerStatus(
 }
 
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetBooleanStatus(
-    c: Fmi2Component,
-    kind: c_int,
-    value: *mut Fmi2Boolean,
-) -> Fmi2Status {
+pub unsafe extern "C" fn fmi2GetBooleanStatus(c: Fmi2Component, kind: c_int, value: *mut Fmi2Boolean) -> Fmi2Status {
     const F: &str = "fmi2GetBooleanStatus";
     call(c, F, STATUS, |component| {
         let Some(value) = out_value(value) else {
@@ -1066,11 +1006,7 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(
 }
 
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetStringStatus(
-    c: Fmi2Component,
-    kind: c_int,
-    value: *mut Fmi2String,
-) -> Fmi2Status {
+pub unsafe extern "C" fn fmi2GetStringStatus(c: Fmi2Component, kind: c_int, value: *mut Fmi2String) -> Fmi2Status {
     const F: &str = "fmi2GetStringStatus";
     call(c, F, STATUS, |component| {
         if out_value(value).is_none() {

@@ -75,11 +75,7 @@ impl Logger {
 
     /// `fmi2SetDebugLogging`: no names switches every category; `logAll` switches every
     /// category; an unknown name changes nothing and is returned.
-    pub(crate) fn set_debug_logging<'a>(
-        &mut self,
-        logging_on: bool,
-        names: &[&'a [u8]],
-    ) -> Result<(), &'a [u8]> {
+    pub(crate) fn set_debug_logging<'a>(&mut self, logging_on: bool, names: &[&'a [u8]]) -> Result<(), &'a [u8]> {
         let mut chosen = [names.is_empty(); LOG_CATEGORIES.len()];
         for &name in names {
             let index = LOG_CATEGORIES
@@ -202,10 +198,7 @@ mod tests {
             logger.set_debug_logging(false, &[b"logAll", b"nonsense"]),
             Err(&b"nonsense"[..])
         );
-        assert!(
-            logger.enabled[Category::Calls as usize],
-            "unchanged on error"
-        );
+        assert!(logger.enabled[Category::Calls as usize], "unchanged on error");
         logger.set_debug_logging(false, &[b"logAll"]).unwrap();
         assert!(logger.enabled.iter().all(|&on| !on));
         logger.set_debug_logging(true, &[]).unwrap();

@@ -29,8 +29,7 @@ pub(crate) fn resource_path(uri: &[u8]) -> Result<PathBuf, &'static str> {
 }
 
 fn strip_prefix_ignore_case<'a>(text: &'a [u8], prefix: &[u8]) -> Option<&'a [u8]> {
-    (text.len() >= prefix.len() && text[..prefix.len()].eq_ignore_ascii_case(prefix))
-        .then(|| &text[prefix.len()..])
+    (text.len() >= prefix.len() && text[..prefix.len()].eq_ignore_ascii_case(prefix)).then(|| &text[prefix.len()..])
 }
 
 fn percent_decode(text: &[u8]) -> Result<Vec<u8>, &'static str> {
@@ -65,14 +64,8 @@ mod tests {
 
     #[test]
     fn the_three_spellings_of_a_local_file_uri() {
-        assert_eq!(
-            decoded("file:///tmp/a/resources"),
-            Ok("/tmp/a/resources".into())
-        );
-        assert_eq!(
-            decoded("file:/tmp/a/resources/"),
-            Ok("/tmp/a/resources/".into())
-        );
+        assert_eq!(decoded("file:///tmp/a/resources"), Ok("/tmp/a/resources".into()));
+        assert_eq!(decoded("file:/tmp/a/resources/"), Ok("/tmp/a/resources/".into()));
         assert_eq!(decoded("file://localhost/tmp/a"), Ok("/tmp/a".into()));
         assert_eq!(decoded("FILE:///tmp"), Ok("/tmp".into()));
     }

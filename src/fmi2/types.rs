@@ -52,8 +52,7 @@ pub type Fmi2CallbackLogger = unsafe extern "C" fn(
 );
 pub type Fmi2CallbackAllocateMemory = unsafe extern "C" fn(nobj: usize, size: usize) -> *mut c_void;
 pub type Fmi2CallbackFreeMemory = unsafe extern "C" fn(obj: *mut c_void);
-pub type Fmi2StepFinished =
-    unsafe extern "C" fn(component_environment: Fmi2ComponentEnvironment, status: c_int);
+pub type Fmi2StepFinished = unsafe extern "C" fn(component_environment: Fmi2ComponentEnvironment, status: c_int);
 
 /// `fmi2CallbackFunctions`. Every pointer may be NULL (this FMU only uses the logger, and
 /// treats a missing one as "no logging").
