@@ -1,10 +1,12 @@
 //! The catalogue of SPEC.md §4, in one place: 3 plants, 3 trajectories and 9 laws × 3 arms
-//! controllers, 33 FMUs. [`FmuKind::definition`] says which of them exist yet.
+//! controllers (laws from [`crate::control::Law`]), 33 FMUs. [`FmuKind::definition`] says which of them exist yet.
 
 use std::fmt;
 
 use super::FmuDefinition;
 use super::trajectory::TrajectoryFmu;
+/// The nine laws: `crate::control` owns their names, so the catalogue cannot disagree.
+pub use crate::control::Law;
 
 /// The three arms of the thesis.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -46,49 +48,6 @@ impl Robot {
     /// Whether 0-based `joint` slides (unit m, N) instead of turning (rad, N·m).
     pub fn is_prismatic(self, joint: usize) -> bool {
         matches!((self, joint), (Robot::Scara, 2))
-    }
-}
-
-/// The nine control laws of the thesis (SPEC.md §4).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Law {
-    InverseDynamics,
-    Fbl,
-    Rfbl,
-    Arfbl,
-    Marfbl,
-    Smc,
-    SmcErl,
-    SmcMerl,
-    Asmc,
-}
-
-impl Law {
-    pub const ALL: [Law; 9] = [
-        Law::InverseDynamics,
-        Law::Fbl,
-        Law::Rfbl,
-        Law::Arfbl,
-        Law::Marfbl,
-        Law::Smc,
-        Law::SmcErl,
-        Law::SmcMerl,
-        Law::Asmc,
-    ];
-
-    /// The `<law>` suffix of model identifiers.
-    pub fn name(self) -> &'static str {
-        match self {
-            Law::InverseDynamics => "inverse_dynamics",
-            Law::Fbl => "fbl",
-            Law::Rfbl => "rfbl",
-            Law::Arfbl => "arfbl",
-            Law::Marfbl => "marfbl",
-            Law::Smc => "smc",
-            Law::SmcErl => "smc_erl",
-            Law::SmcMerl => "smc_merl",
-            Law::Asmc => "asmc",
-        }
     }
 }
 

@@ -400,3 +400,145 @@ struct Header<'a> {
     last_successful_time: f64,
     model: &'a [u8],
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fmu::{VariableError, base_declaration};
+    use modeldesc::{ModelDeclaration, VariableDecl};
+
+    /// x(t) = t, diverging (Discard) once t passes `limit`.
+    struct Ramp {
+        time: f64,
+        limit: f64,
+    }
+
+    impl Model for Ramp {
+        fn get_real(&mut self, vr: ValueReference) -> Result<f64, VariableError> {
+            match vr {
+                0 => Ok(self.time),
+                1 => Ok(self.limit),
+                _ => Err(VariableError::unknown(vr)),
+            }
+        }
+        fn set_real(&mut self, vr: ValueReference, value: f64) -> Result<(), VariableError> {
+            match vr {
+                1 => {
+                    self.limit = value;
+                    Ok(())
+                }
+                _ => Err(VariableError::unknown(vr)),
+            }
+        }
+        fn enter_initialization(&mut self, start_time: f64) {
+            self.time = start_time;
+        }
+        fn exit_initialization(&mut self) -> Result<(), VariableError> {
+            if self.limit > 0.0 {
+                Ok(())
+            } else {
+                Err(VariableError::new(1, "must be positive"))
+            }
+        }
+        fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepFailure> {
+            if t + h > self.limit {
+                self.time = self.limit;
+                return Err(StepFailure::Discard {
+                    reason: "diverged",
+                    last_successful_time: self.limit,
+                });
+            }
+            self.time = t + h;
+            Ok(())
+        }
+        fn reset(&mut self) {
+            *self = Ramp { time: 0.0, limit: 1.0 };
+        }
+        fn save_state(&self, out: &mut StateWriter) {
+            out.f64(self.time);
+            out.f64(self.limit);
+        }
+        fn restore_state(&mut self, input: &mut StateReader<'_>) -> Result<(), StateError> {
+            let (time, limit) = (input.f64()?, input.f64()?);
+            (self.time, self.limit) = (time, limit);
+            Ok(())
+        }
+    }
+
+    struct RampFmu;
+
+    impl FmuDefinition for RampFmu {
+        fn model_identifier(&self) -> String {
+            "ramp".into()
+        }
+        fn summary(&self) -> String {
+            "test ramp".into()
+        }
+        fn declaration(&self) -> ModelDeclaration {
+            base_declaration("ramp", "test ramp")
+                .variable(VariableDecl::output("x").depends_on_nothing())
+                .variable(VariableDecl::parameter("limit", 1.0))
+        }
+        fn instantiate(&self, _: &FmiModelDescription) -> Result<Box<dyn Model>, String> {
+            Ok(Box::new(Ramp { time: 0.0, limit: 1.0 }))
+        }
+    }
+
+    fn ramp() -> Instance {
+        Instance::new(&RampFmu, runtime_description(&RampFmu).unwrap()).unwrap()
+    }
+
+    #[test]
+    fn discard_reports_the_last_successful_time() {
+        let mut instance = ramp();
+        instance.setup_experiment(0.0, None).unwrap();
+        instance.enter_initialization();
+        instance.exit_initialization().unwrap();
+        instance.do_step(0.0, 0.75).unwrap();
+        let failure = instance.do_step(0.75, 0.5).unwrap_err();
+        assert!(matches!(failure, StepRejection::Model(StepFailure::Discard { .. })));
+        assert_eq!(instance.last_successful_time(), 1.0);
+        assert_eq!(instance.time(), 0.75, "the FMU's time stays at the failed step's start");
+    }
+
+    #[test]
+    fn a_bad_model_payload_changes_nothing() {
+        let mut instance = ramp();
+        instance.model().set_real(1, 5.0).unwrap();
+        let good = instance.save_state(0, Vec::new());
+        // Same envelope, a model payload one f64 short.
+        let mut short = StateWriter::new();
+        for &byte in STATE_MAGIC {
+            short.u8(byte);
+        }
+        short.u32(STATE_FORMAT_VERSION);
+        short.bytes(instance.guid().as_bytes());
+        short.u8(0);
+        short.f64(0.0); // start time
+        short.bool(false); // no stop time
+        for value in [0.0, 0.0, 0.0] {
+            short.f64(value); // its value, time, last successful time
+        }
+        short.bytes(&7.0f64.to_bits().to_le_bytes());
+        let short = short.into_bytes();
+        assert!(instance.check_state(&short).is_ok(), "the envelope itself is fine");
+        assert_eq!(
+            instance.restore_state(&short),
+            Err(StateError("the saved state is truncated"))
+        );
+        assert_eq!(instance.save_state(0, Vec::new()), good);
+        assert_eq!(instance.model().get_real(1), Ok(5.0));
+    }
+
+    #[test]
+    fn parameter_errors_name_the_value_reference() {
+        let mut instance = ramp();
+        instance.model().set_real(1, -1.0).unwrap();
+        instance.enter_initialization();
+        assert_eq!(
+            instance.exit_initialization(),
+            Err(VariableError::new(1, "must be positive"))
+        );
+        assert_eq!(instance.variable(BaseType::Real, 1).unwrap().name, "limit");
+    }
+}

@@ -10,54 +10,68 @@
 //!
 //! # Adding a plant or a controller FMU
 //!
-//! 1. Write the adapter, e.g. `src/fmu/plant.rs`, in the image of [`trajectory`]:
+//! Two steps, a few dozen lines each; the ABI needs no change.
 //!
-//!    ```ignore
-//!    pub struct PlantFmu { pub robot: Robot }
+//! **1. An adapter** (e.g. `src/fmu/controller.rs`), in the image of [`trajectory`]:
+//! an [`FmuDefinition`] that declares the interface and builds a [`Model`].
 //!
-//!    impl FmuDefinition for PlantFmu {
-//!        fn model_identifier(&self) -> String { FmuKind::Plant(self.robot).model_identifier() }
-//!        fn summary(&self) -> String { format!("{}: the arm's dynamics", self.robot.title()) }
-//!        fn declaration(&self) -> ModelDeclaration {
-//!            let n = self.robot.dof();
-//!            base_declaration(&self.model_identifier(), &self.summary())
-//!                .variables((1..=n).map(|i| VariableDecl::input(format!("tau[{i}]"), 0.0).unit("N.m")))
-//!                .variables((1..=n).map(|i| {
-//!                    VariableDecl::output(format!("q[{i}]")).declared_type("Angle").depends_on_nothing()
-//!                }))
-//!                // … qd[i], q0[i], qd0[i], uncertainty, payload, disturbance, friction,
-//!                // internal_step as VariableDecl::parameter(name, start) (fixed, exact)
-//!        }
-//!        fn instantiate(&self, description: &FmiModelDescription) -> Result<Box<dyn Model>, String> {
-//!            Ok(match self.robot {
-//!                Robot::Rr => Box::new(PlantModel::<2>::new(description, arms::rr())?),
-//!                Robot::Scara => Box::new(PlantModel::<4>::new(description, arms::scara())?),
-//!                Robot::Ur10 => Box::new(PlantModel::<6>::new(description, arms::ur10())?),
-//!            })
-//!        }
-//!    }
-//!    ```
+//! ```ignore
+//! pub struct ControllerFmu { pub robot: Robot, pub law: Law }
 //!
-//!    `PlantModel::new` looks its value references up by name with [`VrBlock::find`]
-//!    (`VrBlock::find(description, "tau", N)?`), preallocates its workspace, and implements
-//!    [`Model`]: `get_real`/`set_real` dispatch on `block.index_of(vr)`,
-//!    `exit_initialization` checks parameters and returns
-//!    `VariableError::new(vr, "must be positive")` naming the culprit, `do_step(t, h)`
-//!    integrates with RK4 over `ceil(h / internal_step)` sub-steps and returns
-//!    [`StepFailure::Discard`] with the last good time if the state stops being finite,
-//!    `save_state`/`restore_state` write/read every state and parameter with
-//!    [`StateWriter`]/[`StateReader`] (read everything into temporaries, then commit).
-//!    A controller is the same with inputs `q, qd, q_ref, qd_ref, qdd_ref`, output `tau[i]`
-//!    declared `.depends_on(inputs)` (direct feedthrough; `get_real(tau)` evaluates the law
-//!    at the held inputs), diagnostics `rho`, `V`, `Vdot`, `s[i]`, and adaptive states
-//!    advanced in `do_step`.
-//! 2. In [`catalogue::FmuKind::definition`], replace the `None` arm:
-//!    `FmuKind::Plant(robot) => Some(Box::new(PlantFmu { robot }))`, and likewise
-//!    `FmuKind::Controller(robot, law) => Some(Box::new(ControllerFmu { robot, law }))`.
+//! impl FmuDefinition for ControllerFmu {
+//!     fn model_identifier(&self) -> String { FmuKind::Controller(self.robot, self.law).model_identifier() }
+//!     fn summary(&self) -> String { format!("{}: {}", self.robot.title(), self.law.description()) }
+//!     fn declaration(&self) -> ModelDeclaration {
+//!         let n = self.robot.dof();
+//!         let inputs: Vec<String> = ["q", "qd", "q_ref", "qd_ref", "qdd_ref"].iter()
+//!             .flat_map(|v| (1..=n).map(move |i| format!("{v}[{i}]"))).collect();
+//!         base_declaration(&self.model_identifier(), &self.summary())
+//!             .variables(inputs.iter().map(|name| VariableDecl::input(name, 0.0)))   // + declared_type
+//!             .variables((1..=n).map(|i| VariableDecl::output(format!("tau[{i}]"))
+//!                 .unit("N.m").depends_on(inputs.clone())))                         // direct feedthrough
+//!             .variable(VariableDecl::output("rho").depends_on(inputs.clone()))      // V, Vdot, s[i] alike
+//!             // one fixed parameter per gain, thesis defaults from the law itself:
+//!             .variables(gain_list(self.robot, self.law).into_iter()
+//!                 .map(|p| VariableDecl::parameter(p.name, p.default).description(p.description)))
+//!     }
+//!     fn instantiate(&self, description: &FmiModelDescription) -> Result<Box<dyn Model>, String> {
+//!         Ok(match self.robot {
+//!             Robot::Rr => Box::new(ControllerModel::<2>::new(description, self.law, dynamics::rr())?),
+//!             Robot::Scara => Box::new(ControllerModel::<4>::new(description, self.law, dynamics::scara())?),
+//!             Robot::Ur10 => Box::new(ControllerModel::<6>::new(description, self.law, dynamics::ur10())?),
+//!         })
+//!     }
+//! }
+//! ```
 //!
-//! That is all: `robofmu build` then packages it, `fmi2Instantiate` finds it by GUID, and the
-//! ABI enforces causality/variability rules, NaN rejection, state machine, time keeping,
-//! FMU-state envelopes and logging for it.
+//! `gain_list` is `self.law.parameters::<N>(self.robot.name())` for the robot's `N`.
+//! `ControllerModel::<N>::new` finds its value references by name — `VrBlock::find(description,
+//! "q", N)?` for each input vector and `tau`, `description.value_reference("rho")` for a scalar,
+//! one per gain — and keeps the gain values in a preallocated `Vec<f64>`. Its [`Model`] impl:
+//! - `set_real`: store an input or a gain (the ABI has already checked causality, state and
+//!   finiteness); `get_real(tau[i] | rho | …)`: `controller.torque(&input)` at the held inputs
+//!   and current time (cache it until an input changes), then `controller.diagnostics()`;
+//! - `exit_initialization`: `law.build_from_values(arm, &gains)` — allocation is fine here —
+//!   and map a `GainError` to `VariableError::new(vr_of_that_gain, "must be positive")`;
+//! - `do_step(t, h)`: `controller.advance(&input, h)`, time = t + h;
+//! - `reset`: gains and inputs back to start values, `controller.reset()`;
+//! - `save_state`/`restore_state`: inputs, gains, time and every adaptive state, with
+//!   [`StateWriter`]/[`StateReader`] (read everything into temporaries, then commit).
+//!
+//! A plant (`PlantFmu`) is the same with input `tau[i]`, outputs `q[i]`, `qd[i]` declared
+//! `.depends_on_nothing()` (state only), fixed parameters `q0[i]`, `qd0[i]`, uncertainty,
+//! payload, disturbance, friction and `internal_step`; `do_step` integrates with RK4 over
+//! `dynamics::substep_count(h, internal_step)` sub-steps and returns
+//! [`StepFailure::Discard`] (with the last good time) if the state stops being finite.
+//!
+//! **2. A catalogue entry**: in [`catalogue::FmuKind::definition`] replace the `None` arm with
+//! `FmuKind::Controller(robot, law) => Some(Box::new(ControllerFmu { robot, law }))`, and
+//! `FmuKind::Plant(robot) => Some(Box::new(PlantFmu { robot }))`.
+//!
+//! Then `robofmu build` packages it, `fmi2Instantiate` finds it by GUID, and the ABI handles
+//! the state machine, causality/variability rules, NaN rejection, time keeping and stop
+//! time, FMU-state envelopes (GUID, version) and logging for it. `tests/fmi2_abi.rs`'
+//! `Instance` helper drives any catalogue FMU by model identifier.
 
 pub mod catalogue;
 mod instance;
