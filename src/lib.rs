@@ -8,4 +8,6 @@
 
 pub mod control;
 pub mod dynamics;
+pub mod simulate;
 pub mod trajectory;
+pub mod uncertainty;
