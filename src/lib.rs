@@ -8,6 +8,7 @@
 
 pub mod control;
 pub mod dynamics;
+pub mod scenarios;
 pub mod simulate;
 pub mod trajectory;
 pub mod uncertainty;

@@ -1,0 +1,628 @@
+//! Regenerates `docs/thesis_tables.md`: the thesis' tables 5.3, 5.6, 5.9 and 5.10 with
+//! our numbers beside the printed ones, plus max |τ| and chattering, and a computed check
+//! of the thesis' qualitative findings.
+//!
+//! `cargo run --release --example thesis_tables` (writes the file; `-- --stdout` prints
+//! it instead). Every scenario is defined in `robofmu::scenarios`. The output is
+//! deterministic: fixed formatting, no timestamps, runs in a fixed order.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+
+use robofmu::control::Law;
+use robofmu::scenarios::{
+    self, DISTURBANCE_OMEGA, DISTURBANCE_ROWS, PlantUncertainty, Scenario, TABLE_5_3_LAWS, TABLE_5_6_LAWS,
+    TABLE_5_9_EPSILONS, TABLE_5_9_LAWS, TABLE_5_10_LAWS,
+};
+use robofmu::simulate::SimulationResult;
+
+const OUTPUT: &str = "docs/thesis_tables.md";
+
+/// One finished (or failed) scenario, reduced to what the document prints.
+struct Outcome {
+    table: &'static str,
+    row: String,
+    law: Law,
+    gains: Vec<(&'static str, f64)>,
+    thesis_rmse: Option<f64>,
+    result: Result<Summary, String>,
+}
+
+/// The numbers of one run.
+struct Summary {
+    rmse: f64,
+    rmse_joint: Vec<f64>,
+    /// Aggregate RMSE over t ≥ 1 s only: how much of the RMSE is the initial transient.
+    rmse_after_1s: f64,
+    /// max |e_i| over the last 2 s (the bounded error the boundary layer leaves).
+    final_max_error: f64,
+    max_abs_tau: f64,
+    chattering: f64,
+    rho: Vec<f64>,
+}
+
+fn summarize<const N: usize>(result: &SimulationResult<N>) -> Summary {
+    let h = &result.history;
+    let (mut sum, mut count, mut final_max) = (0.0, 0usize, 0.0f64);
+    let end = h.time.last().copied().unwrap_or(0.0);
+    for k in 0..h.len() {
+        let e = h.q_ref[k] - h.q[k];
+        if h.time[k] >= 1.0 - 1e-12 {
+            sum += e.norm_squared();
+            count += 1;
+        }
+        if h.time[k] >= end - 2.0 - 1e-12 {
+            final_max = final_max.max(e.amax());
+        }
+    }
+    Summary {
+        rmse: result.metrics.rmse,
+        rmse_joint: result.metrics.rmse_joint.iter().copied().collect(),
+        rmse_after_1s: (sum / (count.max(1) * N) as f64).sqrt(),
+        final_max_error: final_max,
+        max_abs_tau: result.metrics.max_abs_tau,
+        chattering: result.metrics.chattering,
+        rho: h.rho.clone(),
+    }
+}
+
+fn run_all<const N: usize>(list: Vec<Scenario<N>>) -> Vec<Outcome> {
+    list.into_iter()
+        .map(|s| {
+            eprintln!("table {} | {} | {}", s.table, s.row, s.law.name());
+            let result = s.run().map(|r| summarize(&r)).map_err(|e| e.to_string());
+            Outcome {
+                table: s.table,
+                row: s.row.clone(),
+                law: s.law,
+                gains: s.gains.clone(),
+                thesis_rmse: s.thesis_rmse,
+                result,
+            }
+        })
+        .collect()
+}
+
+/// Four significant digits, fixed notation (deterministic for given bits).
+fn sig(x: f64) -> String {
+    if !x.is_finite() {
+        return "—".into();
+    }
+    if x == 0.0 {
+        return "0".into();
+    }
+    let magnitude = x.abs().log10().floor() as i32;
+    let decimals = (3 - magnitude).clamp(0, 12) as usize;
+    format!("{x:.decimals$}")
+}
+
+fn law_label(law: Law) -> &'static str {
+    match law {
+        Law::InverseDynamics => "ID",
+        Law::Fbl => "FBL",
+        Law::Rfbl => "RFBL",
+        Law::Arfbl => "ARFBL",
+        Law::Marfbl => "MARFBL",
+        Law::Smc => "SMC",
+        Law::SmcErl => "SMC-ERL",
+        Law::SmcMerl => "SMC-MERL",
+        Law::Asmc => "ASMC",
+    }
+}
+
+fn find<'a>(outcomes: &'a [Outcome], table: &str, row: &str, law: Law) -> Option<&'a Outcome> {
+    outcomes
+        .iter()
+        .find(|o| o.table == table && o.row == row && o.law == law)
+}
+
+fn summary<'a>(outcomes: &'a [Outcome], table: &str, row: &str, law: Law) -> Option<&'a Summary> {
+    find(outcomes, table, row, law).and_then(|o| o.result.as_ref().ok())
+}
+
+/// A Markdown table: rows × laws, each cell from `cell`.
+fn grid(
+    out: &mut String,
+    outcomes: &[Outcome],
+    table: &str,
+    rows: &[String],
+    laws: &[Law],
+    cell: impl Fn(&Outcome) -> String,
+) {
+    let _ = write!(out, "| |");
+    for law in laws {
+        let _ = write!(out, " {} |", law_label(*law));
+    }
+    let _ = write!(out, "\n|---|");
+    for _ in laws {
+        let _ = write!(out, "---|");
+    }
+    out.push('\n');
+    for row in rows {
+        let _ = write!(out, "| {row} |");
+        for law in laws {
+            let text = find(outcomes, table, row, *law)
+                .map(&cell)
+                .unwrap_or_else(|| "—".into());
+            let _ = write!(out, " {text} |");
+        }
+        out.push('\n');
+    }
+    out.push('\n');
+}
+
+fn failure_notes(out: &mut String, outcomes: &[Outcome], table: &str) {
+    for o in outcomes.iter().filter(|o| o.table == table) {
+        if let Err(e) = &o.result {
+            let _ = writeln!(out, "- {} / {}: no result ({e}).", o.row, law_label(o.law));
+        }
+    }
+}
+
+fn rmse_cell(o: &Outcome) -> String {
+    let ours = o
+        .result
+        .as_ref()
+        .map(|s| sig(s.rmse))
+        .unwrap_or_else(|_| "failed".into());
+    match o.thesis_rmse {
+        Some(t) => format!("{ours} ({t:.4})"),
+        None => ours,
+    }
+}
+
+fn table_section(
+    out: &mut String,
+    outcomes: &[Outcome],
+    table: &str,
+    title: &str,
+    rows: &[String],
+    laws: &[Law],
+    tau_unit: &str,
+) {
+    let _ = writeln!(out, "## Table {table}: {title}\n");
+    let _ = writeln!(
+        out,
+        "Aggregate RMSE `sqrt(mean_k mean_i e_ki²)` over t ∈ [0, 10] s, both ends included \
+         (rad; m for SCARA's joint 3), ours and in brackets the thesis':\n"
+    );
+    grid(out, outcomes, table, rows, laws, rmse_cell);
+    let _ = writeln!(out, "Max |τ| ({tau_unit}):\n");
+    grid(out, outcomes, table, rows, laws, |o| {
+        o.result
+            .as_ref()
+            .map(|s| sig(s.max_abs_tau))
+            .unwrap_or_else(|_| "—".into())
+    });
+    let _ = writeln!(
+        out,
+        "Chattering, mean |τ_k − τ_(k−1)| per 1 ms step averaged over joints ({tau_unit}):\n"
+    );
+    grid(out, outcomes, table, rows, laws, |o| {
+        o.result
+            .as_ref()
+            .map(|s| sig(s.chattering))
+            .unwrap_or_else(|_| "—".into())
+    });
+    let _ = writeln!(
+        out,
+        "Aggregate RMSE over t ∈ [1, 10] s only (the initial transient removed):\n"
+    );
+    grid(out, outcomes, table, rows, laws, |o| {
+        o.result
+            .as_ref()
+            .map(|s| sig(s.rmse_after_1s))
+            .unwrap_or_else(|_| "—".into())
+    });
+    let _ = writeln!(out, "Per-joint RMSE (joint 1, 2, …):\n");
+    grid(out, outcomes, table, rows, laws, |o| {
+        o.result
+            .as_ref()
+            .map(|s| s.rmse_joint.iter().map(|v| sig(*v)).collect::<Vec<_>>().join(", "))
+            .unwrap_or_else(|_| "—".into())
+    });
+    failure_notes(out, outcomes, table);
+    out.push('\n');
+}
+
+/// "kp = 1000" when every joint has the same value, "lambda = (20, 30, 50, 30)" otherwise.
+fn gain_list<const N: usize>(law: Law, arm: &str, overrides: &[(&'static str, f64)]) -> String {
+    let mut groups: BTreeMap<usize, (String, Vec<f64>)> = BTreeMap::new();
+    let mut order: Vec<String> = Vec::new();
+    for p in law.parameters::<N>(arm) {
+        let value = overrides
+            .iter()
+            .find(|(n, _)| *n == p.name)
+            .map(|(_, v)| *v)
+            .unwrap_or(p.default);
+        let base = p.name.split('[').next().unwrap_or(&p.name).to_owned();
+        let index = match order.iter().position(|b| *b == base) {
+            Some(i) => i,
+            None => {
+                order.push(base.clone());
+                order.len() - 1
+            }
+        };
+        groups.entry(index).or_insert_with(|| (base, Vec::new())).1.push(value);
+    }
+    let parts: Vec<String> = groups
+        .values()
+        .map(|(name, values)| {
+            if values.iter().all(|v| *v == values[0]) {
+                format!("{name} = {}", values[0])
+            } else {
+                let list: Vec<String> = values.iter().map(|v| v.to_string()).collect();
+                format!("{name} = ({})", list.join(", "))
+            }
+        })
+        .collect();
+    if parts.is_empty() {
+        "(no parameters listed)".into()
+    } else {
+        parts.join("; ")
+    }
+}
+
+fn gains_section<const N: usize>(out: &mut String, arm: &str, laws: &[Law], outcomes: &[Outcome], table: &str) {
+    let _ = writeln!(
+        out,
+        "Gains ({arm}; the law's defaults unless the row overrides them):\n"
+    );
+    for law in laws {
+        let overrides = outcomes
+            .iter()
+            .find(|o| o.table == table && o.law == *law)
+            .map(|o| o.gains.clone())
+            .unwrap_or_default();
+        let note = if overrides.is_empty() {
+            String::new()
+        } else {
+            " (ε per row)".to_owned()
+        };
+        let _ = writeln!(
+            out,
+            "- {}{}: {}",
+            law_label(*law),
+            note,
+            gain_list::<N>(*law, arm, &overrides)
+        );
+    }
+    out.push('\n');
+}
+
+fn uncertainty_line<const N: usize>(name: &str, u: &PlantUncertainty<N>) -> String {
+    let list = |v: &[f64]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(", ");
+    format!(
+        "| {name} | ±{} %, seed {} | {} kg | {} | ({}) | ({}) · sin({} t) |",
+        u.perturbation.relative_size * 100.0,
+        u.perturbation.seed,
+        u.payload_mass,
+        list(u.friction.as_slice()),
+        list(u.disturbance_amplitude.as_slice()),
+        list(u.disturbance_amplitude.as_slice()),
+        DISTURBANCE_OMEGA
+    )
+}
+
+fn verdict(holds: bool) -> &'static str {
+    if holds { "**holds**" } else { "**does not hold**" }
+}
+
+fn findings(out: &mut String, outcomes: &[Outcome]) {
+    let _ = writeln!(out, "## The thesis' qualitative findings, checked\n");
+    let _ = writeln!(
+        out,
+        "Each verdict below is computed from the runs above by the generator.\n"
+    );
+
+    // 1. Robust variants beat FBL on RR under uncertainty (table 5.3).
+    let _ = writeln!(
+        out,
+        "### 1. Robust variants beat plain FBL under uncertainty on RR (table 5.3)\n"
+    );
+    for (_, row) in DISTURBANCE_ROWS {
+        let fbl = summary(outcomes, "5.3", row, Law::Fbl).map(|s| s.rmse);
+        let mut parts = Vec::new();
+        let mut all = fbl.is_some();
+        for law in [Law::Rfbl, Law::Arfbl, Law::Marfbl] {
+            match (summary(outcomes, "5.3", row, law), fbl) {
+                (Some(s), Some(f)) => {
+                    all &= s.rmse < f;
+                    parts.push(format!(
+                        "{} {} ({:+.1} %)",
+                        law_label(law),
+                        sig(s.rmse),
+                        100.0 * (s.rmse / f - 1.0)
+                    ));
+                }
+                _ => {
+                    all = false;
+                    parts.push(format!("{} —", law_label(law)));
+                }
+            }
+        }
+        let fbl_text = fbl.map(sig).unwrap_or_else(|| "—".into());
+        let _ = writeln!(
+            out,
+            "- {row}: FBL {fbl_text}; {}. RFBL, ARFBL and MARFBL all below FBL: {}.",
+            parts.join(", "),
+            verdict(all)
+        );
+    }
+    out.push('\n');
+
+    // 2. Sign law chatters; boundary layer removes it at the price of a bounded error.
+    let _ = writeln!(
+        out,
+        "### 2. The sign law chatters; the boundary layer removes it at the price of a bounded error (RR, no disturbance)\n"
+    );
+    for (sign_row, smooth_row, name) in [
+        ("RFBL sign law", "RFBL boundary layer", "RFBL"),
+        ("SMC sign law", "SMC boundary layer", "SMC"),
+    ] {
+        match (
+            summary(outcomes, "finding", sign_row, law_of(name)),
+            summary(outcomes, "finding", smooth_row, law_of(name)),
+        ) {
+            (Some(sign), Some(smooth)) => {
+                let ratio = sign.chattering / smooth.chattering.max(f64::MIN_POSITIVE);
+                let chatter_removed = ratio >= 10.0;
+                let price = smooth.final_max_error >= sign.final_max_error;
+                let _ = writeln!(
+                    out,
+                    "- {name}: chattering {} (sign) vs {} (boundary layer), ratio {}: removed by ≥ 10×: {}. \
+                     Max |e| over the last 2 s {} (sign) vs {} (boundary layer); RMSE {} vs {}: \
+                     the boundary layer leaves the larger residual error: {}.",
+                    sig(sign.chattering),
+                    sig(smooth.chattering),
+                    sig(ratio),
+                    verdict(chatter_removed),
+                    sig(sign.final_max_error),
+                    sig(smooth.final_max_error),
+                    sig(sign.rmse),
+                    sig(smooth.rmse),
+                    verdict(price)
+                );
+            }
+            _ => {
+                let _ = writeln!(out, "- {name}: no result (see the failures below).");
+            }
+        }
+    }
+    out.push('\n');
+
+    // 3. ρ evolution (fig. 5.6).
+    let _ = writeln!(
+        out,
+        "### 3. ARFBL's ρ grows monotonically; MARFBL's stays near the bound-derived value (RR, fig. 5.6)\n"
+    );
+    let arfbl = summary(outcomes, "finding", "ARFBL", Law::Arfbl);
+    let marfbl = summary(outcomes, "finding", "MARFBL", Law::Marfbl);
+    let rfbl = summary(outcomes, "finding", "RFBL boundary layer", Law::Rfbl);
+    match (arfbl, marfbl, rfbl) {
+        (Some(a), Some(m), Some(r)) => {
+            let monotone = a.rho.windows(2).all(|w| w[1] >= w[0]);
+            let grows = a.rho.last().copied().unwrap_or(0.0) > a.rho.first().copied().unwrap_or(0.0);
+            let stats = |rho: &[f64]| {
+                let half = &rho[rho.len() / 2..];
+                let mean = half.iter().sum::<f64>() / half.len().max(1) as f64;
+                let (lo, hi) = half.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                    (lo.min(*v), hi.max(*v))
+                });
+                (
+                    rho.first().copied().unwrap_or(0.0),
+                    rho.last().copied().unwrap_or(0.0),
+                    mean,
+                    lo,
+                    hi,
+                )
+            };
+            let (a0, a_end, ..) = stats(&a.rho);
+            let (m0, m_end, m_mean, m_lo, m_hi) = stats(&m.rho);
+            let (_, _, r_mean, r_lo, r_hi) = stats(&r.rho);
+            let near = r_mean > 0.0 && m_mean <= 2.0 * r_mean && m_mean >= 0.5 * r_mean;
+            let _ = writeln!(
+                out,
+                "- ARFBL: ρ(0) = {}, ρ(10 s) = {}; never decreases: {}; grows: {}.",
+                sig(a0),
+                sig(a_end),
+                verdict(monotone),
+                verdict(grows)
+            );
+            let _ = writeln!(
+                out,
+                "- MARFBL: ρ(0) = {}, ρ(10 s) = {}, over t ∈ [5, 10] s mean {} in [{}, {}].",
+                sig(m0),
+                sig(m_end),
+                sig(m_mean),
+                sig(m_lo),
+                sig(m_hi)
+            );
+            let _ = writeln!(
+                out,
+                "- The bound-derived ρ of RFBL (eq. 4.28 as the law evaluates it) over t ∈ [5, 10] s: mean {} in [{}, {}]. \
+                 MARFBL's mean within a factor 2 of it: {}.",
+                sig(r_mean),
+                sig(r_lo),
+                sig(r_hi),
+                verdict(near)
+            );
+        }
+        _ => {
+            let _ = writeln!(out, "- no result (see the failures below).");
+        }
+    }
+    out.push('\n');
+
+    // 4. UR10: SMC-ERL beats ASMC.
+    let _ = writeln!(out, "### 4. On the UR10, SMC-ERL beats ASMC (tables 5.9, 5.10)\n");
+    let mut rows: Vec<(&str, String)> = TABLE_5_9_EPSILONS.iter().map(|e| ("5.9", format!("ε = {e}"))).collect();
+    rows.extend(DISTURBANCE_ROWS.iter().map(|(_, r)| ("5.10", r.to_string())));
+    for (table, row) in rows {
+        match (
+            summary(outcomes, table, &row, Law::SmcErl),
+            summary(outcomes, table, &row, Law::Asmc),
+        ) {
+            (Some(erl), Some(asmc)) => {
+                let _ = writeln!(
+                    out,
+                    "- table {table}, {row}: SMC-ERL {} vs ASMC {}: {}.",
+                    sig(erl.rmse),
+                    sig(asmc.rmse),
+                    verdict(erl.rmse < asmc.rmse)
+                );
+            }
+            _ => {
+                let _ = writeln!(out, "- table {table}, {row}: no result.");
+            }
+        }
+    }
+    out.push('\n');
+
+    let _ = writeln!(out, "Failures of the extra runs, if any:\n");
+    failure_notes(out, outcomes, "finding");
+    out.push('\n');
+}
+
+fn law_of(name: &str) -> Law {
+    if name == "SMC" { Law::Smc } else { Law::Rfbl }
+}
+
+/// Ours against the thesis', cell by cell: the ratio, summarized per table.
+fn differences(out: &mut String, outcomes: &[Outcome]) {
+    let _ = writeln!(out, "## Where ours differ from the thesis, and why\n");
+    for table in ["5.3", "5.6", "5.9", "5.10"] {
+        let ratios: Vec<(String, f64)> = outcomes
+            .iter()
+            .filter(|o| o.table == table)
+            .filter_map(|o| {
+                let s = o.result.as_ref().ok()?;
+                Some((format!("{} / {}", o.row, law_label(o.law)), s.rmse / o.thesis_rmse?))
+            })
+            .collect();
+        if ratios.is_empty() {
+            let _ = writeln!(out, "- Table {table}: no results.");
+            continue;
+        }
+        let within = ratios.iter().filter(|(_, r)| (0.5..=2.0).contains(r)).count();
+        let (lo, hi) = ratios.iter().fold((&ratios[0], &ratios[0]), |(lo, hi), x| {
+            (if x.1 < lo.1 { x } else { lo }, if x.1 > hi.1 { x } else { hi })
+        });
+        let transient: Vec<f64> = outcomes
+            .iter()
+            .filter(|o| o.table == table)
+            .filter_map(|o| o.result.as_ref().ok())
+            .map(|s| 1.0 - (s.rmse_after_1s / s.rmse).powi(2))
+            .collect();
+        let mean_transient = transient.iter().sum::<f64>() / transient.len().max(1) as f64;
+        let _ = writeln!(
+            out,
+            "- Table {table}: ours / thesis RMSE from {} ({}) to {} ({}); {} of {} cells within a factor 2. \
+             On average {:.0} % of our mean squared error comes from the first second (the initial error \
+             q(0) = 0 ≠ q_d(0)).",
+            sig(lo.1),
+            lo.0,
+            sig(hi.1),
+            hi.0,
+            within,
+            ratios.len(),
+            100.0 * mean_transient
+        );
+    }
+    let _ = writeln!(
+        out,
+        "\nWhy they can differ at all: the thesis prints neither its perturbation sizes, payload, friction \
+         nor its disturbance amplitudes and frequencies, nor its initial state, step size or integrator; \
+         the values used here are ours (`src/scenarios.rs`, repeated above). Where it prints gains we use \
+         them (SPEC.md §4); the remaining gains are the controller module's documented choices, listed \
+         with each table. The absolute numbers are therefore not expected to match; the comparisons \
+         between laws in the findings are the meaningful part.\n"
+    );
+}
+
+fn main() {
+    let to_stdout = std::env::args().any(|a| a == "--stdout");
+    let mut outcomes = Vec::new();
+    outcomes.extend(run_all(scenarios::table_5_3()));
+    outcomes.extend(run_all(scenarios::rr_findings()));
+    outcomes.extend(run_all(scenarios::table_5_6()));
+    outcomes.extend(run_all(scenarios::table_5_9()));
+    outcomes.extend(run_all(scenarios::table_5_10()));
+
+    let mut out = String::new();
+    let _ = writeln!(out, "# The thesis' tables, regenerated\n");
+    let _ = writeln!(
+        out,
+        "Generated by `cargo run --release --example thesis_tables` from the scenarios of \
+         `src/scenarios.rs`; do not edit by hand.\n"
+    );
+    let _ = writeln!(
+        out,
+        "Setup (SPEC.md §3): t ∈ [0, 10] s, q(0) = q̇(0) = 0, communication step h = 1 ms with τ held, \
+         plant RK4 sub-steps of 1 ms, the thesis' reference sinusoids. Every table number is the \
+         aggregate RMSE `sqrt(mean_k mean_i e_ki²)`, e = q_d − q at the 10 001 communication points \
+         (t = 0 and t = 10 s included). The controller holds the nominal arm; the plant simulates the \
+         perturbed arm below. **These uncertainty and disturbance values are ours**: the thesis does \
+         not print its own.\n"
+    );
+    let _ = writeln!(
+        out,
+        "| robot | link perturbation (mass, COM, inertia) | payload at the end effector | viscous friction | constant d | time-varying d |\n|---|---|---|---|---|---|"
+    );
+    let _ = writeln!(out, "{}", uncertainty_line("RR", &scenarios::rr_uncertainty()));
+    let _ = writeln!(out, "{}", uncertainty_line("SCARA", &scenarios::scara_uncertainty()));
+    let _ = writeln!(out, "{}\n", uncertainty_line("UR10", &scenarios::ur10_uncertainty()));
+
+    let disturbance_rows: Vec<String> = DISTURBANCE_ROWS.iter().map(|(_, r)| r.to_string()).collect();
+    table_section(
+        &mut out,
+        &outcomes,
+        "5.3",
+        "RR",
+        &disturbance_rows,
+        &TABLE_5_3_LAWS,
+        "N·m",
+    );
+    gains_section::<2>(&mut out, "rr", &TABLE_5_3_LAWS, &outcomes, "5.3");
+    table_section(
+        &mut out,
+        &outcomes,
+        "5.6",
+        "SCARA",
+        &disturbance_rows,
+        &TABLE_5_6_LAWS,
+        "N·m; N for joint 3",
+    );
+    gains_section::<4>(&mut out, "scara", &TABLE_5_6_LAWS, &outcomes, "5.6");
+    let epsilon_rows: Vec<String> = TABLE_5_9_EPSILONS.iter().map(|e| format!("ε = {e}")).collect();
+    table_section(
+        &mut out,
+        &outcomes,
+        "5.9",
+        "UR10, boundary layer ε (no external disturbance)",
+        &epsilon_rows,
+        &TABLE_5_9_LAWS,
+        "N·m",
+    );
+    gains_section::<6>(&mut out, "ur10", &TABLE_5_9_LAWS, &outcomes, "5.9");
+    table_section(
+        &mut out,
+        &outcomes,
+        "5.10",
+        "UR10",
+        &disturbance_rows,
+        &TABLE_5_10_LAWS,
+        "N·m",
+    );
+    gains_section::<6>(&mut out, "ur10", &TABLE_5_10_LAWS, &outcomes, "5.10");
+    findings(&mut out, &outcomes);
+    differences(&mut out, &outcomes);
+
+    if to_stdout {
+        print!("{out}");
+    } else {
+        std::fs::create_dir_all("docs").expect("create docs/");
+        std::fs::write(OUTPUT, &out).expect("write docs/thesis_tables.md");
+        eprintln!("wrote {OUTPUT}");
+    }
+}

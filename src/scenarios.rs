@@ -1,0 +1,345 @@
+//! Every experiment behind the thesis' tables 5.3, 5.6, 5.9 and 5.10, defined here and
+//! nowhere else.
+//!
+//! Common to all (SPEC.md §3): t ∈ [0, 10] s, q(0) = q̇(0) = 0, communication step
+//! h = 1 ms, plant RK4 sub-steps of at most 1 ms, the thesis' sinusoids (§5.1.2, §5.2.2,
+//! §5.3.2). Every table reports the **aggregate** RMSE `sqrt(mean_k mean_i e_ki²)` over
+//! the 10 001 communication points, t = 0 and t = 10 s included; so do we.
+//!
+//! The controller always holds the nominal arm; the plant simulates the "true" arm of
+//! [`PlantUncertainty`]. The thesis prints neither its perturbation sizes nor its
+//! disturbance amplitudes ("random constant values were added to the original dynamical
+//! parameters", §5.1.2). **The values below are ours**, chosen to be plausible:
+//!
+//! | robot | perturbation p, seed | payload | viscous friction | constant d | sinusoidal d |
+//! |---|---|---|---|---|---|
+//! | RR | ±20 %, seed 1 | 0.2 kg | 0.1 N·m·s/rad | (−3, −1) N·m | (−3, −1) N·m · sin(5 t) |
+//! | SCARA | ±30 %, seed 2 | 2 kg | 0.1 | (10, 5, −20 N, 1) | same amplitudes · sin(5 t) |
+//! | UR10 | ±30 %, seed 3 | 2 kg | 0.1 | (10, 20, 10, 2, 2, 1) N·m | same amplitudes · sin(5 t) |
+//!
+//! Disturbances are of the order of a tenth of the static gravity load of the loaded
+//! joints (RR g(0) = (27.0, 1.8) N·m; SCARA joint 3 carries 147 N; UR10 joints 2 and 3
+//! carry −119 and −38 N·m), with the sign that adds to that load (τ = g − d grows), and
+//! at 5 rad/s, faster than the references (1–2 rad/s). The RR arm gets a smaller
+//! perturbation and payload: its joint 2 is so light (d22 = 0.049 kg·m²) that with the
+//! thesis' K_p = 120 a ±30 % perturbation plus 0.5 kg already gives FBL errors of 0.3 rad
+//! (we tried: RMSE 0.20 against the thesis' 0.0775); ±20 % with 0.2 kg gives FBL an RMSE
+//! of the thesis' order. Table 5.9 has no external disturbance (it varies ε only).
+//!
+//! Gains: each law starts from its defaults for the arm (`Law::build`, the thesis' values
+//! where it gives them, SPEC.md §4, and the controller module's documented choices
+//! elsewhere); a scenario lists only the overrides it needs (table 5.9's ε). The table
+//! generator prints the full gain list of every run.
+
+use crate::control::{Controller, GainError, Law};
+use crate::dynamics::{Arm, ArmState, JointVector, rr, scara, ur10};
+use crate::simulate::{SimulationConfig, SimulationError, SimulationResult, simulate};
+use crate::trajectory::{Trajectory, thesis_rr, thesis_scara, thesis_ur10};
+use crate::uncertainty::{Disturbance, DisturbanceKind, Perturbation, PlantModel, Uncertainty, UncertaintyError};
+
+/// Angular frequency of every sinusoidal disturbance, rad/s (ours).
+pub const DISTURBANCE_OMEGA: f64 = 5.0;
+
+/// The uncertainty of one robot, without its disturbance (see the module table).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlantUncertainty<const N: usize> {
+    pub perturbation: Perturbation,
+    pub payload_mass: f64,
+    pub friction: JointVector<N>,
+    /// Amplitudes used by the constant and the sinusoidal disturbance.
+    pub disturbance_amplitude: JointVector<N>,
+}
+
+impl<const N: usize> PlantUncertainty<N> {
+    /// The full plant description with the disturbance of `kind`.
+    pub fn with_disturbance(&self, kind: DisturbanceKind) -> Uncertainty<N> {
+        Uncertainty {
+            perturbation: self.perturbation,
+            payload_mass: self.payload_mass,
+            friction: self.friction,
+            disturbance: Disturbance::from_parameters(
+                kind,
+                self.disturbance_amplitude,
+                JointVector::repeat(DISTURBANCE_OMEGA),
+                JointVector::zeros(),
+            ),
+        }
+    }
+}
+
+/// RR: ±20 % (seed 1), 0.2 kg payload, 0.1 N·m·s/rad friction, d amplitude (−3, −1) N·m.
+pub fn rr_uncertainty() -> PlantUncertainty<2> {
+    PlantUncertainty {
+        perturbation: Perturbation::new(0.2, 1),
+        payload_mass: 0.2,
+        friction: JointVector::repeat(0.1),
+        disturbance_amplitude: JointVector::<2>::new(-3.0, -1.0),
+    }
+}
+
+/// SCARA: ±30 % (seed 2), 2 kg payload, friction 0.1, d amplitude (10, 5, −20, 1)
+/// (N·m, N·m, N, N·m).
+pub fn scara_uncertainty() -> PlantUncertainty<4> {
+    PlantUncertainty {
+        perturbation: Perturbation::new(0.3, 2),
+        payload_mass: 2.0,
+        friction: JointVector::repeat(0.1),
+        disturbance_amplitude: JointVector::<4>::new(10.0, 5.0, -20.0, 1.0),
+    }
+}
+
+/// UR10: ±30 % (seed 3), 2 kg payload, friction 0.1, d amplitude (10, 20, 10, 2, 2, 1) N·m.
+pub fn ur10_uncertainty() -> PlantUncertainty<6> {
+    PlantUncertainty {
+        perturbation: Perturbation::new(0.3, 3),
+        payload_mass: 2.0,
+        friction: JointVector::repeat(0.1),
+        disturbance_amplitude: JointVector::<6>::from_column_slice(&[10.0, 20.0, 10.0, 2.0, 2.0, 1.0]),
+    }
+}
+
+/// The three disturbance rows of tables 5.3, 5.6 and 5.10, with the thesis' row names.
+pub const DISTURBANCE_ROWS: [(DisturbanceKind, &str); 3] = [
+    (DisturbanceKind::None, "No Error"),
+    (DisturbanceKind::Constant, "Constant Error"),
+    (DisturbanceKind::Sinusoidal, "Time-varying Error"),
+];
+
+/// Why a scenario produced no result.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ScenarioError {
+    Gains(GainError),
+    Uncertainty(UncertaintyError),
+    Simulation(SimulationError),
+}
+
+impl std::fmt::Display for ScenarioError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Gains(e) => write!(f, "gains: {e}"),
+            Self::Uncertainty(e) => write!(f, "uncertainty: {e}"),
+            Self::Simulation(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+impl std::error::Error for ScenarioError {}
+
+/// One closed-loop run: a cell of a thesis table, or an extra run of a finding check.
+#[derive(Clone, Debug)]
+pub struct Scenario<const N: usize> {
+    /// "5.3", "5.6", "5.9", "5.10", or "finding" for the extra runs.
+    pub table: &'static str,
+    /// The table's row label ("No Error", "ε = 0.5", …).
+    pub row: String,
+    pub law: Law,
+    /// Overrides of the law's defaults for this arm, by parameter name.
+    pub gains: Vec<(&'static str, f64)>,
+    /// The nominal arm (what the controller holds).
+    pub nominal: fn() -> Arm<N>,
+    /// The true plant relative to `nominal`.
+    pub uncertainty: Uncertainty<N>,
+    pub trajectory: Trajectory<N>,
+    pub initial: ArmState<N>,
+    pub config: SimulationConfig,
+    /// The thesis' aggregate RMSE for this cell, when the table prints one.
+    pub thesis_rmse: Option<f64>,
+}
+
+impl<const N: usize> Scenario<N> {
+    /// The law on the nominal arm with this scenario's gains.
+    pub fn controller(&self) -> Result<Box<dyn Controller<N>>, GainError> {
+        self.law.build((self.nominal)(), &self.gains)
+    }
+
+    /// The true plant.
+    pub fn plant(&self) -> Result<PlantModel<N>, UncertaintyError> {
+        self.uncertainty.apply(&(self.nominal)())
+    }
+
+    /// Runs the scenario (full history recorded).
+    pub fn run(&self) -> Result<SimulationResult<N>, ScenarioError> {
+        let plant = self.plant().map_err(ScenarioError::Uncertainty)?;
+        let mut controller = self.controller().map_err(ScenarioError::Gains)?;
+        simulate(
+            &plant,
+            controller.as_mut(),
+            &self.trajectory,
+            self.initial,
+            &self.config,
+        )
+        .map_err(ScenarioError::Simulation)
+    }
+}
+
+/// The default experiment of SPEC.md §3: 10 s, h = 1 ms, internal step 1 ms.
+pub fn thesis_config() -> SimulationConfig {
+    SimulationConfig::default()
+}
+
+#[allow(clippy::too_many_arguments)]
+fn scenario<const N: usize>(
+    table: &'static str,
+    row: &str,
+    law: Law,
+    gains: Vec<(&'static str, f64)>,
+    nominal: fn() -> Arm<N>,
+    uncertainty: Uncertainty<N>,
+    trajectory: Trajectory<N>,
+    thesis_rmse: Option<f64>,
+) -> Scenario<N> {
+    Scenario {
+        table,
+        row: row.to_owned(),
+        law,
+        gains,
+        nominal,
+        uncertainty,
+        trajectory,
+        initial: ArmState::zeros(),
+        config: thesis_config(),
+        thesis_rmse,
+    }
+}
+
+/// Table 5.3 (RR): columns FBL, RFBL, ARFBL, MARFBL, SMC, ASMC.
+pub const TABLE_5_3_LAWS: [Law; 6] = [Law::Fbl, Law::Rfbl, Law::Arfbl, Law::Marfbl, Law::Smc, Law::Asmc];
+/// Table 5.3 as printed: rows No / Constant / Time-varying Error, columns as the laws.
+pub const TABLE_5_3_THESIS: [[f64; 6]; 3] = [
+    [0.0775, 0.0499, 0.0494, 0.0495, 0.0591, 0.1171],
+    [0.2078, 0.1274, 0.1281, 0.1282, 0.3695, 0.1722],
+    [0.0968, 0.0602, 0.0606, 0.0607, 0.0831, 0.1119],
+];
+
+/// Table 5.6 (SCARA): columns FBL, RFBL, ARFBL, MARFBL.
+pub const TABLE_5_6_LAWS: [Law; 4] = [Law::Fbl, Law::Rfbl, Law::Arfbl, Law::Marfbl];
+pub const TABLE_5_6_THESIS: [[f64; 4]; 3] = [
+    [0.1125, 0.1125, 0.1125, 0.1125],
+    [0.1234, 0.1233, 0.1234, 0.1234],
+    [0.1307, 0.1307, 0.1307, 0.1307],
+];
+
+/// Table 5.9 (UR10, no external disturbance): columns ASMC, RFBL, SMC-ERL, SMC-MERL;
+/// rows the boundary-layer width ε of eq. 4.33 / 4.42.
+pub const TABLE_5_9_LAWS: [Law; 4] = [Law::Asmc, Law::Rfbl, Law::SmcErl, Law::SmcMerl];
+pub const TABLE_5_9_EPSILONS: [f64; 4] = [0.5, 1.0, 3.0, 5.0];
+pub const TABLE_5_9_THESIS: [[f64; 4]; 4] = [
+    [0.3005, 0.1326, 0.0264, 0.1133],
+    [0.3002, 0.1332, 0.0288, 0.1297],
+    [0.3077, 0.1337, 0.0309, 0.1379],
+    [0.3147, 0.1338, 0.0315, 0.1397],
+];
+
+/// Table 5.10 (UR10): columns RFBL, SMC-ERL, ASMC.
+pub const TABLE_5_10_LAWS: [Law; 3] = [Law::Rfbl, Law::SmcErl, Law::Asmc];
+pub const TABLE_5_10_THESIS: [[f64; 3]; 3] = [
+    [0.1057, 0.0336, 0.3444],
+    [0.2087, 0.2867, 0.3217],
+    [0.2342, 0.4249, 0.3475],
+];
+
+fn disturbance_table<const N: usize, const L: usize>(
+    table: &'static str,
+    laws: &[Law; L],
+    thesis: &[[f64; L]; 3],
+    nominal: fn() -> Arm<N>,
+    uncertainty: PlantUncertainty<N>,
+    trajectory: Trajectory<N>,
+) -> Vec<Scenario<N>> {
+    let mut scenarios = Vec::with_capacity(3 * L);
+    for (r, (kind, row)) in DISTURBANCE_ROWS.iter().enumerate() {
+        for (c, law) in laws.iter().enumerate() {
+            scenarios.push(scenario(
+                table,
+                row,
+                *law,
+                Vec::new(),
+                nominal,
+                uncertainty.with_disturbance(*kind),
+                trajectory,
+                Some(thesis[r][c]),
+            ));
+        }
+    }
+    scenarios
+}
+
+/// Table 5.3: the RR arm, six laws × three disturbances (row-major).
+pub fn table_5_3() -> Vec<Scenario<2>> {
+    disturbance_table(
+        "5.3",
+        &TABLE_5_3_LAWS,
+        &TABLE_5_3_THESIS,
+        rr,
+        rr_uncertainty(),
+        thesis_rr(),
+    )
+}
+
+/// Table 5.6: the SCARA arm, four feedback-linearization laws × three disturbances.
+pub fn table_5_6() -> Vec<Scenario<4>> {
+    disturbance_table(
+        "5.6",
+        &TABLE_5_6_LAWS,
+        &TABLE_5_6_THESIS,
+        scara,
+        scara_uncertainty(),
+        thesis_scara(),
+    )
+}
+
+/// Table 5.9: the UR10 without external disturbance, four laws × ε ∈ {0.5, 1, 3, 5}
+/// (row-major). ε is the boundary layer of every law's switching term.
+pub fn table_5_9() -> Vec<Scenario<6>> {
+    let uncertainty = ur10_uncertainty().with_disturbance(DisturbanceKind::None);
+    let mut scenarios = Vec::with_capacity(16);
+    for (r, epsilon) in TABLE_5_9_EPSILONS.iter().enumerate() {
+        for (c, law) in TABLE_5_9_LAWS.iter().enumerate() {
+            scenarios.push(scenario(
+                "5.9",
+                &format!("ε = {epsilon}"),
+                *law,
+                vec![("epsilon", *epsilon)],
+                ur10,
+                uncertainty,
+                thesis_ur10(),
+                Some(TABLE_5_9_THESIS[r][c]),
+            ));
+        }
+    }
+    scenarios
+}
+
+/// Table 5.10: the UR10, RFBL, SMC-ERL and ASMC × three disturbances.
+pub fn table_5_10() -> Vec<Scenario<6>> {
+    disturbance_table(
+        "5.10",
+        &TABLE_5_10_LAWS,
+        &TABLE_5_10_THESIS,
+        ur10,
+        ur10_uncertainty(),
+        thesis_ur10(),
+    )
+}
+
+/// Boundary-layer width of the chattering-free runs of the sign-law check (RR, RFBL and
+/// SMC): the thesis' fig. 5.7 value ε = 8 is for SMC; for RFBL we use the law's default.
+pub const SMC_SMOOTH_EPSILON: f64 = 8.0;
+
+/// Extra RR runs (no disturbance) for the findings of §5.1.4–5.1.5: RFBL and SMC with the
+/// sign law (ε = 0) and with a boundary layer (RFBL: its default ε; SMC: ε = 8, fig. 5.7);
+/// ARFBL and MARFBL for the ρ evolution of fig. 5.6.
+pub fn rr_findings() -> Vec<Scenario<2>> {
+    let uncertainty = rr_uncertainty().with_disturbance(DisturbanceKind::None);
+    let run = |row: &str, law: Law, gains: Vec<(&'static str, f64)>| {
+        scenario("finding", row, law, gains, rr, uncertainty, thesis_rr(), None)
+    };
+    vec![
+        run("RFBL sign law", Law::Rfbl, vec![("epsilon", 0.0)]),
+        run("RFBL boundary layer", Law::Rfbl, Vec::new()),
+        run("SMC sign law", Law::Smc, vec![("epsilon", 0.0)]),
+        run("SMC boundary layer", Law::Smc, vec![("epsilon", SMC_SMOOTH_EPSILON)]),
+        run("ARFBL", Law::Arfbl, Vec::new()),
+        run("MARFBL", Law::Marfbl, Vec::new()),
+    ]
+}
