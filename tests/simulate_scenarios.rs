@@ -1,0 +1,78 @@
+//! The scenario definitions: shapes of the tables, the thesis' values as printed, the
+//! uncertainty of every cell, and a deterministic run.
+
+use robofmu::control::Law;
+use robofmu::scenarios::Scenario;
+use robofmu::scenarios::{
+    DISTURBANCE_ROWS, TABLE_5_9_EPSILONS, rr_findings, table_5_3, table_5_6, table_5_9, table_5_10,
+};
+use robofmu::uncertainty::DisturbanceKind;
+
+fn cell<const N: usize>(list: &[Scenario<N>], row: &str, law: Law) -> Option<f64> {
+    list.iter()
+        .find(|s| s.row == row && s.law == law)
+        .and_then(|s| s.thesis_rmse)
+}
+
+#[test]
+fn tables_have_the_thesis_shapes_and_values() {
+    let t53 = table_5_3();
+    let t56 = table_5_6();
+    let t59 = table_5_9();
+    let t510 = table_5_10();
+    assert_eq!((t53.len(), t56.len(), t59.len(), t510.len()), (18, 12, 16, 9));
+    let rr_cell = |row: &str, law: Law| {
+        t53.iter()
+            .find(|s| s.row == row && s.law == law)
+            .and_then(|s| s.thesis_rmse)
+    };
+    assert_eq!(cell(&t53, "No Error", Law::Fbl), Some(0.0775));
+    assert_eq!(cell(&t53, "Constant Error", Law::Asmc), Some(0.1722));
+    assert_eq!(cell(&t53, "Time-varying Error", Law::Marfbl), Some(0.0607));
+    assert_eq!(
+        t56.iter()
+            .find(|s| s.row == "Constant Error" && s.law == Law::Rfbl)
+            .and_then(|s| s.thesis_rmse),
+        Some(0.1233)
+    );
+    assert_eq!(cell(&t59, "ε = 0.5", Law::SmcErl), Some(0.0264));
+    assert_eq!(cell(&t59, "ε = 5", Law::Asmc), Some(0.3147));
+    assert_eq!(cell(&t510, "Time-varying Error", Law::SmcErl), Some(0.4249));
+    assert_eq!(cell(&t510, "No Error", Law::Asmc), Some(0.3444));
+}
+
+#[test]
+fn every_cell_has_its_disturbance_and_a_perturbed_plant() {
+    for s in table_5_3() {
+        let expected = DISTURBANCE_ROWS.iter().find(|(_, row)| *row == s.row).unwrap().0;
+        assert_eq!(s.uncertainty.disturbance.kind(), expected);
+        assert_ne!(s.plant().unwrap().arm, (s.nominal)());
+        assert_eq!(s.config.duration, 10.0);
+        assert_eq!(s.config.step, 1e-3);
+    }
+    for s in table_5_10() {
+        let expected = DISTURBANCE_ROWS.iter().find(|(_, row)| *row == s.row).unwrap().0;
+        assert_eq!(s.uncertainty.disturbance.kind(), expected);
+    }
+    for (k, s) in table_5_9().iter().enumerate() {
+        assert_eq!(s.uncertainty.disturbance.kind(), DisturbanceKind::None);
+        assert_eq!(s.gains, vec![("epsilon", TABLE_5_9_EPSILONS[k / 4])]);
+    }
+    // One arm per robot: every cell of a table perturbs the same way.
+    let plants: Vec<_> = table_5_6().iter().map(|s| s.plant().unwrap().arm).collect();
+    assert!(plants.windows(2).all(|w| w[0] == w[1]));
+    assert_eq!(rr_findings().len(), 6);
+}
+
+#[test]
+fn a_table_cell_runs_deterministically() {
+    let scenario = table_5_3()
+        .into_iter()
+        .find(|s| s.law == Law::Fbl && s.row == "Constant Error")
+        .unwrap();
+    let (a, b) = (scenario.run().unwrap(), scenario.run().unwrap());
+    assert_eq!(a, b);
+    assert_eq!(a.history.len(), 10_001);
+    // Our uncertainty makes FBL miss by a visible but bounded margin.
+    assert!(a.metrics.rmse > 0.01 && a.metrics.rmse < 1.0, "{}", a.metrics.rmse);
+}
