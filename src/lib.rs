@@ -12,3 +12,8 @@ pub mod scenarios;
 pub mod simulate;
 pub mod trajectory;
 pub mod uncertainty;
+
+/// The README's code blocks run as doctests, so its examples cannot rot.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;
