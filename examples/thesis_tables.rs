@@ -10,9 +10,10 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
 use robofmu::control::Law;
+use robofmu::dynamics::{JointVector, Workspace, rr, ur10};
 use robofmu::scenarios::{
-    self, DISTURBANCE_OMEGA, DISTURBANCE_ROWS, PlantUncertainty, Scenario, TABLE_5_3_LAWS, TABLE_5_6_LAWS,
-    TABLE_5_9_EPSILONS, TABLE_5_9_LAWS, TABLE_5_10_LAWS,
+    self, DISTURBANCE_OMEGA, DISTURBANCE_ROWS, PlantUncertainty, Scenario, TABLE_5_3_LAWS, TABLE_5_3_THESIS,
+    TABLE_5_6_LAWS, TABLE_5_9_EPSILONS, TABLE_5_9_LAWS, TABLE_5_10_LAWS,
 };
 use robofmu::simulate::SimulationResult;
 
@@ -39,6 +40,8 @@ struct Summary {
     max_abs_tau: f64,
     chattering: f64,
     rho: Vec<f64>,
+    /// ρ_i at T.
+    final_rho_joint: Vec<f64>,
 }
 
 fn summarize<const N: usize>(result: &SimulationResult<N>) -> Summary {
@@ -63,6 +66,7 @@ fn summarize<const N: usize>(result: &SimulationResult<N>) -> Summary {
         max_abs_tau: result.metrics.max_abs_tau,
         chattering: result.metrics.chattering,
         rho: h.rho.clone(),
+        final_rho_joint: result.final_diagnostics.rho_joint.iter().copied().collect(),
     }
 }
 
@@ -276,8 +280,11 @@ fn gains_section<const N: usize>(out: &mut String, arm: &str, laws: &[Law], outc
             .unwrap_or_default();
         let note = if overrides.is_empty() {
             String::new()
+        } else if table == "5.9" {
+            " (ε per row; the first row's shown)".to_owned()
         } else {
-            " (ε per row)".to_owned()
+            let names: Vec<&str> = overrides.iter().map(|(n, _)| *n).collect();
+            format!(" (ours: {} overridden)", names.join(", "))
         };
         let _ = writeln!(
             out,
@@ -398,7 +405,7 @@ fn findings(out: &mut String, outcomes: &[Outcome]) {
     );
     let arfbl = summary(outcomes, "finding", "ARFBL", Law::Arfbl);
     let marfbl = summary(outcomes, "finding", "MARFBL", Law::Marfbl);
-    let rfbl = summary(outcomes, "finding", "RFBL boundary layer", Law::Rfbl);
+    let rfbl = summary(outcomes, "finding", "RFBL rho from bound", Law::Rfbl);
     match (arfbl, marfbl, rfbl) {
         (Some(a), Some(m), Some(r)) => {
             let monotone = a.rho.windows(2).all(|w| w[1] >= w[0]);
@@ -440,7 +447,8 @@ fn findings(out: &mut String, outcomes: &[Outcome]) {
             );
             let _ = writeln!(
                 out,
-                "- The bound-derived ρ of RFBL (eq. 4.28 as the law evaluates it) over t ∈ [5, 10] s: mean {} in [{}, {}]. \
+                "- The bound-derived ρ (RFBL with ρ from eq. 4.28 and the controller module's default bounds, \
+                 re-evaluated from ‖ξ‖ at every step) over t ∈ [5, 10] s: mean {} in [{}, {}]. \
                  MARFBL's mean within a factor 2 of it: {}.",
                 sig(r_mean),
                 sig(r_lo),
@@ -479,6 +487,8 @@ fn findings(out: &mut String, outcomes: &[Outcome]) {
     }
     out.push('\n');
 
+    ur10_explanations(out, outcomes);
+
     let _ = writeln!(out, "Failures of the extra runs, if any:\n");
     failure_notes(out, outcomes, "finding");
     out.push('\n');
@@ -512,7 +522,7 @@ fn differences(out: &mut String, outcomes: &[Outcome]) {
             .iter()
             .filter(|o| o.table == table)
             .filter_map(|o| o.result.as_ref().ok())
-            .map(|s| 1.0 - (s.rmse_after_1s / s.rmse).powi(2))
+            .map(transient_share)
             .collect();
         let mean_transient = transient.iter().sum::<f64>() / transient.len().max(1) as f64;
         let _ = writeln!(
@@ -529,6 +539,7 @@ fn differences(out: &mut String, outcomes: &[Outcome]) {
             100.0 * mean_transient
         );
     }
+    table_remarks(out, outcomes);
     let _ = writeln!(
         out,
         "\nWhy they can differ at all: the thesis prints neither its perturbation sizes, payload, friction \
@@ -540,6 +551,243 @@ fn differences(out: &mut String, outcomes: &[Outcome]) {
     );
 }
 
+/// Specific, computed remarks per table.
+fn table_remarks(out: &mut String, outcomes: &[Outcome]) {
+    let rmse = |table: &str, row: &str, law: Law| summary(outcomes, table, row, law).map(|s| s.rmse);
+    let _ = writeln!(out, "\nSpecific differences:\n");
+    // Table 5.3: the sliding laws.
+    if let (Some(fbl), Some(smc), Some(rfbl)) = (
+        rmse("5.3", "No Error", Law::Fbl),
+        rmse("5.3", "No Error", Law::Smc),
+        rmse("5.3", "No Error", Law::Rfbl),
+    ) {
+        let mut ws = Workspace::new();
+        let d22 = rr().mass_matrix(&JointVector::<2>::zeros(), &mut ws)[(1, 1)];
+        let rho2 = gain_value::<2>(Law::Smc, "rr", &[], "rho[2]").unwrap_or(f64::NAN);
+        let rho_rfbl = gain_value::<2>(Law::Rfbl, "rr", &[], "rho").unwrap_or(f64::NAN);
+        let mut ours = Vec::new();
+        let mut theirs = Vec::new();
+        for (r, (_, row)) in DISTURBANCE_ROWS.iter().enumerate() {
+            for (c, law) in [(1, Law::Rfbl), (2, Law::Arfbl), (3, Law::Marfbl)] {
+                if let (Some(f), Some(v)) = (rmse("5.3", row, Law::Fbl), rmse("5.3", row, law)) {
+                    ours.push(100.0 * (1.0 - v / f));
+                }
+                theirs.push(100.0 * (1.0 - TABLE_5_3_THESIS[r][c] / TABLE_5_3_THESIS[r][0]));
+            }
+        }
+        let range = |v: &[f64]| {
+            v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+                (lo.min(*x), hi.max(*x))
+            })
+        };
+        let (ours_lo, ours_hi) = range(&ours);
+        let (theirs_lo, theirs_hi) = range(&theirs);
+        let _ = writeln!(
+            out,
+            "- Table 5.3: our SMC ({}) is {}× below FBL ({}) and RFBL ({}); in the thesis SMC is between \
+             them without disturbance and worst with a constant one. The thesis prints no RR SMC gains; \
+             the controller module's default ρ_2 = {} N·m acts on joint 2 (D_22(0) = {} kg·m²) as up to \
+             {} rad/s² of robust acceleration, against RFBL's ρ = {} rad/s²: the robust authority, not the \
+             law's structure, separates them here. Our robust FBL family lowers FBL's RMSE by {:.1}–{:.1} %, \
+             the thesis' by {:.1}–{:.1} %: its unprinted ρ and uncertainty differ from ours.",
+            sig(smc),
+            sig(fbl / smc),
+            sig(fbl),
+            sig(rfbl),
+            rho2,
+            sig(d22),
+            sig(rho2 / d22),
+            rho_rfbl,
+            ours_lo,
+            ours_hi,
+            theirs_lo,
+            theirs_hi
+        );
+    }
+    // Table 5.6: the four laws agree.
+    let mut spreads = Vec::new();
+    for (_, row) in DISTURBANCE_ROWS {
+        let values: Vec<f64> = TABLE_5_6_LAWS.iter().filter_map(|l| rmse("5.6", row, *l)).collect();
+        if values.len() == TABLE_5_6_LAWS.len() {
+            let (lo, hi) = values
+                .iter()
+                .fold((f64::INFINITY, 0.0f64), |(lo, hi), v| (lo.min(*v), hi.max(*v)));
+            spreads.push(100.0 * (hi - lo) / lo);
+        }
+    }
+    let ratios: Vec<f64> = outcomes
+        .iter()
+        .filter(|o| o.table == "5.6")
+        .filter_map(|o| Some(o.thesis_rmse? / o.result.as_ref().ok()?.rmse))
+        .collect();
+    if !spreads.is_empty() && !ratios.is_empty() {
+        let worst = spreads.iter().fold(0.0f64, |a, b| a.max(*b));
+        let mean_ratio = ratios.iter().sum::<f64>() / ratios.len() as f64;
+        let _ = writeln!(
+            out,
+            "- Table 5.6: as in the thesis the four laws agree (largest spread within a row {:.1} %, thesis \
+             0.1 %): with K_P = 1000 the robust term is negligible beside the PD gains (the thesis' own \
+             explanation, eq. 4.32). Our absolute values are on average {:.1}× smaller; nearly all of our \
+             error is the first second's transient, so the thesis' larger common value points to a setup \
+             difference it does not print (initial state, the prismatic joint's π/4 m amplitude, or its \
+             integrator).",
+            worst, mean_ratio
+        );
+    }
+    // Table 5.9: trends in ε.
+    let mut trends = Vec::new();
+    for law in TABLE_5_9_LAWS {
+        let values: Vec<f64> = TABLE_5_9_EPSILONS
+            .iter()
+            .filter_map(|e| rmse("5.9", &format!("ε = {e}"), law))
+            .collect();
+        if values.len() == TABLE_5_9_EPSILONS.len() {
+            let rising = values.windows(2).all(|w| w[1] >= w[0]);
+            let range = values
+                .iter()
+                .fold((f64::INFINITY, 0.0f64), |(lo, hi), v| (lo.min(*v), hi.max(*v)));
+            let trend = if (range.1 - range.0) < 0.01 * range.0 {
+                "is flat (within 1 %)"
+            } else if rising {
+                "rises with ε"
+            } else {
+                "does not rise monotonically"
+            };
+            trends.push(format!(
+                "{} {} ({} to {})",
+                law_label(law),
+                trend,
+                sig(range.0),
+                sig(range.1)
+            ));
+        }
+    }
+    if !trends.is_empty() {
+        let _ = writeln!(
+            out,
+            "- Table 5.9 (thesis: every law's RMSE rises with ε, RFBL nearly flat): ours {}. RFBL's ε is in \
+             units of z = Gᵀ Q ξ (z = e/(2k_p) + (k_p + 1) ė/(2 k_p k_d) for P = I, eq. 4.29–4.30: \
+             e/2000 + 0.005 ė with the UR10 gains), so every ε of the table keeps it inside the layer, where \
+             it is FBL plus a small PD increment: flat, as in the thesis. The sliding laws' ε \
+             is in units of s.",
+            trends.join("; ")
+        );
+    }
+    if let (Some(rfbl), Some(erl), Some(asmc), Some(rfbl0), Some(erl0)) = (
+        rmse("5.10", "Constant Error", Law::Rfbl),
+        rmse("5.10", "Constant Error", Law::SmcErl),
+        rmse("5.10", "Constant Error", Law::Asmc),
+        rmse("5.10", "No Error", Law::Rfbl),
+        rmse("5.10", "No Error", Law::SmcErl),
+    ) {
+        let _ = writeln!(
+            out,
+            "- Table 5.10: with a constant disturbance RFBL {} < SMC-ERL {} < ASMC {}: RFBL most resilient \
+             under disturbance, as the thesis reports: {}. Without disturbance the thesis has SMC-ERL best \
+             (0.0336 vs RFBL 0.1057); ours: SMC-ERL {} vs RFBL {} (see finding 5 for the K1 that decides it).",
+            sig(rfbl),
+            sig(erl),
+            sig(asmc),
+            verdict(rfbl < erl && erl < asmc),
+            sig(erl0),
+            sig(rfbl0)
+        );
+    }
+}
+
+/// The share of the mean squared error that the first second contributes.
+fn transient_share(s: &Summary) -> f64 {
+    let total = s.rmse * s.rmse * 10_001.0;
+    let after = s.rmse_after_1s * s.rmse_after_1s * 9_001.0;
+    ((total - after) / total).clamp(0.0, 1.0)
+}
+
+/// A gain's value in a run: the override, else the law's default for the arm.
+fn gain_value<const N: usize>(law: Law, arm: &str, overrides: &[(&'static str, f64)], name: &str) -> Option<f64> {
+    overrides.iter().find(|(n, _)| *n == name).map(|(_, v)| *v).or_else(|| {
+        law.parameters::<N>(arm)
+            .into_iter()
+            .find(|p| p.name == name)
+            .map(|p| p.default)
+    })
+}
+
+/// Explanations of the UR10 differences, each computed from runs.
+fn ur10_explanations(out: &mut String, outcomes: &[Outcome]) {
+    let _ = writeln!(
+        out,
+        "### 5. Why ASMC and SMC-ERL do what they do on our UR10
+"
+    );
+    let mut ws = Workspace::new();
+    let inertia = ur10().mass_matrix(&JointVector::<6>::zeros(), &mut ws);
+    let diagonal: Vec<String> = (0..6).map(|i| sig(inertia[(i, i)])).collect();
+    let _ = writeln!(
+        out,
+        "ASMC adds ρ ∘ sat(s/ε) to τ directly (N·m, not scaled by D̂). Inside the layer that is a \
+         feedback on s with gain ρ_i/(ε D_ii), sampled every h = 1 ms with τ held: it is stable only \
+         while ρ_i h/(ε D_ii) < 2 (forward-Euler bound), whatever the continuous-time analysis says. \
+         The nominal UR10's D_ii at q = 0 are ({}) kg·m²: the wrist joints are very light.\n",
+        diagonal.join(", ")
+    );
+    let mut rows: Vec<(&str, String)> = TABLE_5_9_EPSILONS.iter().map(|e| ("5.9", format!("ε = {e}"))).collect();
+    rows.extend(DISTURBANCE_ROWS.iter().map(|(_, r)| ("5.10", r.to_string())));
+    rows.push(("finding", "ASMC gamma = 10".to_owned()));
+    for (table, row) in rows {
+        let Some(o) = find(outcomes, table, &row, Law::Asmc) else {
+            continue;
+        };
+        let Ok(s) = &o.result else {
+            continue;
+        };
+        let epsilon = gain_value::<6>(Law::Asmc, "ur10", &o.gains, "epsilon").unwrap_or(f64::NAN);
+        let (worst, joint) = s
+            .final_rho_joint
+            .iter()
+            .enumerate()
+            .map(|(i, rho)| (rho * 1e-3 / (epsilon * inertia[(i, i)]), i + 1))
+            .fold((0.0, 0), |best, x| if x.0 > best.0 { x } else { best });
+        let rho: Vec<String> = s.final_rho_joint.iter().map(|v| sig(*v)).collect();
+        let _ = writeln!(
+            out,
+            "- ASMC, {} {row}: ε = {epsilon}, ρ(10 s) = ({}); largest ρ_i h/(ε D_ii) = {} (joint {joint}): \
+             {}; RMSE {}, chattering {}.",
+            if table == "finding" { "extra run," } else { table },
+            rho.join(", "),
+            sig(worst),
+            if worst < 2.0 {
+                "sampled-data stable"
+            } else {
+                "**beyond the sampled-data bound**"
+            },
+            sig(s.rmse),
+            sig(s.chattering)
+        );
+    }
+    if let (Some(default), Some(stiff)) = (
+        summary(outcomes, "5.10", "No Error", Law::SmcErl),
+        summary(outcomes, "finding", "SMC-ERL K1 = 50", Law::SmcErl),
+    ) {
+        let rfbl = summary(outcomes, "5.10", "No Error", Law::Rfbl)
+            .map(|s| s.rmse)
+            .unwrap_or(f64::NAN);
+        let _ = writeln!(
+            out,
+            "- SMC-ERL (eq. 4.40) closes ë + (λ + K1) ė + λ K1 e ≈ 0 (up to the sat term): with the default \
+             K1 = 10 the stiffness λ_i K1 is 200–500, below FBL's K_P = 1000, and its RMSE without \
+             disturbance is {} against RFBL's {}. With K1 = {} (λ_i K1 ≥ 1000) it drops to {} \
+             (chattering {} vs {}): the ranking of SMC-ERL against RFBL follows the unprinted K1, K2.",
+            sig(default.rmse),
+            sig(rfbl),
+            scenarios::UR10_STIFF_ERL_K1,
+            sig(stiff.rmse),
+            sig(stiff.chattering),
+            sig(default.chattering)
+        );
+    }
+    out.push('\n');
+}
+
 fn main() {
     let to_stdout = std::env::args().any(|a| a == "--stdout");
     let mut outcomes = Vec::new();
@@ -548,6 +796,7 @@ fn main() {
     outcomes.extend(run_all(scenarios::table_5_6()));
     outcomes.extend(run_all(scenarios::table_5_9()));
     outcomes.extend(run_all(scenarios::table_5_10()));
+    outcomes.extend(run_all(scenarios::ur10_findings()));
 
     let mut out = String::new();
     let _ = writeln!(out, "# The thesis' tables, regenerated\n");

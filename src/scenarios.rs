@@ -28,8 +28,14 @@
 //!
 //! Gains: each law starts from its defaults for the arm (`Law::build`, the thesis' values
 //! where it gives them, SPEC.md §4, and the controller module's documented choices
-//! elsewhere); a scenario lists only the overrides it needs (table 5.9's ε). The table
-//! generator prints the full gain list of every run.
+//! elsewhere); a scenario lists only the overrides it needs. The table generator prints
+//! the full gain list of every run. Our overrides:
+//! - table 5.9: ε per row, for every law;
+//! - RR robust FBL family (RFBL, ARFBL, MARFBL): ε = 1e-3 (the SCARA and UR10 default)
+//!   instead of the RR default 0.01. With P = I, eq. 4.29 gives z = e/240 + 0.034 ė for
+//!   the RR gains, so for the errors of interest (≲ 0.05 rad) ‖z‖ ≲ 2e-3: inside a layer
+//!   of 0.01 the robust term w = ρ z/ε only adds ρ/(240 ε) ≈ 4 to K_P = 120 — FBL in
+//!   disguise. With ε = 1e-3 it adds ≈ 42 and stays chatter-free (measured in the tables).
 
 use crate::control::{Controller, GainError, Law};
 use crate::dynamics::{Arm, ArmState, JointVector, rr, scara, ur10};
@@ -238,6 +244,16 @@ pub const TABLE_5_10_THESIS: [[f64; 3]; 3] = [
     [0.2342, 0.4249, 0.3475],
 ];
 
+/// Boundary layer ε of eq. 4.33 for the RR robust FBL family (see the module docs).
+pub const RR_ROBUST_FBL_EPSILON: f64 = 1e-3;
+
+fn rr_overrides(law: Law) -> Vec<(&'static str, f64)> {
+    match law {
+        Law::Rfbl | Law::Arfbl | Law::Marfbl => vec![("epsilon", RR_ROBUST_FBL_EPSILON)],
+        _ => Vec::new(),
+    }
+}
+
 fn disturbance_table<const N: usize, const L: usize>(
     table: &'static str,
     laws: &[Law; L],
@@ -245,6 +261,7 @@ fn disturbance_table<const N: usize, const L: usize>(
     nominal: fn() -> Arm<N>,
     uncertainty: PlantUncertainty<N>,
     trajectory: Trajectory<N>,
+    overrides: fn(Law) -> Vec<(&'static str, f64)>,
 ) -> Vec<Scenario<N>> {
     let mut scenarios = Vec::with_capacity(3 * L);
     for (r, (kind, row)) in DISTURBANCE_ROWS.iter().enumerate() {
@@ -253,7 +270,7 @@ fn disturbance_table<const N: usize, const L: usize>(
                 table,
                 row,
                 *law,
-                Vec::new(),
+                overrides(*law),
                 nominal,
                 uncertainty.with_disturbance(*kind),
                 trajectory,
@@ -273,6 +290,7 @@ pub fn table_5_3() -> Vec<Scenario<2>> {
         rr,
         rr_uncertainty(),
         thesis_rr(),
+        rr_overrides,
     )
 }
 
@@ -285,6 +303,7 @@ pub fn table_5_6() -> Vec<Scenario<4>> {
         scara,
         scara_uncertainty(),
         thesis_scara(),
+        |_| Vec::new(),
     )
 }
 
@@ -319,27 +338,75 @@ pub fn table_5_10() -> Vec<Scenario<6>> {
         ur10,
         ur10_uncertainty(),
         thesis_ur10(),
+        |_| Vec::new(),
     )
 }
 
-/// Boundary-layer width of the chattering-free runs of the sign-law check (RR, RFBL and
-/// SMC): the thesis' fig. 5.7 value ε = 8 is for SMC; for RFBL we use the law's default.
+/// Boundary-layer width of the chattering-free SMC run of the sign-law check: the
+/// thesis' fig. 5.7 value ε = 8.
 pub const SMC_SMOOTH_EPSILON: f64 = 8.0;
 
 /// Extra RR runs (no disturbance) for the findings of §5.1.4–5.1.5: RFBL and SMC with the
-/// sign law (ε = 0) and with a boundary layer (RFBL: its default ε; SMC: ε = 8, fig. 5.7);
-/// ARFBL and MARFBL for the ρ evolution of fig. 5.6.
+/// sign law (ε = 0) and with a boundary layer (RFBL: ε = 1e-3 as in table 5.3; SMC: ε = 8,
+/// fig. 5.7); ARFBL and MARFBL for the ρ evolution of fig. 5.6, and RFBL with ρ from the
+/// bound of eq. 4.28 (the controller module's default bounds) as the reference value.
 pub fn rr_findings() -> Vec<Scenario<2>> {
     let uncertainty = rr_uncertainty().with_disturbance(DisturbanceKind::None);
     let run = |row: &str, law: Law, gains: Vec<(&'static str, f64)>| {
         scenario("finding", row, law, gains, rr, uncertainty, thesis_rr(), None)
     };
+    let epsilon = ("epsilon", RR_ROBUST_FBL_EPSILON);
     vec![
         run("RFBL sign law", Law::Rfbl, vec![("epsilon", 0.0)]),
-        run("RFBL boundary layer", Law::Rfbl, Vec::new()),
+        run("RFBL boundary layer", Law::Rfbl, vec![epsilon]),
         run("SMC sign law", Law::Smc, vec![("epsilon", 0.0)]),
         run("SMC boundary layer", Law::Smc, vec![("epsilon", SMC_SMOOTH_EPSILON)]),
-        run("ARFBL", Law::Arfbl, Vec::new()),
-        run("MARFBL", Law::Marfbl, Vec::new()),
+        run("ARFBL", Law::Arfbl, vec![epsilon]),
+        run("MARFBL", Law::Marfbl, vec![epsilon]),
+        run("RFBL rho from bound", Law::Rfbl, vec![epsilon, ("rho_from_bound", 1.0)]),
+    ]
+}
+
+/// Exponential-reaching gain K1 of the stiffer SMC-ERL variant in [`ur10_findings`]: with
+/// λ_i ∈ [20, 50], λ_i K1 ∈ [1000, 2500] is at least FBL's K_P = 1000.
+pub const UR10_STIFF_ERL_K1: f64 = 50.0;
+
+/// Adaptation gain γ of the slower ASMC variant in [`ur10_findings`].
+pub const UR10_SLOW_ASMC_GAMMA: f64 = 10.0;
+
+/// Extra UR10 runs (no disturbance) that test two explanations of where tables 5.9/5.10
+/// differ: SMC-ERL with K1 = 50 on every joint (a reaching law as stiff as FBL), and ASMC
+/// with γ = 10 (slower growth of ρ, ε = 7 of §5.3.5).
+pub fn ur10_findings() -> Vec<Scenario<6>> {
+    let uncertainty = ur10_uncertainty().with_disturbance(DisturbanceKind::None);
+    let k1: Vec<(&'static str, f64)> = ["k1[1]", "k1[2]", "k1[3]", "k1[4]", "k1[5]", "k1[6]"]
+        .into_iter()
+        .map(|name| (name, UR10_STIFF_ERL_K1))
+        .collect();
+    let gamma: Vec<(&'static str, f64)> = ["gamma[1]", "gamma[2]", "gamma[3]", "gamma[4]", "gamma[5]", "gamma[6]"]
+        .into_iter()
+        .map(|name| (name, UR10_SLOW_ASMC_GAMMA))
+        .collect();
+    vec![
+        scenario(
+            "finding",
+            "SMC-ERL K1 = 50",
+            Law::SmcErl,
+            k1,
+            ur10,
+            uncertainty,
+            thesis_ur10(),
+            None,
+        ),
+        scenario(
+            "finding",
+            "ASMC gamma = 10",
+            Law::Asmc,
+            gamma,
+            ur10,
+            uncertainty,
+            thesis_ur10(),
+            None,
+        ),
     ]
 }

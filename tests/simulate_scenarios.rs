@@ -4,7 +4,7 @@
 use robofmu::control::Law;
 use robofmu::scenarios::Scenario;
 use robofmu::scenarios::{
-    DISTURBANCE_ROWS, TABLE_5_9_EPSILONS, rr_findings, table_5_3, table_5_6, table_5_9, table_5_10,
+    DISTURBANCE_ROWS, TABLE_5_9_EPSILONS, rr_findings, table_5_3, table_5_6, table_5_9, table_5_10, ur10_findings,
 };
 use robofmu::uncertainty::DisturbanceKind;
 
@@ -21,11 +21,6 @@ fn tables_have_the_thesis_shapes_and_values() {
     let t59 = table_5_9();
     let t510 = table_5_10();
     assert_eq!((t53.len(), t56.len(), t59.len(), t510.len()), (18, 12, 16, 9));
-    let rr_cell = |row: &str, law: Law| {
-        t53.iter()
-            .find(|s| s.row == row && s.law == law)
-            .and_then(|s| s.thesis_rmse)
-    };
     assert_eq!(cell(&t53, "No Error", Law::Fbl), Some(0.0775));
     assert_eq!(cell(&t53, "Constant Error", Law::Asmc), Some(0.1722));
     assert_eq!(cell(&t53, "Time-varying Error", Law::Marfbl), Some(0.0607));
@@ -61,7 +56,8 @@ fn every_cell_has_its_disturbance_and_a_perturbed_plant() {
     // One arm per robot: every cell of a table perturbs the same way.
     let plants: Vec<_> = table_5_6().iter().map(|s| s.plant().unwrap().arm).collect();
     assert!(plants.windows(2).all(|w| w[0] == w[1]));
-    assert_eq!(rr_findings().len(), 6);
+    assert_eq!(rr_findings().len(), 7);
+    assert_eq!(ur10_findings().len(), 2);
 }
 
 #[test]
