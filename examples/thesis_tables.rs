@@ -379,7 +379,8 @@ fn findings(out: &mut String, outcomes: &[Outcome]) {
                     out,
                     "- {name}: chattering {} (sign) vs {} (boundary layer), ratio {}: removed by ≥ 10×: {}. \
                      Max |e| over the last 2 s {} (sign) vs {} (boundary layer); RMSE {} vs {}: \
-                     the boundary layer leaves the larger residual error: {}.",
+                     the boundary layer leaves the larger residual error: {}. The thesis also says the sign \
+                     law drives the error to zero (fig. 5.2); ours ends below 0.01 (rad or m): {}.",
                     sig(sign.chattering),
                     sig(smooth.chattering),
                     sig(ratio),
@@ -388,8 +389,22 @@ fn findings(out: &mut String, outcomes: &[Outcome]) {
                     sig(smooth.final_max_error),
                     sig(sign.rmse),
                     sig(smooth.rmse),
-                    verdict(price)
+                    verdict(price),
+                    verdict(sign.final_max_error < 0.01)
                 );
+                if name == "RFBL" && sign.final_max_error >= 0.01 {
+                    let kp = gain_value::<2>(Law::Rfbl, "rr", &[], "kp[1]").unwrap_or(f64::NAN);
+                    let rho = gain_value::<2>(Law::Rfbl, "rr", &[], "rho").unwrap_or(f64::NAN);
+                    let _ = writeln!(
+                        out,
+                        "  Why: a steady error e needs ‖η‖ ≈ K_P |e| = {} rad/s² of unmatched acceleration \
+                         (eq. 4.10), more than the default ρ = {} rad/s²; eq. 4.26 then gives no decrease of \
+                         V and the sign law cannot hold z = 0. The SMC's switching term, ρ in N·m, has the \
+                         authority (see the table-5.3 remark below).",
+                        sig(kp * sign.final_max_error),
+                        rho
+                    );
+                }
             }
             _ => {
                 let _ = writeln!(out, "- {name}: no result (see the failures below).");
@@ -430,11 +445,14 @@ fn findings(out: &mut String, outcomes: &[Outcome]) {
             let near = r_mean > 0.0 && m_mean <= 2.0 * r_mean && m_mean >= 0.5 * r_mean;
             let _ = writeln!(
                 out,
-                "- ARFBL: ρ(0) = {}, ρ(10 s) = {}; never decreases: {}; grows: {}.",
+                "- ARFBL: ρ(0) = {}, ρ(10 s) = {}; never decreases: {}; grows: {}; ends above MARFBL's \
+                 ρ(10 s) = {} (the escalation of fig. 5.6): {}.",
                 sig(a0),
                 sig(a_end),
                 verdict(monotone),
-                verdict(grows)
+                verdict(grows),
+                sig(m_end),
+                verdict(a_end > m_end)
             );
             let _ = writeln!(
                 out,
