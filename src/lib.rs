@@ -10,7 +10,10 @@ pub mod control;
 pub mod dynamics;
 pub mod fmi2;
 pub mod fmu;
+pub mod scenarios;
+pub mod simulate;
 pub mod trajectory;
+pub mod uncertainty;
 
 /// The README's code blocks run as doctests, so its examples cannot rot.
 #[cfg(doctest)]
