@@ -394,7 +394,7 @@ fn findings(out: &mut String, outcomes: &[Outcome]) {
                 );
                 if name == "RFBL" && sign.final_max_error >= 0.01 {
                     let kp = gain_value::<2>(Law::Rfbl, "rr", &[], "kp[1]").unwrap_or(f64::NAN);
-                    let rho = gain_value::<2>(Law::Rfbl, "rr", &[], "rho").unwrap_or(f64::NAN);
+                    let rho = gain_value::<2>(Law::Rfbl, "rr", &[], "rho0").unwrap_or(f64::NAN);
                     let _ = writeln!(
                         out,
                         "  Why: a steady error e needs ‖η‖ ≈ K_P |e| = {} rad/s² of unmatched acceleration \
@@ -582,7 +582,7 @@ fn table_remarks(out: &mut String, outcomes: &[Outcome]) {
         let mut ws = Workspace::new();
         let d22 = rr().mass_matrix(&JointVector::<2>::zeros(), &mut ws)[(1, 1)];
         let rho2 = gain_value::<2>(Law::Smc, "rr", &[], "rho[2]").unwrap_or(f64::NAN);
-        let rho_rfbl = gain_value::<2>(Law::Rfbl, "rr", &[], "rho").unwrap_or(f64::NAN);
+        let rho_rfbl = gain_value::<2>(Law::Rfbl, "rr", &[], "rho0").unwrap_or(f64::NAN);
         let mut ours = Vec::new();
         let mut theirs = Vec::new();
         for (r, (_, row)) in DISTURBANCE_ROWS.iter().enumerate() {

@@ -101,6 +101,25 @@ pub fn si_units() -> Vec<Unit> {
         // Gains: Kp in 1/s2 and Kd, λ in 1/s (tau = D(qdd_ref + Kd ė + Kp e) + ...).
         unit("1/s", BaseUnit { s: Some(-1), ..base() }, vec![]),
         unit("1/s2", BaseUnit { s: Some(-2), ..base() }, vec![]),
+        // Adaptation rates of rho (ARFBL, MARFBL) and the inverse-inertia bound D_M (eq. 4.22).
+        unit(
+            "rad/s3",
+            BaseUnit {
+                rad: Some(1),
+                s: Some(-3),
+                ..base()
+            },
+            vec![],
+        ),
+        unit(
+            "1/(kg.m2)",
+            BaseUnit {
+                kg: Some(-1),
+                m: Some(-2),
+                ..base()
+            },
+            vec![],
+        ),
     ]
 }
 

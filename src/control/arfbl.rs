@@ -14,7 +14,7 @@ use crate::dynamics::{Arm, JointVector};
 use super::common::BackwardDifference;
 use super::params::{GainError, Gains, ParameterVisitor};
 use super::rfbl::{RfblGains, RobustFblCore};
-use super::{ControlInput, Controller, Diagnostics};
+use super::{ControlInput, Controller, ControllerSnapshot, Diagnostics};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ArfblGains<const N: usize> {
@@ -107,5 +107,17 @@ impl<const N: usize> Controller<N> for Arfbl<N> {
         self.rho = self.core.gains.rho;
         self.core.lyapunov_rate = BackwardDifference::default();
         self.diagnostics = Diagnostics::default();
+    }
+
+    fn snapshot(&self) -> ControllerSnapshot<N> {
+        let mut snapshot = ControllerSnapshot::default();
+        snapshot.adaptive_gain[0] = self.rho;
+        self.core.lyapunov_rate.save(&mut snapshot);
+        snapshot
+    }
+
+    fn restore(&mut self, snapshot: &ControllerSnapshot<N>) {
+        self.rho = snapshot.adaptive_gain[0];
+        self.core.lyapunov_rate = BackwardDifference::restored(snapshot);
     }
 }

@@ -34,7 +34,7 @@ use super::common::{
 };
 use super::params::{GainError, Gains, ParameterVisitor};
 use super::smc::{constant_reaching_torque, linear_surface, sliding_diagnostics, thesis_lambda};
-use super::{ControlInput, Controller, Diagnostics};
+use super::{ControlInput, Controller, ControllerSnapshot, Diagnostics};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AsmcGains<const N: usize> {
@@ -201,5 +201,19 @@ impl<const N: usize> Controller<N> for Asmc<N> {
         self.rho = self.gains.rho0;
         self.rate = BackwardDifference::default();
         self.diagnostics = Diagnostics::default();
+    }
+
+    fn snapshot(&self) -> ControllerSnapshot<N> {
+        let mut snapshot = ControllerSnapshot {
+            adaptive_gain: self.rho,
+            ..Default::default()
+        };
+        self.rate.save(&mut snapshot);
+        snapshot
+    }
+
+    fn restore(&mut self, snapshot: &ControllerSnapshot<N>) {
+        self.rho = snapshot.adaptive_gain;
+        self.rate = BackwardDifference::restored(snapshot);
     }
 }

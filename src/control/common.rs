@@ -86,6 +86,20 @@ impl BackwardDifference {
         }
     }
 
+    /// Stores this estimator's state in `snapshot`.
+    pub fn save<const N: usize>(&self, snapshot: &mut super::ControllerSnapshot<N>) {
+        snapshot.rate_point = self.last;
+        snapshot.last_rate = self.last_rate;
+    }
+
+    /// The estimator a snapshot describes.
+    pub fn restored<const N: usize>(snapshot: &super::ControllerSnapshot<N>) -> Self {
+        Self {
+            last: snapshot.rate_point,
+            last_rate: snapshot.last_rate,
+        }
+    }
+
     pub fn record(&mut self, time: f64, value: f64, companion: f64) {
         self.last_rate = self.rate(time, value).0;
         self.last = Some((time, value, companion));

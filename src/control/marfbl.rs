@@ -27,7 +27,7 @@ use crate::dynamics::{Arm, JointVector};
 use super::common::{BackwardDifference, check_non_negative};
 use super::params::{GainError, Gains, ParameterVisitor};
 use super::rfbl::{RfblGains, RobustFblCore};
-use super::{ControlInput, Controller, Diagnostics};
+use super::{ControlInput, Controller, ControllerSnapshot, Diagnostics};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MarfblGains<const N: usize> {
@@ -139,5 +139,17 @@ impl<const N: usize> Controller<N> for Marfbl<N> {
         self.rho = self.core.gains.rho.max(self.gains.rho_min);
         self.core.lyapunov_rate = BackwardDifference::default();
         self.diagnostics = Diagnostics::default();
+    }
+
+    fn snapshot(&self) -> ControllerSnapshot<N> {
+        let mut snapshot = ControllerSnapshot::default();
+        snapshot.adaptive_gain[0] = self.rho;
+        self.core.lyapunov_rate.save(&mut snapshot);
+        snapshot
+    }
+
+    fn restore(&mut self, snapshot: &ControllerSnapshot<N>) {
+        self.rho = snapshot.adaptive_gain[0];
+        self.core.lyapunov_rate = BackwardDifference::restored(snapshot);
     }
 }

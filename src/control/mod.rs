@@ -89,6 +89,36 @@ pub trait Controller<const N: usize>: Send {
     fn diagnostics(&self) -> Diagnostics<N>;
     /// Returns every internal state to its initial value.
     fn reset(&mut self);
+    /// Every state that `advance` changes, for FMU-state rollback and serialization.
+    /// Laws without internal state keep the default (an empty snapshot).
+    fn snapshot(&self) -> ControllerSnapshot<N> {
+        ControllerSnapshot::default()
+    }
+    /// Puts back what [`Controller::snapshot`] took; a later `torque` then gives exactly the
+    /// outputs it gave at the time of the snapshot.
+    fn restore(&mut self, _snapshot: &ControllerSnapshot<N>) {}
+}
+
+/// The internal state of any law of this module: adaptive gains and the last point of the
+/// V̇ estimate (a backward difference, see the laws' docs).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControllerSnapshot<const N: usize> {
+    /// Adaptive ρ: per joint for ASMC, entry 0 for the scalar laws (ARFBL, MARFBL).
+    pub adaptive_gain: JointVector<N>,
+    /// (time, V, companion value) at the last communication point, once there is one.
+    pub rate_point: Option<(f64, f64, f64)>,
+    /// The last V̇ estimate.
+    pub last_rate: f64,
+}
+
+impl<const N: usize> Default for ControllerSnapshot<N> {
+    fn default() -> Self {
+        Self {
+            adaptive_gain: JointVector::zeros(),
+            rate_point: None,
+            last_rate: 0.0,
+        }
+    }
 }
 
 mod common;

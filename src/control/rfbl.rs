@@ -28,7 +28,7 @@ use super::common::{BackwardDifference, NominalModel, check_finite, check_non_ne
 use super::fbl::FblGains;
 use super::lyapunov::{lyapunov_residual, solve_lyapunov};
 use super::params::{GainError, Gains, ParameterVisitor};
-use super::{ControlInput, Controller, Diagnostics};
+use super::{ControlInput, Controller, ControllerSnapshot, Diagnostics};
 
 /// The a-priori bounds of eq. 4.19–4.22 that give ρ by eq. 4.28.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -91,7 +91,7 @@ impl<const N: usize> RfblGains<N> {
         if self.lyapunov_p().cholesky().is_none() {
             return Err(GainError("P must be symmetric positive definite".into()));
         }
-        check_non_negative("rho", self.rho)?;
+        check_non_negative("rho0", self.rho)?;
         check_non_negative("epsilon", self.epsilon)?;
         check_non_negative("rho_margin", self.rho_margin)?;
         check_non_negative("constant_inertia", self.constant_inertia)?;
@@ -126,7 +126,7 @@ impl<const N: usize> RfblGains<N> {
                 &mut self.p22[(i, i)],
             );
         }
-        visitor.scalar("rho", "rad/s2", rho_description, &mut self.rho);
+        visitor.scalar("rho0", "rad/s2", rho_description, &mut self.rho);
         visitor.scalar(
             "epsilon",
             "",
@@ -395,5 +395,15 @@ impl<const N: usize> Controller<N> for Rfbl<N> {
     fn reset(&mut self) {
         self.core.lyapunov_rate = BackwardDifference::default();
         self.diagnostics = Diagnostics::default();
+    }
+
+    fn snapshot(&self) -> ControllerSnapshot<N> {
+        let mut snapshot = ControllerSnapshot::default();
+        self.core.lyapunov_rate.save(&mut snapshot);
+        snapshot
+    }
+
+    fn restore(&mut self, snapshot: &ControllerSnapshot<N>) {
+        self.core.lyapunov_rate = BackwardDifference::restored(snapshot);
     }
 }

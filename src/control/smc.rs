@@ -18,7 +18,7 @@ use super::common::{
     sat_vector,
 };
 use super::params::{GainError, Gains, ParameterVisitor};
-use super::{ControlInput, Controller, Diagnostics};
+use super::{ControlInput, Controller, ControllerSnapshot, Diagnostics};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SmcGains<const N: usize> {
@@ -162,5 +162,15 @@ impl<const N: usize> Controller<N> for Smc<N> {
     fn reset(&mut self) {
         self.rate = BackwardDifference::default();
         self.diagnostics = Diagnostics::default();
+    }
+
+    fn snapshot(&self) -> ControllerSnapshot<N> {
+        let mut snapshot = ControllerSnapshot::default();
+        self.rate.save(&mut snapshot);
+        snapshot
+    }
+
+    fn restore(&mut self, snapshot: &ControllerSnapshot<N>) {
+        self.rate = BackwardDifference::restored(snapshot);
     }
 }

@@ -20,7 +20,7 @@ use super::common::{
 };
 use super::params::{GainError, Gains, ParameterVisitor};
 use super::smc::{linear_surface, sliding_diagnostics, thesis_lambda};
-use super::{ControlInput, Controller, Diagnostics};
+use super::{ControlInput, Controller, ControllerSnapshot, Diagnostics};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SmcErlGains<const N: usize> {
@@ -127,5 +127,15 @@ impl<const N: usize> Controller<N> for SmcErl<N> {
     fn reset(&mut self) {
         self.rate = BackwardDifference::default();
         self.diagnostics = Diagnostics::default();
+    }
+
+    fn snapshot(&self) -> ControllerSnapshot<N> {
+        let mut snapshot = ControllerSnapshot::default();
+        self.rate.save(&mut snapshot);
+        snapshot
+    }
+
+    fn restore(&mut self, snapshot: &ControllerSnapshot<N>) {
+        self.rate = BackwardDifference::restored(snapshot);
     }
 }

@@ -27,7 +27,7 @@ use super::common::{
 };
 use super::params::{GainError, Gains, ParameterVisitor};
 use super::smc::sliding_diagnostics;
-use super::{ControlInput, Controller, Diagnostics};
+use super::{ControlInput, Controller, ControllerSnapshot, Diagnostics};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SmcMerlGains<const N: usize> {
@@ -193,5 +193,15 @@ impl<const N: usize> Controller<N> for SmcMerl<N> {
     fn reset(&mut self) {
         self.rate = BackwardDifference::default();
         self.diagnostics = Diagnostics::default();
+    }
+
+    fn snapshot(&self) -> ControllerSnapshot<N> {
+        let mut snapshot = ControllerSnapshot::default();
+        self.rate.save(&mut snapshot);
+        snapshot
+    }
+
+    fn restore(&mut self, snapshot: &ControllerSnapshot<N>) {
+        self.rate = BackwardDifference::restored(snapshot);
     }
 }

@@ -4,6 +4,8 @@
 use std::fmt;
 
 use super::FmuDefinition;
+use super::controller::ControllerFmu;
+use super::plant::PlantFmu;
 use super::trajectory::TrajectoryFmu;
 /// The nine laws: `crate::control` owns their names, so the catalogue cannot disagree.
 pub use crate::control::Law;
@@ -88,7 +90,8 @@ impl FmuKind {
     pub fn definition(self) -> Option<Box<dyn FmuDefinition>> {
         match self {
             FmuKind::Trajectory(robot) => Some(Box::new(TrajectoryFmu { robot })),
-            FmuKind::Plant(_) | FmuKind::Controller(..) => None,
+            FmuKind::Plant(robot) => Some(Box::new(PlantFmu { robot })),
+            FmuKind::Controller(robot, law) => Some(Box::new(ControllerFmu { robot, law })),
         }
     }
 }

@@ -74,9 +74,11 @@
 //! `Instance` helper drives any catalogue FMU by model identifier.
 
 pub mod catalogue;
+pub mod controller;
 mod instance;
 mod model;
 pub mod package;
+pub mod plant;
 mod state;
 pub mod trajectory;
 
@@ -161,6 +163,11 @@ impl VrBlock {
 
     /// The 0-based joint index of `vr`, if it is in this block.
     #[inline]
+    /// `len` consecutive value references from `first` (an empty block when `len` is 0).
+    pub fn new(first: ValueReference, len: usize) -> Self {
+        Self { first, len: len as u32 }
+    }
+
     pub fn index_of(self, vr: ValueReference) -> Option<usize> {
         let offset = vr.checked_sub(self.first)?;
         (offset < self.len).then_some(offset as usize)

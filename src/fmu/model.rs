@@ -2,6 +2,7 @@
 //! errors it reports. The C ABI (`crate::fmi2`) turns these into status codes and log
 //! messages; a model never sees a pointer or a status code.
 
+use std::borrow::Cow;
 use std::fmt;
 
 use super::state::{StateReader, StateWriter};
@@ -11,17 +12,21 @@ pub type ValueReference = u32;
 
 /// Why a variable access or a parameter check failed. The ABI prefixes the message with the
 /// variable's name and value reference, so `reason` says only what is wrong with it.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+///
+/// `reason` is usually a literal; a parameter check whose message depends on the values
+/// (a controller's gain validation, say) passes an owned string. Errors are rare, so the
+/// allocation is off every hot path.
+#[derive(Clone, Debug, PartialEq, Eq)]
 pub struct VariableError {
     pub value_reference: ValueReference,
-    pub reason: &'static str,
+    pub reason: Cow<'static, str>,
 }
 
 impl VariableError {
-    pub fn new(value_reference: ValueReference, reason: &'static str) -> Self {
+    pub fn new(value_reference: ValueReference, reason: impl Into<Cow<'static, str>>) -> Self {
         Self {
             value_reference,
-            reason,
+            reason: reason.into(),
         }
     }
 

@@ -1,0 +1,507 @@
+//! The controller FMUs `<robot>_<law>`: one control law of chapter 4 on the nominal arm.
+//! Inputs `q[i]`, `qd[i]`, `q_ref[i]`, `qd_ref[i]`, `qdd_ref[i]`; output `tau[i]`, a direct
+//! feedthrough of the inputs (SPEC.md §4: after `fmi2SetReal` of the inputs,
+//! `fmi2GetReal(tau)` is the law at the current time and those inputs); diagnostics `rho`,
+//! `V`, `Vdot`, `s[i]`; every gain of [`Law::parameters`] as a parameter. Adaptive states
+//! advance in `fmi2DoStep`.
+
+use modeldesc::{FmiModelDescription, ModelDeclaration, VariableDecl};
+
+use super::catalogue::{FmuKind, Robot};
+use super::model::{Model, StateError, StepFailure, ValueReference, VariableError};
+use super::state::{StateReader, StateWriter};
+use super::{FmuDefinition, VrBlock, base_declaration};
+use crate::control::{ControlInput, Controller, ControllerSnapshot, Diagnostics, Law};
+use crate::dynamics::{Arm, JointVector, rr, scara, ur10};
+
+/// The definition of `<robot>_<law>`.
+pub struct ControllerFmu {
+    pub robot: Robot,
+    pub law: Law,
+}
+
+/// The five input vectors, in declaration order.
+const INPUTS: [(&str, usize, &str); 5] = [
+    ("q", 0, "Measured position"),
+    ("qd", 1, "Measured velocity"),
+    ("q_ref", 0, "Desired position"),
+    ("qd_ref", 1, "Desired velocity"),
+    ("qdd_ref", 2, "Desired acceleration"),
+];
+
+fn joint_types(prismatic: bool) -> [&'static str; 4] {
+    if prismatic {
+        ["Length", "Velocity", "Acceleration", "Force"]
+    } else {
+        ["Angle", "AngularVelocity", "AngularAcceleration", "Torque"]
+    }
+}
+
+impl ControllerFmu {
+    fn parameters(&self) -> Vec<crate::control::params::ParameterInfo> {
+        match self.robot {
+            Robot::Rr => self.law.parameters::<2>("rr"),
+            Robot::Scara => self.law.parameters::<4>("scara"),
+            Robot::Ur10 => self.law.parameters::<6>("ur10"),
+        }
+    }
+
+    /// The inputs `tau` really depends on: the open-loop law reads only the reference.
+    fn feedthrough_inputs(&self) -> Vec<String> {
+        let n = self.robot.dof();
+        INPUTS
+            .iter()
+            .filter(|(name, _, _)| self.law.is_feedback() || name.ends_with("_ref"))
+            .flat_map(|(name, _, _)| (1..=n).map(move |i| format!("{name}[{i}]")))
+            .collect()
+    }
+}
+
+impl FmuDefinition for ControllerFmu {
+    fn model_identifier(&self) -> String {
+        FmuKind::Controller(self.robot, self.law).model_identifier()
+    }
+
+    fn summary(&self) -> String {
+        format!(
+            "{}: {} on the nominal model",
+            self.robot.title(),
+            self.law.description()
+        )
+    }
+
+    fn declaration(&self) -> ModelDeclaration {
+        let n = self.robot.dof();
+        let types: Vec<[&str; 4]> = (0..n).map(|j| joint_types(self.robot.is_prismatic(j))).collect();
+        let feedthrough = self.feedthrough_inputs();
+        let mut declaration = base_declaration(&self.model_identifier(), &self.summary());
+        for (name, kind, what) in INPUTS {
+            declaration = declaration.variables((0..n).map(|j| {
+                VariableDecl::input(format!("{name}[{}]", j + 1), 0.0)
+                    .declared_type(types[j][kind])
+                    .description(format!("{what} of joint {}", j + 1))
+            }));
+        }
+        declaration = declaration.variables((0..n).map(|j| {
+            VariableDecl::output(format!("tau[{}]", j + 1))
+                .declared_type(types[j][3])
+                .description(format!("Commanded effort of joint {}", j + 1))
+                .depends_on(feedthrough.clone())
+        }));
+        if self.law.is_feedback() {
+            let diagnostic = |name: String, text: String| {
+                VariableDecl::output(name)
+                    .description(text)
+                    .depends_on(feedthrough.clone())
+            };
+            declaration = declaration
+                .variable(diagnostic(
+                    "rho".into(),
+                    "Robust gain rho (largest rho_i for per-joint laws)".into(),
+                ))
+                .variable(diagnostic(
+                    "V".into(),
+                    "Lyapunov function V of the tracking error".into(),
+                ))
+                .variable(diagnostic(
+                    "Vdot".into(),
+                    "Estimate of dV/dt (backward difference over the last communication step)".into(),
+                ))
+                .variables((0..n).map(|j| {
+                    diagnostic(
+                        format!("s[{}]", j + 1),
+                        format!("Sliding variable s (SMC) or z = G'Q xi (robust FBL) of joint {}", j + 1),
+                    )
+                }));
+        }
+        declaration.variables(self.parameters().into_iter().map(|parameter| {
+            let variable =
+                VariableDecl::parameter(parameter.name, parameter.default).description(parameter.description);
+            if parameter.unit.is_empty() {
+                variable
+            } else {
+                variable.unit(parameter.unit)
+            }
+        }))
+    }
+
+    fn instantiate(&self, description: &FmiModelDescription) -> Result<Box<dyn Model>, String> {
+        let parameters = self.parameters();
+        Ok(match self.robot {
+            Robot::Rr => Box::new(ControllerModel::new(description, self.law, rr(), &parameters)?),
+            Robot::Scara => Box::new(ControllerModel::new(description, self.law, scara(), &parameters)?),
+            Robot::Ur10 => Box::new(ControllerModel::new(description, self.law, ur10(), &parameters)?),
+        })
+    }
+
+    fn example_html(&self) -> String {
+        let robot = self.robot.name();
+        let id = self.model_identifier();
+        format!(
+            "<p>A master connects, every communication step: <code>{robot}_plant</code>'s \
+             <code>q[i]</code>, <code>qd[i]</code> and <code>{robot}_trajectory</code>'s \
+             <code>q_ref[i]</code>, <code>qd_ref[i]</code>, <code>qdd_ref[i]</code> to this FMU's \
+             inputs of the same names, then reads <code>tau[i]</code> (direct feedthrough) and sets \
+             the plant's <code>tau[i]</code>, then steps every FMU.</p>\n\
+             <pre>import fmpy\n\
+             md = fmpy.read_model_description('{id}.fmu')\n\
+             print([v.name for v in md.modelVariables if v.causality == 'parameter'])</pre>"
+        )
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Layout {
+    inputs: [VrBlock; 5],
+    tau: VrBlock,
+    /// `rho`, `V`, `Vdot` and `s`, for the feedback laws.
+    diagnostics: Option<(ValueReference, ValueReference, ValueReference, VrBlock)>,
+    /// `Law::parameters` in order, at consecutive value references.
+    parameters: VrBlock,
+}
+
+/// A running controller: gains as set, the held inputs, and the law built from them.
+struct ControllerModel<const N: usize> {
+    layout: Layout,
+    law: Law,
+    nominal: Arm<N>,
+    defaults: Vec<f64>,
+    gains: Vec<f64>,
+    controller: Option<Box<dyn Controller<N>>>,
+    input: ControlInput<N>,
+    /// τ and diagnostics of the law at the held inputs; `None` once an input changes.
+    evaluated: Option<(JointVector<N>, Diagnostics<N>)>,
+}
+
+impl<const N: usize> ControllerModel<N> {
+    fn new(
+        description: &FmiModelDescription,
+        law: Law,
+        nominal: Arm<N>,
+        parameters: &[crate::control::params::ParameterInfo],
+    ) -> Result<Self, String> {
+        let block = |name: &str, n| VrBlock::find(description, name, n);
+        let vr = |name: &str| {
+            description
+                .value_reference(name)
+                .ok_or(format!("{name} is not declared"))
+        };
+        let inputs = [
+            block("q", N)?,
+            block("qd", N)?,
+            block("q_ref", N)?,
+            block("qd_ref", N)?,
+            block("qdd_ref", N)?,
+        ];
+        let diagnostics = if law.is_feedback() {
+            Some((vr("rho")?, vr("V")?, vr("Vdot")?, block("s", N)?))
+        } else {
+            None
+        };
+        let parameter_vrs: Vec<ValueReference> = parameters.iter().map(|p| vr(&p.name)).collect::<Result<_, _>>()?;
+        if parameter_vrs.windows(2).any(|pair| pair[1] != pair[0] + 1) {
+            return Err("controller parameters must have consecutive value references".into());
+        }
+        let first = parameter_vrs.first().copied().unwrap_or(ValueReference::MAX);
+        let defaults: Vec<f64> = parameters.iter().map(|p| p.default).collect();
+        let mut model = Self {
+            layout: Layout {
+                inputs,
+                tau: block("tau", N)?,
+                diagnostics,
+                parameters: VrBlock::new(first, defaults.len()),
+            },
+            law,
+            nominal,
+            gains: defaults.clone(),
+            defaults,
+            controller: None,
+            input: ControlInput {
+                time: 0.0,
+                q: JointVector::zeros(),
+                qd: JointVector::zeros(),
+                q_ref: JointVector::zeros(),
+                qd_ref: JointVector::zeros(),
+                qdd_ref: JointVector::zeros(),
+            },
+            evaluated: None,
+        };
+        model.reset();
+        Ok(model)
+    }
+
+    fn input_slot(&mut self, vr: ValueReference) -> Option<&mut f64> {
+        let [q, qd, q_ref, qd_ref, qdd_ref] = self.layout.inputs;
+        let input = &mut self.input;
+        for (block, values) in [
+            (q, &mut input.q),
+            (qd, &mut input.qd),
+            (q_ref, &mut input.q_ref),
+            (qd_ref, &mut input.qd_ref),
+            (qdd_ref, &mut input.qdd_ref),
+        ] {
+            if let Some(i) = block.index_of(vr) {
+                return Some(&mut values[i]);
+            }
+        }
+        None
+    }
+
+    /// The law built from the current gains, or the gain that is wrong.
+    fn build(&self) -> Result<Box<dyn Controller<N>>, VariableError> {
+        self.law
+            .build_from_values(self.nominal.clone(), &self.gains)
+            .map_err(|error| {
+                let culprit = self.culprit(&error.0);
+                VariableError::new(self.layout.parameters.get(culprit), format!("is rejected: {}", error.0))
+            })
+    }
+
+    /// The parameter a gain error is about. Messages start with the gain's name, either a
+    /// scalar (`rho_max = …`) or a whole vector (`kp must be positive definite`); for a
+    /// vector, the entry that is not finite and positive, or else the first one changed.
+    fn culprit(&self, message: &str) -> usize {
+        let parameters = self.law.parameters::<N>(self.nominal.name);
+        let base = |name: &str| name.split('[').next().unwrap_or(name).to_owned();
+        let named: Vec<usize> = (0..parameters.len())
+            .filter(|&k| {
+                let name = &parameters[k].name;
+                message.starts_with(&format!("{name} ")) || message.starts_with(&format!("{} ", base(name)))
+            })
+            .collect();
+        named
+            .iter()
+            .copied()
+            .find(|&k| !(self.gains[k].is_finite() && self.gains[k] > 0.0))
+            .or_else(|| named.iter().copied().find(|&k| self.gains[k] != self.defaults[k]))
+            .or(named.first().copied())
+            .unwrap_or(0)
+    }
+
+    /// τ and the diagnostics at the held inputs, evaluated once per change of the inputs.
+    fn evaluate(&mut self) -> Result<(JointVector<N>, Diagnostics<N>), VariableError> {
+        if let Some(evaluated) = self.evaluated {
+            return Ok(evaluated);
+        }
+        if self.controller.is_none() {
+            // Before initialization ends (libcosim reads outputs in initialization mode),
+            // evaluate with the gains set so far.
+            self.controller = Some(self.build()?);
+        }
+        let controller = self.controller.as_mut().expect("built above");
+        let tau = controller.torque(&self.input);
+        let evaluated = (tau, controller.diagnostics());
+        self.evaluated = Some(evaluated);
+        Ok(evaluated)
+    }
+}
+
+impl<const N: usize> Model for ControllerModel<N> {
+    fn get_real(&mut self, vr: ValueReference) -> Result<f64, VariableError> {
+        let l = self.layout;
+        if let Some(i) = l.tau.index_of(vr) {
+            return Ok(self.evaluate()?.0[i]);
+        }
+        if let Some((rho, lyapunov, lyapunov_rate, sliding)) = l.diagnostics {
+            let pick = |d: &Diagnostics<N>| {
+                if vr == rho {
+                    Some(d.rho)
+                } else if vr == lyapunov {
+                    Some(d.lyapunov)
+                } else if vr == lyapunov_rate {
+                    Some(d.lyapunov_rate)
+                } else {
+                    sliding.index_of(vr).map(|i| d.sliding[i])
+                }
+            };
+            if vr == rho || vr == lyapunov || vr == lyapunov_rate || sliding.index_of(vr).is_some() {
+                let diagnostics = self.evaluate()?.1;
+                return pick(&diagnostics).ok_or(VariableError::unknown(vr));
+            }
+        }
+        if let Some(k) = l.parameters.index_of(vr) {
+            return Ok(self.gains[k]);
+        }
+        self.input_slot(vr)
+            .map(|value| *value)
+            .ok_or(VariableError::unknown(vr))
+    }
+
+    fn set_real(&mut self, vr: ValueReference, value: f64) -> Result<(), VariableError> {
+        if let Some(k) = self.layout.parameters.index_of(vr) {
+            self.gains[k] = value;
+            // The ABI allows this only before initialization ends: rebuild on next use.
+            self.controller = None;
+            self.evaluated = None;
+            return Ok(());
+        }
+        *self.input_slot(vr).ok_or(VariableError::unknown(vr))? = value;
+        self.evaluated = None;
+        Ok(())
+    }
+
+    fn enter_initialization(&mut self, start_time: f64) {
+        self.input.time = start_time;
+        self.evaluated = None;
+    }
+
+    fn exit_initialization(&mut self) -> Result<(), VariableError> {
+        let mut controller = self.build()?;
+        if let Some(built) = self.controller.as_ref() {
+            // Outputs read during initialization must not have advanced anything, but
+            // keep whatever state they would have: none, as `torque` changes no state.
+            controller.restore(&built.snapshot());
+        }
+        self.controller = Some(controller);
+        self.evaluated = None;
+        Ok(())
+    }
+
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepFailure> {
+        let Some(controller) = self.controller.as_mut() else {
+            return Err(StepFailure::Error {
+                reason: "the controller is not initialized",
+            });
+        };
+        // The inputs held over [t, t + h] are those set at t.
+        self.input.time = t;
+        controller.advance(&self.input, h);
+        self.input.time = t + h;
+        self.evaluated = None;
+        Ok(())
+    }
+
+    fn reset(&mut self) {
+        self.gains.clone_from(&self.defaults);
+        self.controller = None;
+        self.evaluated = None;
+        self.input = ControlInput {
+            time: 0.0,
+            q: JointVector::zeros(),
+            qd: JointVector::zeros(),
+            q_ref: JointVector::zeros(),
+            qd_ref: JointVector::zeros(),
+            qdd_ref: JointVector::zeros(),
+        };
+    }
+
+    fn save_state(&self, out: &mut StateWriter) {
+        out.u32(self.gains.len() as u32);
+        for gain in &self.gains {
+            out.f64(*gain);
+        }
+        out.f64(self.input.time);
+        for vector in [
+            &self.input.q,
+            &self.input.qd,
+            &self.input.q_ref,
+            &self.input.qd_ref,
+            &self.input.qdd_ref,
+        ] {
+            out.vector(vector);
+        }
+        let snapshot = self.controller.as_ref().map(|c| c.snapshot());
+        out.bool(snapshot.is_some());
+        let snapshot = snapshot.unwrap_or_default();
+        out.vector(&snapshot.adaptive_gain);
+        out.bool(snapshot.rate_point.is_some());
+        let (t, v, c) = snapshot.rate_point.unwrap_or((0.0, 0.0, 0.0));
+        for value in [t, v, c, snapshot.last_rate] {
+            out.f64(value);
+        }
+    }
+
+    fn restore_state(&mut self, input: &mut StateReader<'_>) -> Result<(), StateError> {
+        let count = input.u32()? as usize;
+        if count != self.defaults.len() {
+            return Err(StateError("the saved state has a different number of gains"));
+        }
+        let mut gains = Vec::with_capacity(count);
+        for _ in 0..count {
+            gains.push(input.f64()?);
+        }
+        let time = input.f64()?;
+        let (q, qd, q_ref, qd_ref, qdd_ref) = (
+            input.vector()?,
+            input.vector()?,
+            input.vector()?,
+            input.vector()?,
+            input.vector()?,
+        );
+        let built = input.bool()?;
+        let adaptive_gain = input.vector()?;
+        let has_point = input.bool()?;
+        let (t, v, c, last_rate) = (input.f64()?, input.f64()?, input.f64()?, input.f64()?);
+        let snapshot = ControllerSnapshot {
+            adaptive_gain,
+            rate_point: has_point.then_some((t, v, c)),
+            last_rate,
+        };
+        // Everything read: commit.
+        let previous = std::mem::replace(&mut self.gains, gains);
+        let controller = if built {
+            match self.build() {
+                Ok(mut controller) => {
+                    controller.restore(&snapshot);
+                    Some(controller)
+                }
+                Err(_) => {
+                    self.gains = previous;
+                    return Err(StateError("the saved gains do not make a valid controller"));
+                }
+            }
+        } else {
+            None
+        };
+        self.controller = controller;
+        self.input = ControlInput {
+            time,
+            q,
+            qd,
+            q_ref,
+            qd_ref,
+            qdd_ref,
+        };
+        self.evaluated = None;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fmu::runtime_description;
+
+    #[test]
+    fn every_declared_variable_is_known_to_every_controller() {
+        for robot in Robot::ALL {
+            for law in Law::ALL {
+                let definition = ControllerFmu { robot, law };
+                let description = runtime_description(&definition).unwrap();
+                let mut model = definition.instantiate(&description).unwrap();
+                for variable in &description.model_variables.variables {
+                    assert!(
+                        model.get_real(variable.value_reference).is_ok(),
+                        "{}: {}",
+                        law.name(),
+                        variable.name
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_bad_gain_is_named() {
+        let definition = ControllerFmu {
+            robot: Robot::Rr,
+            law: Law::Fbl,
+        };
+        let description = runtime_description(&definition).unwrap();
+        let mut model = definition.instantiate(&description).unwrap();
+        let kp2 = description.value_reference("kp[2]").unwrap();
+        model.set_real(kp2, -5.0).unwrap();
+        let error = model.exit_initialization().unwrap_err();
+        assert_eq!(error.value_reference, kp2, "{error:?}");
+    }
+}

@@ -1,0 +1,578 @@
+//! The plant FMUs `<robot>_plant`: the ("true", possibly perturbed) arm integrated with RK4.
+//! Input `tau[i]`; outputs `q[i]`, `qd[i]` and the end-effector position `ee_pos[1..3]`,
+//! all functions of the state only (no direct feedthrough, `dependencies=""`).
+//! Parameters: initial state, internal step, and the uncertainty of `crate::uncertainty`.
+
+use modeldesc::{FmiModelDescription, ModelDeclaration, VariableDecl};
+
+use super::catalogue::{FmuKind, Robot};
+use super::model::{Model, StateError, StepFailure, ValueReference, VariableError};
+use super::state::{StateReader, StateWriter};
+use super::{FmuDefinition, VrBlock, base_declaration};
+use crate::dynamics::{Arm, ArmState, JointVector, Workspace, rr, scara, ur10};
+use crate::uncertainty::{Disturbance, DisturbanceKind, Perturbation, PlantModel, Uncertainty, UncertaintyError};
+
+/// The definition of `<robot>_plant`.
+pub struct PlantFmu {
+    pub robot: Robot,
+}
+
+/// Declared types of a joint's position, velocity and effort.
+fn joint_types(prismatic: bool) -> [&'static str; 3] {
+    if prismatic {
+        ["Length", "Velocity", "Force"]
+    } else {
+        ["Angle", "AngularVelocity", "Torque"]
+    }
+}
+
+impl FmuDefinition for PlantFmu {
+    fn model_identifier(&self) -> String {
+        FmuKind::Plant(self.robot).model_identifier()
+    }
+
+    fn summary(&self) -> String {
+        format!(
+            "{}: rigid-body dynamics D(q) q'' + C q' + F q' + g(q) = tau + d(t), RK4 over sub-steps \
+             of at most internal_step; optional seeded parameter perturbation, payload, friction \
+             and disturbance",
+            self.robot.title()
+        )
+    }
+
+    fn declaration(&self) -> ModelDeclaration {
+        let n = self.robot.dof();
+        let types: Vec<[&str; 3]> = (0..n).map(|j| joint_types(self.robot.is_prismatic(j))).collect();
+        let per_joint = |name: &str, j: usize| format!("{name}[{}]", j + 1);
+        base_declaration(&self.model_identifier(), &self.summary())
+            .variables((0..n).map(|j| {
+                VariableDecl::input(per_joint("tau", j), 0.0)
+                    .declared_type(types[j][2])
+                    .description(format!("Actuator effort of joint {}", j + 1))
+            }))
+            .variables((0..n).map(|j| {
+                VariableDecl::output(per_joint("q", j))
+                    .declared_type(types[j][0])
+                    .description(format!("Position of joint {}", j + 1))
+                    .depends_on_nothing()
+            }))
+            .variables((0..n).map(|j| {
+                VariableDecl::output(per_joint("qd", j))
+                    .declared_type(types[j][1])
+                    .description(format!("Velocity of joint {}", j + 1))
+                    .depends_on_nothing()
+            }))
+            .variables(["x", "y", "z"].into_iter().enumerate().map(|(k, axis)| {
+                VariableDecl::output(format!("ee_pos[{}]", k + 1))
+                    .declared_type("Length")
+                    .description(format!("End-effector origin, {axis} in the base frame"))
+                    .depends_on_nothing()
+            }))
+            .variables((0..n).map(|j| {
+                VariableDecl::parameter(per_joint("q0", j), 0.0)
+                    .declared_type(types[j][0])
+                    .description(format!("Initial position of joint {}", j + 1))
+            }))
+            .variables((0..n).map(|j| {
+                VariableDecl::parameter(per_joint("qd0", j), 0.0)
+                    .declared_type(types[j][1])
+                    .description(format!("Initial velocity of joint {}", j + 1))
+            }))
+            .variable(
+                VariableDecl::parameter("internal_step", 1e-3)
+                    .declared_type("Time")
+                    .min(1e-9)
+                    .description("Largest RK4 sub-step; a communication step h is split into ceil(h / internal_step) equal sub-steps"),
+            )
+            .variable(
+                VariableDecl::parameter("uncertainty", 0.0)
+                    .min(0.0)
+                    .max(0.999)
+                    .description("Relative size p of the seeded perturbation: each link's mass, centre-of-mass components and principal inertias are scaled by factors uniform in [1-p, 1+p)"),
+            )
+            .variable(
+                VariableDecl::parameter("seed", 0.0)
+                    .integer(Some(0), Some(0), None)
+                    .description("Seed of the perturbation (PCG32, the same arm on every platform)"),
+            )
+            .variable(
+                VariableDecl::parameter("payload_mass", 0.0)
+                    .declared_type("Mass")
+                    .min(0.0)
+                    .description("Point mass rigidly attached at the end-effector origin"),
+            )
+            .variables((0..n).map(|j| {
+                VariableDecl::parameter(per_joint("friction", j), 0.0)
+                    .min(0.0)
+                    .description(format!(
+                        "Viscous friction coefficient of joint {} ({} per unit velocity)",
+                        j + 1,
+                        if self.robot.is_prismatic(j) { "N" } else { "N.m" }
+                    ))
+            }))
+            .variable(
+                VariableDecl::parameter("disturbance_kind", 0.0)
+                    .integer(Some(0), Some(0), Some(2))
+                    .description("External disturbance d(t) added to tau: 0 none, 1 constant (amplitude), 2 sinusoidal (amplitude*sin(omega*t + phase))"),
+            )
+            .variables((0..n).map(|j| {
+                VariableDecl::parameter(per_joint("disturbance_amplitude", j), 0.0)
+                    .declared_type(types[j][2])
+                    .description(format!("Disturbance amplitude on joint {}", j + 1))
+            }))
+            .variables((0..n).map(|j| {
+                VariableDecl::parameter(per_joint("disturbance_omega", j), 0.0)
+                    .unit("rad/s")
+                    .description(format!("Disturbance angular frequency on joint {}", j + 1))
+            }))
+            .variables((0..n).map(|j| {
+                VariableDecl::parameter(per_joint("disturbance_phase", j), 0.0)
+                    .declared_type("Angle")
+                    .description(format!("Disturbance phase on joint {}", j + 1))
+            }))
+    }
+
+    fn instantiate(&self, description: &FmiModelDescription) -> Result<Box<dyn Model>, String> {
+        Ok(match self.robot {
+            Robot::Rr => Box::new(PlantFmuModel::new(description, rr())?),
+            Robot::Scara => Box::new(PlantFmuModel::new(description, scara())?),
+            Robot::Ur10 => Box::new(PlantFmuModel::new(description, ur10())?),
+        })
+    }
+
+    fn example_html(&self) -> String {
+        let robot = self.robot.name();
+        format!(
+            "<pre>from fmpy import simulate_fmu\n\
+             # the arm falling under gravity from q0, with a 30 % perturbed model\n\
+             result = simulate_fmu('{robot}_plant.fmu', stop_time=2.0, output_interval=1e-3,\n\
+             \x20                     start_values={{'q0[1]': 0.5, 'uncertainty': 0.3, 'seed': 7}})\n\
+             print(result['q[1]'][-1])</pre>\n\
+             <p>In a closed loop, connect <code>q[i]</code> and <code>qd[i]</code> to a \
+             <code>{robot}_&lt;law&gt;</code> controller and its <code>tau[i]</code> back to \
+             <code>tau[i]</code>.</p>"
+        )
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Layout {
+    tau: VrBlock,
+    q: VrBlock,
+    qd: VrBlock,
+    ee_pos: VrBlock,
+    q0: VrBlock,
+    qd0: VrBlock,
+    internal_step: ValueReference,
+    uncertainty: ValueReference,
+    seed: ValueReference,
+    payload_mass: ValueReference,
+    friction: VrBlock,
+    disturbance_kind: ValueReference,
+    disturbance_amplitude: VrBlock,
+    disturbance_omega: VrBlock,
+    disturbance_phase: VrBlock,
+}
+
+/// Every parameter of a plant, as set through start values.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct PlantParameters<const N: usize> {
+    q0: JointVector<N>,
+    qd0: JointVector<N>,
+    internal_step: f64,
+    uncertainty: f64,
+    seed: i32,
+    payload_mass: f64,
+    friction: JointVector<N>,
+    disturbance_kind: i32,
+    disturbance_amplitude: JointVector<N>,
+    disturbance_omega: JointVector<N>,
+    disturbance_phase: JointVector<N>,
+}
+
+impl<const N: usize> PlantParameters<N> {
+    fn defaults() -> Self {
+        Self {
+            q0: JointVector::zeros(),
+            qd0: JointVector::zeros(),
+            internal_step: 1e-3,
+            uncertainty: 0.0,
+            seed: 0,
+            payload_mass: 0.0,
+            friction: JointVector::zeros(),
+            disturbance_kind: 0,
+            disturbance_amplitude: JointVector::zeros(),
+            disturbance_omega: JointVector::zeros(),
+            disturbance_phase: JointVector::zeros(),
+        }
+    }
+}
+
+/// A running plant: its parameters, the arm they make, the held effort and the state.
+struct PlantFmuModel<const N: usize> {
+    layout: Layout,
+    nominal: Arm<N>,
+    parameters: PlantParameters<N>,
+    /// The arm with the uncertainty applied; built when initialization ends.
+    plant: Option<PlantModel<N>>,
+    tau: JointVector<N>,
+    state: ArmState<N>,
+    end_effector: [f64; 3],
+    workspace: Workspace<N>,
+}
+
+impl<const N: usize> PlantFmuModel<N> {
+    fn new(description: &FmiModelDescription, nominal: Arm<N>) -> Result<Self, String> {
+        let block = |name, n| VrBlock::find(description, name, n);
+        let scalar = |name: &str| {
+            description
+                .value_reference(name)
+                .ok_or(format!("{name} is not declared"))
+        };
+        let mut model = Self {
+            layout: Layout {
+                tau: block("tau", N)?,
+                q: block("q", N)?,
+                qd: block("qd", N)?,
+                ee_pos: block("ee_pos", 3)?,
+                q0: block("q0", N)?,
+                qd0: block("qd0", N)?,
+                internal_step: scalar("internal_step")?,
+                uncertainty: scalar("uncertainty")?,
+                seed: scalar("seed")?,
+                payload_mass: scalar("payload_mass")?,
+                friction: block("friction", N)?,
+                disturbance_kind: scalar("disturbance_kind")?,
+                disturbance_amplitude: block("disturbance_amplitude", N)?,
+                disturbance_omega: block("disturbance_omega", N)?,
+                disturbance_phase: block("disturbance_phase", N)?,
+            },
+            nominal,
+            parameters: PlantParameters::defaults(),
+            plant: None,
+            tau: JointVector::zeros(),
+            state: ArmState::zeros(),
+            end_effector: [0.0; 3],
+            workspace: Workspace::new(),
+        };
+        model.reset();
+        Ok(model)
+    }
+
+    /// The Real parameter behind `vr`, if it is one.
+    fn real_parameter(&mut self, vr: ValueReference) -> Option<&mut f64> {
+        let l = self.layout;
+        let p = &mut self.parameters;
+        for (block, values) in [
+            (l.q0, &mut p.q0),
+            (l.qd0, &mut p.qd0),
+            (l.friction, &mut p.friction),
+            (l.disturbance_amplitude, &mut p.disturbance_amplitude),
+            (l.disturbance_omega, &mut p.disturbance_omega),
+            (l.disturbance_phase, &mut p.disturbance_phase),
+        ] {
+            if let Some(i) = block.index_of(vr) {
+                return Some(&mut values[i]);
+            }
+        }
+        match vr {
+            _ if vr == l.internal_step => Some(&mut p.internal_step),
+            _ if vr == l.uncertainty => Some(&mut p.uncertainty),
+            _ if vr == l.payload_mass => Some(&mut p.payload_mass),
+            _ => None,
+        }
+    }
+
+    fn update_end_effector(&mut self) {
+        let arm = self.plant.as_ref().map_or(&self.nominal, |plant| &plant.arm);
+        let position = arm
+            .forward_kinematics(&self.state.q, &mut self.workspace)
+            .translation
+            .vector;
+        self.end_effector = [position.x, position.y, position.z];
+    }
+
+    /// The uncertainty the parameters describe, or the parameter that is wrong.
+    fn uncertainty(&self) -> Result<Uncertainty<N>, VariableError> {
+        let l = self.layout;
+        let p = &self.parameters;
+        let kind = DisturbanceKind::from_code(p.disturbance_kind).ok_or(VariableError::new(
+            l.disturbance_kind,
+            "must be 0 (none), 1 (constant) or 2 (sinusoidal)",
+        ))?;
+        Ok(Uncertainty {
+            perturbation: Perturbation::new(p.uncertainty, p.seed as u64),
+            payload_mass: p.payload_mass,
+            friction: p.friction,
+            disturbance: Disturbance::from_parameters(
+                kind,
+                p.disturbance_amplitude,
+                p.disturbance_omega,
+                p.disturbance_phase,
+            ),
+        })
+    }
+
+    fn check_parameters(&self) -> Result<PlantModel<N>, VariableError> {
+        let l = self.layout;
+        let p = &self.parameters;
+        let internal_step = p.internal_step;
+        if !(internal_step.is_finite() && internal_step > 0.0) {
+            return Err(VariableError::new(l.internal_step, "must be finite and > 0"));
+        }
+        if p.seed < 0 {
+            return Err(VariableError::new(l.seed, "must be >= 0"));
+        }
+        for (block, values) in [(l.q0, &p.q0), (l.qd0, &p.qd0)] {
+            if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+                return Err(VariableError::new(block.get(i), "must be finite"));
+            }
+        }
+        for (block, values) in [
+            (l.disturbance_amplitude, &p.disturbance_amplitude),
+            (l.disturbance_omega, &p.disturbance_omega),
+            (l.disturbance_phase, &p.disturbance_phase),
+        ] {
+            if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+                return Err(VariableError::new(block.get(i), "must be finite"));
+            }
+        }
+        if let Some(i) = p.friction.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
+            return Err(VariableError::new(l.friction.get(i), "must be finite and >= 0"));
+        }
+        self.uncertainty()?.apply(&self.nominal).map_err(|error| match error {
+            UncertaintyError::PerturbationSize(_) => VariableError::new(l.uncertainty, "must be in [0, 1)"),
+            UncertaintyError::PayloadMass(_) => VariableError::new(l.payload_mass, "must be finite and >= 0"),
+            other => VariableError::new(l.uncertainty, format!("makes an invalid arm: {other}")),
+        })
+    }
+}
+
+impl<const N: usize> Model for PlantFmuModel<N> {
+    fn get_real(&mut self, vr: ValueReference) -> Result<f64, VariableError> {
+        let l = self.layout;
+        if let Some(i) = l.q.index_of(vr) {
+            Ok(self.state.q[i])
+        } else if let Some(i) = l.qd.index_of(vr) {
+            Ok(self.state.qd[i])
+        } else if let Some(k) = l.ee_pos.index_of(vr) {
+            Ok(self.end_effector[k])
+        } else if let Some(i) = l.tau.index_of(vr) {
+            Ok(self.tau[i])
+        } else {
+            self.real_parameter(vr)
+                .map(|value| *value)
+                .ok_or(VariableError::unknown(vr))
+        }
+    }
+
+    fn set_real(&mut self, vr: ValueReference, value: f64) -> Result<(), VariableError> {
+        if let Some(i) = self.layout.tau.index_of(vr) {
+            self.tau[i] = value;
+            return Ok(());
+        }
+        let is_initial_state = self.layout.q0.index_of(vr).is_some() || self.layout.qd0.index_of(vr).is_some();
+        *self.real_parameter(vr).ok_or(VariableError::unknown(vr))? = value;
+        if is_initial_state && self.plant.is_none() {
+            // Before initialization ends the outputs show the initial state being set.
+            self.state = ArmState::new(self.parameters.q0, self.parameters.qd0);
+            self.update_end_effector();
+        }
+        Ok(())
+    }
+
+    fn get_integer(&mut self, vr: ValueReference) -> Result<i32, VariableError> {
+        match vr {
+            _ if vr == self.layout.seed => Ok(self.parameters.seed),
+            _ if vr == self.layout.disturbance_kind => Ok(self.parameters.disturbance_kind),
+            _ => Err(VariableError::unknown(vr)),
+        }
+    }
+
+    fn set_integer(&mut self, vr: ValueReference, value: i32) -> Result<(), VariableError> {
+        match vr {
+            _ if vr == self.layout.seed => self.parameters.seed = value,
+            _ if vr == self.layout.disturbance_kind => self.parameters.disturbance_kind = value,
+            _ => return Err(VariableError::unknown(vr)),
+        }
+        Ok(())
+    }
+
+    fn enter_initialization(&mut self, _start_time: f64) {}
+
+    fn exit_initialization(&mut self) -> Result<(), VariableError> {
+        let plant = self.check_parameters()?;
+        self.plant = Some(plant);
+        self.state = ArmState::new(self.parameters.q0, self.parameters.qd0);
+        self.update_end_effector();
+        Ok(())
+    }
+
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepFailure> {
+        let Some(plant) = self.plant.as_ref() else {
+            return Err(StepFailure::Error {
+                reason: "the plant is not initialized",
+            });
+        };
+        match plant.advance(
+            t,
+            &self.state,
+            h,
+            self.parameters.internal_step,
+            &self.tau,
+            &mut self.workspace,
+        ) {
+            Ok(next) => {
+                self.state = next;
+                self.update_end_effector();
+                Ok(())
+            }
+            // The state is left at t: the master may roll back or retry with a smaller step.
+            Err(error) => Err(StepFailure::Discard {
+                reason: match error {
+                    crate::dynamics::DynamicsError::SingularMassMatrix => {
+                        "the mass matrix became singular; the state is kept at the start of the step"
+                    }
+                    crate::dynamics::DynamicsError::NonFinite => {
+                        "the integration diverged (non-finite state); the state is kept at the start of the step"
+                    }
+                },
+                last_successful_time: t,
+            }),
+        }
+    }
+
+    fn reset(&mut self) {
+        self.parameters = PlantParameters::defaults();
+        self.plant = None;
+        self.tau = JointVector::zeros();
+        self.state = ArmState::new(self.parameters.q0, self.parameters.qd0);
+        self.update_end_effector();
+    }
+
+    fn save_state(&self, out: &mut StateWriter) {
+        let p = &self.parameters;
+        for vector in [
+            &p.q0,
+            &p.qd0,
+            &p.friction,
+            &p.disturbance_amplitude,
+            &p.disturbance_omega,
+            &p.disturbance_phase,
+        ] {
+            out.vector(vector);
+        }
+        out.f64(p.internal_step);
+        out.f64(p.uncertainty);
+        out.u32(p.seed as u32);
+        out.f64(p.payload_mass);
+        out.u32(p.disturbance_kind as u32);
+        out.bool(self.plant.is_some());
+        out.vector(&self.tau);
+        out.vector(&self.state.q);
+        out.vector(&self.state.qd);
+    }
+
+    fn restore_state(&mut self, input: &mut StateReader<'_>) -> Result<(), StateError> {
+        let mut parameters = PlantParameters::<N>::defaults();
+        parameters.q0 = input.vector()?;
+        parameters.qd0 = input.vector()?;
+        parameters.friction = input.vector()?;
+        parameters.disturbance_amplitude = input.vector()?;
+        parameters.disturbance_omega = input.vector()?;
+        parameters.disturbance_phase = input.vector()?;
+        parameters.internal_step = input.f64()?;
+        parameters.uncertainty = input.f64()?;
+        parameters.seed = input.u32()? as i32;
+        parameters.payload_mass = input.f64()?;
+        parameters.disturbance_kind = input.u32()? as i32;
+        let initialized = input.bool()?;
+        let tau = input.vector()?;
+        let state = ArmState::new(input.vector()?, input.vector()?);
+        // Everything read: commit. The perturbed arm is a pure function of the parameters.
+        let previous = std::mem::replace(&mut self.parameters, parameters);
+        let plant = if initialized {
+            match self.check_parameters() {
+                Ok(plant) => Some(plant),
+                Err(_) => {
+                    self.parameters = previous;
+                    return Err(StateError("the saved parameters do not make a valid plant"));
+                }
+            }
+        } else {
+            None
+        };
+        self.plant = plant;
+        self.tau = tau;
+        self.state = state;
+        self.update_end_effector();
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fmu::runtime_description;
+
+    #[test]
+    fn every_declared_variable_is_known_to_the_model() {
+        for robot in Robot::ALL {
+            let definition = PlantFmu { robot };
+            let description = runtime_description(&definition).unwrap();
+            let mut model = definition.instantiate(&description).unwrap();
+            for variable in &description.model_variables.variables {
+                let vr = variable.value_reference;
+                let known = model.get_real(vr).is_ok() || model.get_integer(vr).is_ok();
+                assert!(known, "{}", variable.name);
+            }
+        }
+    }
+
+    #[test]
+    fn holding_gravity_torque_keeps_the_arm_still() {
+        let definition = PlantFmu { robot: Robot::Ur10 };
+        let description = runtime_description(&definition).unwrap();
+        let mut model = PlantFmuModel::new(&description, ur10()).unwrap();
+        model.exit_initialization().unwrap();
+        let gravity = ur10().gravity_torque(&JointVector::zeros(), &mut Workspace::new());
+        for i in 0..6 {
+            model.set_real(model.layout.tau.get(i), gravity[i]).unwrap();
+        }
+        for k in 0..100 {
+            model.do_step(k as f64 * 1e-3, 1e-3).unwrap();
+        }
+        assert!(model.state.q.abs().max() < 1e-12 && model.state.qd.abs().max() < 1e-12);
+    }
+
+    #[test]
+    fn invalid_parameters_name_the_variable() {
+        let definition = PlantFmu { robot: Robot::Rr };
+        let description = runtime_description(&definition).unwrap();
+        let mut model = PlantFmuModel::new(&description, rr()).unwrap();
+        let vr = |name: &str| description.value_reference(name).unwrap();
+        model.set_real(vr("internal_step"), 0.0).unwrap();
+        assert_eq!(
+            model.exit_initialization().unwrap_err().value_reference,
+            vr("internal_step")
+        );
+        model.reset();
+        model.set_real(vr("uncertainty"), 1.5).unwrap();
+        assert_eq!(
+            model.exit_initialization().unwrap_err().value_reference,
+            vr("uncertainty")
+        );
+        model.reset();
+        model.set_real(vr("payload_mass"), -1.0).unwrap();
+        assert_eq!(
+            model.exit_initialization().unwrap_err().value_reference,
+            vr("payload_mass")
+        );
+        model.reset();
+        model.set_integer(vr("disturbance_kind"), 5).unwrap();
+        assert_eq!(
+            model.exit_initialization().unwrap_err().value_reference,
+            vr("disturbance_kind")
+        );
+    }
+}
