@@ -8,7 +8,9 @@
 
 pub mod control;
 pub mod dynamics;
+pub mod simulate;
 pub mod trajectory;
+pub mod uncertainty;
 
 /// The README's code blocks run as doctests, so its examples cannot rot.
 #[cfg(doctest)]
