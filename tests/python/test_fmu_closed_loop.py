@@ -1,0 +1,218 @@
+"""Every arm × law closed loop of FMUs under the fmpy master reproduces the native simulator.
+
+The FMU side is `fmu_master.run_closed_loop` (SPEC.md §4 schedule, fmpy's FMU2Slave); the
+native side is `examples/closed_loop_dump.rs`, i.e. `robofmu::simulate::simulate` with the
+same law, gains, uncertainty and disturbance. Both receive the same parameter dictionary:
+as start values on the FMUs, as `--param plant.NAME=VALUE` / `--param controller.NAME=VALUE`
+on the dump.
+
+Agreement (issue 4): τ and q histories and the RMSE equal to ≤ 1e-9 relative. "Relative"
+is per signal and run: max_k,i |fmu − native| ≤ 1e-9 · max_k,i |native| (element-wise
+relative error is meaningless at zero crossings); the aggregate RMSE compares directly.
+
+Budget: the full matrix (27 loops, nominal and perturbed + sinusoidal disturbance) over
+2 s, one 10 s run per arm with a constant disturbance; a few seconds each.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+from functools import cache
+
+import numpy as np
+import pytest
+
+from conftest import SUMMARIES
+from fmu_master import ARMS, LAWS, REPO_ROOT, ClosedLoop, Unit, fmu_path, run_closed_loop
+
+TOL = 1e-9
+DUMP = REPO_ROOT / "target/release/examples/closed_loop_dump"
+
+# Uncertainty as the plant FMU's start values (the values of src/scenarios.rs' table:
+# ±30 % seeded perturbation, payload, 0.1 viscous friction, disturbance amplitudes).
+UNCERTAIN = {
+    "rr": dict(seed=1, payload=0.5, amplitude=[3.0, 1.0]),
+    "scara": dict(seed=2, payload=2.0, amplitude=[10.0, 5.0, 20.0, 1.0]),
+    "ur10": dict(seed=3, payload=2.0, amplitude=[10.0, 20.0, 10.0, 2.0, 2.0, 1.0]),
+}
+
+
+def plant_params(arm: str, disturbance_kind: int) -> dict:
+    u, n = UNCERTAIN[arm], ARMS[arm]
+    params = {"uncertainty": 0.3, "seed": u["seed"], "payload_mass": u["payload"], "disturbance_kind": disturbance_kind}
+    for i in range(n):
+        params[f"friction[{i + 1}]"] = 0.1
+        params[f"disturbance_amplitude[{i + 1}]"] = u["amplitude"][i]
+        params[f"disturbance_omega[{i + 1}]"] = 5.0
+        params[f"disturbance_phase[{i + 1}]"] = 0.0
+    return params
+
+
+@cache
+def dump_binary() -> str:
+    build = subprocess.run(
+        ["cargo", "build", "--quiet", "--release", "--example", "closed_loop_dump"],
+        cwd=REPO_ROOT,
+        capture_output=True,
+        text=True,
+        timeout=1800,
+    )
+    assert build.returncode == 0, f"cargo build --example closed_loop_dump failed:\n{build.stderr}"
+    return str(DUMP)
+
+
+def native(arm, law, duration, plant=None, controller=None) -> dict:
+    args = [dump_binary(), "--arm", arm, "--law", law, "--duration", repr(duration)]
+    for prefix, params in (("plant", plant or {}), ("controller", controller or {})):
+        for name, value in params.items():
+            args += ["--param", f"{prefix}.{name}={value!r}"]
+    out = subprocess.run(args, capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, f"closed_loop_dump failed: {out.stderr}"
+    return json.loads(out.stdout)
+
+
+def assert_close(name, fmu, ref):
+    fmu, ref = np.asarray(fmu, float), np.asarray(ref, float)
+    assert fmu.shape == ref.shape, f"{name}: shape {fmu.shape} vs native {ref.shape}"
+    scale = max(float(np.max(np.abs(ref))), 1e-300)
+    worst = float(np.max(np.abs(fmu - ref)))
+    assert worst <= TOL * scale, f"{name}: max |fmu - native| = {worst:.3e} > {TOL} * {scale:.3e}"
+    return worst / scale
+
+
+def compare(arm, law, duration, plant=None, controller=None, label="nominal"):
+    fmu = run_closed_loop(arm, law, duration, plant_params=plant, controller_params=controller)
+    ref = native(arm, law, duration, plant, controller)
+    np.testing.assert_array_equal(fmu.time, np.asarray(ref["time"]))
+    worst = max(
+        assert_close("q", fmu.q, ref["q"]),
+        assert_close("qd", fmu.qd, ref["qd"]),
+        assert_close("q_ref", fmu.q_ref, ref["q_ref"]),
+        assert_close("tau", fmu.tau, ref["tau"]),
+    )
+    m = fmu.metrics
+    assert abs(m["rmse"] - ref["rmse"]) <= TOL * ref["rmse"], f"RMSE {m['rmse']!r} vs native {ref['rmse']!r}"
+    np.testing.assert_allclose(m["rmse_joint"], ref["rmse_joint"], rtol=TOL, atol=0)
+    assert abs(m["max_abs_tau"] - ref["max_abs_tau"]) <= TOL * ref["max_abs_tau"]
+    assert abs(m["chattering"] - ref["chattering"]) <= TOL * max(ref["chattering"], 1e-300)
+    # Diagnostics the controller FMU declares under the native names must agree too.
+    for fmu_name, native_name in (("rho", "rho"), ("V", "V"), ("Vdot", "Vdot")):
+        if fmu_name in fmu.diagnostics:
+            scale = max(float(np.max(np.abs(ref[native_name]))), 1.0)
+            diff = float(np.max(np.abs(fmu.diagnostics[fmu_name] - np.asarray(ref[native_name]))))
+            assert diff <= TOL * scale, f"diagnostic {fmu_name}: {diff:.3e}"
+    SUMMARIES.setdefault(f"FMU vs native, worst relative difference ({label})", {})[(arm, law)] = f"{worst:.1e}"
+    return fmu, ref
+
+
+MATRIX = [(arm, law) for arm in ARMS for law in LAWS]
+
+
+@pytest.mark.parametrize("arm,law", MATRIX)
+def test_nominal_closed_loop_matches_native(arm, law):
+    compare(arm, law, 2.0)
+
+
+@pytest.mark.parametrize("arm,law", MATRIX)
+def test_uncertain_disturbed_closed_loop_matches_native(arm, law):
+    compare(arm, law, 2.0, plant=plant_params(arm, 2), label="perturbed, sinusoidal d")
+
+
+@pytest.mark.parametrize(
+    "arm,law,controller",
+    [("rr", "rfbl", None), ("scara", "smc", None), ("ur10", "smc_erl", None), ("rr", "fbl", {"kp[1]": 200.0})],
+)
+def test_full_ten_second_run_matches_native(arm, law, controller):
+    """One thesis-length run per arm (constant disturbance), and one with a gain override."""
+    compare(arm, law, 10.0, plant=plant_params(arm, 1), controller=controller, label="10 s, constant d")
+
+
+def test_start_values_reach_the_plant():
+    """q0 set through a start value is where the FMU plant starts (and a perturbed plant
+    moves differently from the nominal one under the same law)."""
+    q0 = {"q0[1]": 0.1, "q0[2]": -0.2}
+    res = run_closed_loop("rr", "fbl", 0.01, plant_params=q0)
+    np.testing.assert_array_equal(res.q[0], [0.1, -0.2])
+    nominal = run_closed_loop("rr", "fbl", 0.5)
+    perturbed = run_closed_loop("rr", "fbl", 0.5, plant_params=plant_params("rr", 2))
+    assert np.max(np.abs(nominal.q - perturbed.q)) > 1e-6
+
+
+def _run_unit(unit: Unit, start: dict, inputs: list[str], signal, steps: int, h: float, outputs: list[str]):
+    """A generator stepping one instance: set inputs signal(k), read outputs, doStep."""
+    unit.instantiate(start)
+    unit.slave.enterInitializationMode()
+    unit.slave.exitInitializationMode()
+    in_vrs = [unit.vr(v) for v in inputs]
+    out_vrs = [unit.vr(v) for v in outputs]
+    for k in range(steps):
+        if in_vrs:
+            unit.slave.setReal(in_vrs, list(signal(k)))
+        yield unit.slave.getReal(out_vrs)
+        unit.slave.doStep(k * h, h)
+    yield unit.slave.getReal(out_vrs)
+
+
+@pytest.mark.parametrize("name", ["rr_plant", "ur10_plant", "scara_trajectory", "rr_asmc", "ur10_marfbl"])
+def test_two_instances_do_not_interfere(name):
+    """Two instances of one FMU in one process, stepped alternately with different start
+    values and inputs, give exactly what each gives alone (no shared mutable state)."""
+    arm = name.split("_", 1)[0]
+    n = ARMS[arm]
+    probe = Unit(fmu_path(name), "probe")
+    inputs = [v.name for v in probe.md.modelVariables if v.causality == "input"]
+    outputs = [v.name for v in probe.md.modelVariables if v.causality == "output" and v.type == "Real"]
+    starts = [{}, {}]
+    if name.endswith("_plant"):
+        starts = [{"q0[1]": 0.1}, {"q0[1]": -0.3, f"qd0[{n}]": 0.5}]
+    elif name.endswith("_trajectory"):
+        starts = [{}, {"omega[1]": 3.0}]
+
+    def signal(which):
+        def at(k):
+            t = k * 1e-3
+            return [(0.5 + which) * np.sin((j + 1) * t + which) for j in range(len(inputs))]
+
+        return at
+
+    steps, h = 300, 1e-3
+
+    def alone(which):
+        unit = Unit(fmu_path(name), f"alone{which}")
+        try:
+            return list(_run_unit(unit, starts[which], inputs, signal(which), steps, h, outputs))
+        finally:
+            unit.close()
+
+    separate = [alone(0), alone(1)]
+    a, b = Unit(fmu_path(name), "a"), Unit(fmu_path(name), "b")
+    try:
+        ga = _run_unit(a, starts[0], inputs, signal(0), steps, h, outputs)
+        gb = _run_unit(b, starts[1], inputs, signal(1), steps, h, outputs)
+        together = [[], []]
+        for ya, yb in zip(ga, gb):
+            together[0].append(ya)
+            together[1].append(yb)
+    finally:
+        a.close()
+        b.close()
+    assert together[0] == separate[0]
+    assert together[1] == separate[1]
+    assert separate[0] != separate[1], "the two runs must differ for this test to mean anything"
+
+
+def test_two_closed_loops_alive_at_once_equal_separate_runs():
+    """Two whole closed loops (same three FMUs twice) alive at once in one process."""
+    first = ClosedLoop("ur10", "asmc", suffix="_1")
+    second = ClosedLoop("ur10", "asmc", suffix="_2")
+    try:
+        r1 = first.run(0.5, plant_params=plant_params("ur10", 2))
+        r2 = second.run(0.5)
+    finally:
+        first.close()
+        second.close()
+    alone1 = run_closed_loop("ur10", "asmc", 0.5, plant_params=plant_params("ur10", 2))
+    alone2 = run_closed_loop("ur10", "asmc", 0.5)
+    np.testing.assert_array_equal(r1.tau, alone1.tau)
+    np.testing.assert_array_equal(r2.tau, alone2.tau)
