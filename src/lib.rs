@@ -8,6 +8,8 @@
 
 pub mod control;
 pub mod dynamics;
+pub mod fmi2;
+pub mod fmu;
 pub mod simulate;
 pub mod trajectory;
 pub mod uncertainty;

@@ -110,6 +110,46 @@ pub fn thesis_ur10() -> Trajectory<6> {
     ])
 }
 
+/// Merge shim (pyfmu branch only, until the `abi` and `main` trajectory APIs are unified):
+/// the flat per-joint view that `src/fmu/trajectory.rs` of branch `abi` expects.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointSinusoids<const N: usize> {
+    pub amplitude: JointVector<N>,
+    pub omega: JointVector<N>,
+    pub phase: JointVector<N>,
+    pub offset: JointVector<N>,
+}
+
+impl<const N: usize> JointSinusoids<N> {
+    pub fn from_trajectory(t: &Trajectory<N>) -> Self {
+        Self {
+            amplitude: JointVector::from_fn(|i, _| t.joints[i].amplitude),
+            omega: JointVector::from_fn(|i, _| t.joints[i].omega),
+            phase: JointVector::from_fn(|i, _| t.joints[i].phase),
+            offset: JointVector::from_fn(|i, _| t.joints[i].offset),
+        }
+    }
+
+    pub fn sample(&self, t: f64) -> Reference<N> {
+        Trajectory::new(std::array::from_fn(|i| {
+            Sinusoid::new(self.offset[i], self.amplitude[i], self.omega[i], self.phase[i])
+        }))
+        .sample(t)
+    }
+}
+
+pub fn rr() -> JointSinusoids<2> {
+    JointSinusoids::from_trajectory(&thesis_rr())
+}
+
+pub fn scara() -> JointSinusoids<4> {
+    JointSinusoids::from_trajectory(&thesis_scara())
+}
+
+pub fn ur10() -> JointSinusoids<6> {
+    JointSinusoids::from_trajectory(&thesis_ur10())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
