@@ -10,6 +10,7 @@ pub mod control;
 pub mod dynamics;
 pub mod fmi2;
 pub mod fmu;
+pub mod scenarios;
 pub mod simulate;
 pub mod trajectory;
 pub mod uncertainty;
