@@ -68,7 +68,9 @@ fn parse_args() -> Result<Args, String> {
             "--step" => args.step = number(&value()?)?,
             "--param" => {
                 let text = value()?;
-                let (name, v) = text.split_once('=').ok_or(format!("--param {text}: expected NAME=VALUE"))?;
+                let (name, v) = text
+                    .split_once('=')
+                    .ok_or(format!("--param {text}: expected NAME=VALUE"))?;
                 let v = number(v)?;
                 if let Some(name) = name.strip_prefix("plant.") {
                     args.plant.push((name.to_owned(), v));
@@ -106,7 +108,11 @@ fn plant_setup<const N: usize>(params: &[(String, f64)]) -> Result<(ArmState<N>,
     let (mut size, mut seed, mut payload) = (0.0, 0.0, 0.0);
     let mut friction = JointVector::<N>::zeros();
     let mut kind = 0.0;
-    let (mut amplitude, mut omega, mut phase) = (JointVector::<N>::zeros(), JointVector::<N>::zeros(), JointVector::<N>::zeros());
+    let (mut amplitude, mut omega, mut phase) = (
+        JointVector::<N>::zeros(),
+        JointVector::<N>::zeros(),
+        JointVector::<N>::zeros(),
+    );
     for (name, value) in params {
         let (base, index) = split_index(name);
         let joint = |v: &mut JointVector<N>| -> Result<(), String> {
@@ -130,7 +136,11 @@ fn plant_setup<const N: usize>(params: &[(String, f64)]) -> Result<(ArmState<N>,
             "seed" => seed = *value,
             "payload_mass" => payload = *value,
             "disturbance_kind" => kind = *value,
-            _ => return Err(format!("unknown plant parameter {name} (known: q0, qd0, internal_step, {PLANT_NAMES:?})")),
+            _ => {
+                return Err(format!(
+                    "unknown plant parameter {name} (known: q0, qd0, internal_step, {PLANT_NAMES:?})"
+                ));
+            }
         }
     }
     let kind = DisturbanceKind::from_code(kind as i32).ok_or(format!("disturbance_kind {kind} is not 0, 1 or 2"))?;
@@ -229,7 +239,13 @@ fn json_rows(out: &mut String, rows: &[Vec<f64>]) {
 fn to_json(args: &Args, r: &Record) -> String {
     let mut out = String::with_capacity(64 * r.time.len());
     write!(out, "{{\"arm\":\"{}\",\"law\":\"{}\",", args.arm, args.law).unwrap();
-    for (key, v) in [("time", &r.time), ("rho", &r.rho), ("V", &r.v), ("Vdot", &r.vdot), ("rmse_joint", &r.rmse_joint)] {
+    for (key, v) in [
+        ("time", &r.time),
+        ("rho", &r.rho),
+        ("V", &r.v),
+        ("Vdot", &r.vdot),
+        ("rmse_joint", &r.rmse_joint),
+    ] {
         write!(out, "\"{key}\":").unwrap();
         json_vec(&mut out, v);
         out.push(',');
@@ -239,7 +255,11 @@ fn to_json(args: &Args, r: &Record) -> String {
         json_rows(&mut out, rows);
         out.push(',');
     }
-    for (key, v) in [("rmse", r.rmse), ("max_abs_tau", r.max_abs_tau), ("chattering", r.chattering)] {
+    for (key, v) in [
+        ("rmse", r.rmse),
+        ("max_abs_tau", r.max_abs_tau),
+        ("chattering", r.chattering),
+    ] {
         write!(out, "\"{key}\":").unwrap();
         json_number(&mut out, v);
         out.push(',');

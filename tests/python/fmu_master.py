@@ -138,6 +138,26 @@ class Unit:
             self.instantiated = False
 
 
+# Uncertainty as the plant FMU's start values (the values of src/scenarios.rs' table:
+# ±30 % seeded perturbation, payload, 0.1 viscous friction, disturbance amplitudes).
+UNCERTAIN = {
+    "rr": dict(seed=1, payload=0.5, amplitude=[3.0, 1.0]),
+    "scara": dict(seed=2, payload=2.0, amplitude=[10.0, 5.0, 20.0, 1.0]),
+    "ur10": dict(seed=3, payload=2.0, amplitude=[10.0, 20.0, 10.0, 2.0, 2.0, 1.0]),
+}
+
+
+def plant_params(arm: str, disturbance_kind: int) -> dict:
+    u, n = UNCERTAIN[arm], ARMS[arm]
+    params = {"uncertainty": 0.3, "seed": u["seed"], "payload_mass": u["payload"], "disturbance_kind": disturbance_kind}
+    for i in range(n):
+        params[f"friction[{i + 1}]"] = 0.1
+        params[f"disturbance_amplitude[{i + 1}]"] = u["amplitude"][i]
+        params[f"disturbance_omega[{i + 1}]"] = 5.0
+        params[f"disturbance_phase[{i + 1}]"] = 0.0
+    return params
+
+
 class RealPort:
     """A fixed block of Real value references with a preallocated value buffer."""
 

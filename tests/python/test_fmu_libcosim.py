@@ -44,8 +44,8 @@ from libcosimpy.CosimObserver import CosimObserver
 from libcosimpy.CosimSlave import CosimLocalSlave
 
 from conftest import SUMMARIES
-from fmu_master import ARMS, LAWS, ClosedLoop, fmu_path, metrics, run_closed_loop
-from test_fmu_closed_loop import assert_close, plant_params
+from fmu_master import ARMS, LAWS, ClosedLoop, metrics, plant_params, run_closed_loop
+from test_fmu_closed_loop import assert_close
 
 TOL = 1e-9
 H_NS = 1_000_000  # 1 ms
