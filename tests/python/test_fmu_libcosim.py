@@ -56,7 +56,8 @@ log_output_level(CosimLogLevel.ERROR)
 def run_libcosim(arm: str, law: str, duration: float, plant: dict | None = None, controller: dict | None = None):
     n = ARMS[arm]
     steps = round(duration * 1e9) // H_NS
-    # Variable references by name from our own master's reading of each modelDescription.
+    # Variable references by name from our own master's reading of each modelDescription
+    # (the probe's fmpy instances are never instantiated).
     probe = ClosedLoop(arm, law)
     execution = CosimExecution.from_step_size(H_NS)
     index = {}
@@ -65,7 +66,8 @@ def run_libcosim(arm: str, law: str, duration: float, plant: dict | None = None,
     units = {"plant": probe.plant, "trajectory": probe.trajectory, "controller": probe.controller}
 
     def connect(src, out, dst, inp):
-        assert execution.connect_real_variables(index[src], units[src].vr(out), index[dst], units[dst].vr(inp)) is not False
+        status = execution.connect_real_variables(index[src], units[src].vr(out), index[dst], units[dst].vr(inp))
+        assert status == 0, f"libcosim refused the connection {src}.{out} -> {dst}.{inp}"
 
     for i in range(1, n + 1):
         connect("plant", f"q[{i}]", "controller", f"q[{i}]")
