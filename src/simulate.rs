@@ -11,7 +11,9 @@
 //!    ([`PlantModel::advance`]); then controller.advance(input_k, h).
 //!
 //! t_k is computed as `k as f64 * h` (never accumulated), so a master that does the
-//! same hits the same times bit for bit. The controller's advance happens after the plant
+//! same hits the same times bit for bit. The trajectory and the controller are evaluated
+//! at the time an FMU reaches after `doStep(t_{k-1}, h)`, that is `t_{k-1} + h` (equal to
+//! t_k up to the last bit), so FMU runs reproduce this loop exactly. The controller's advance happens after the plant
 //! step; both see only the held inputs, so the order does not change any number.
 //!
 //! Metrics over the n + 1 communication points, t = 0 and t = T included (SPEC.md §3):
@@ -303,7 +305,15 @@ where
     let mut state = initial;
     for k in 0..=steps {
         let time = k as f64 * config.step;
-        let (input, tau) = communication_point(controller, trajectory, &state, time, config.divergence_limit)?;
+        // The time a model reaches at this point: an FMU stepped by doStep(t_{k-1}, h) is at
+        // t_{k-1} + h, which can differ from k·h in the last bit. Trajectory and controller
+        // see that time, so FMU runs reproduce this loop bit for bit.
+        let model_time = if k == 0 {
+            time
+        } else {
+            (k - 1) as f64 * config.step + config.step
+        };
+        let (input, tau) = communication_point(controller, trajectory, &state, model_time, config.divergence_limit)?;
         metrics.push(&input.position_error(), &tau);
         if config.record_history {
             history.push(time, &state, &input.q_ref, &tau, &controller.diagnostics());

@@ -363,8 +363,8 @@ impl<const N: usize> Model for ControllerModel<N> {
                 reason: "the controller is not initialized",
             });
         };
-        // The inputs held over [t, t + h] are those set at t.
-        self.input.time = t;
+        // The inputs held over [t, t + h] are those `tau` was evaluated at, time included
+        // (the FMU's own time, which the ABI checked against t).
         controller.advance(&self.input, h);
         self.input.time = t + h;
         self.evaluated = None;

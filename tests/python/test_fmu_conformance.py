@@ -46,6 +46,9 @@ CAPABILITIES = {
     "maxOutputDerivativeOrder": "0",
 }
 REQUIRED_UNITS = {"rad", "m", "rad/s", "m/s", "rad/s2", "N.m", "N", "kg", "kg.m2", "s"}
+# Units of controller gains: K_P (1/s2), K_D and lambda (1/s), adaptation rates of rho
+# (rad/s3) and the inverse-inertia bound D_M of eq. 4.22.
+GAIN_UNITS = {"1/s", "1/s2", "rad/s3", "1/(kg.m2)"}
 
 
 def arm_of(name: str) -> str:
@@ -138,7 +141,7 @@ def test_model_description_follows_spec(name):
     # Units: every unit used is defined (an FMU defines only what it uses, from the
     # catalogue rad, m, rad/s, m/s, rad/s2, m/s2, N.m, N, kg, kg.m2, s); angles display in deg.
     units = {u.name: u for u in md.unitDefinitions}
-    assert set(units) <= REQUIRED_UNITS | {"m/s2", "N.m.s/rad", "N.s/m", "1"}, f"unexpected units {set(units)}"
+    assert set(units) <= REQUIRED_UNITS | GAIN_UNITS | {"m/s2", "N.m.s/rad", "N.s/m", "1"}, f"unexpected units {set(units)}"
     for unit, display in (("rad", "deg"), ("rad/s", "deg/s")):
         if unit in units:
             assert display in {d.name for d in units[unit].displayUnits}, f"{unit} lacks display unit {display}"
