@@ -93,14 +93,18 @@ def run_libcosim(arm: str, law: str, duration: float, plant: dict | None = None,
     for role, names in watched.values():
         for name in names:
             observer.start_time_series(index[role], units[role].vr(name), CosimVariableType.REAL)
+    # The observer lags the execution by one step: run one step past T so that sample `steps` exists.
     assert execution.simulate_until((steps + 1) * H_NS), f"libcosim failed: {execution.status()}"
     out = {}
     for key, (role, names) in watched.items():
         columns = []
         for name in names:
+            # Ask for one sample more than needed: libcosimpy 0.0.6 returns one fewer than
+            # requested; keep the first steps + 1.
             times, step_numbers, values = observer.time_series_real_samples(
-                index[role], units[role].vr(name), 0, steps + 1
+                index[role], units[role].vr(name), 0, steps + 2
             )
+            times, step_numbers, values = list(times)[: steps + 1], list(step_numbers)[: steps + 1], list(values)[: steps + 1]
             assert list(step_numbers) == list(range(steps + 1)), f"{name}: steps {step_numbers[:3]}…{step_numbers[-3:]}"
             assert list(times) == [k * H_NS for k in range(steps + 1)]
             columns.append(values)
