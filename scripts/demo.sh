@@ -1,5 +1,10 @@
 #!/usr/bin/env bash
-# The project's main job (README "Quick start", first line).
+# The project's main job (README "Quick start", first line): build every FMU into fmus/,
+# then run one closed loop of them (trajectory -> controller -> plant) through fmpy.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
-cargo run --release --example arm_demo
+source scripts/venv.sh
+printf '\n==> building every FMU into fmus/\n'
+cargo run --release --bin robofmu -- build
+printf '\n==> closed loop through fmpy: UR10 trajectory -> SMC-ERL -> perturbed, disturbed plant\n'
+.venv/bin/python examples/fmpy_closed_loop.py --arm ur10 --law smc_erl --uncertain --out fmus/demo_ur10_smc_erl.png

@@ -1,10 +1,9 @@
 #!/usr/bin/env bash
 # The project's test command: `bash scripts/test.sh` (what .ci/run runs).
 #
-#  1. Python environment: .venv in the repo root with requirements.txt installed. Re-installs
-#     only when requirements.txt (or the interpreter) changed since the last install.
+#  1. Python environment: .venv with requirements.txt (scripts/venv.sh).
 #  2. Rust: rustfmt check, clippy with warnings as errors, nextest (or cargo test), doctests.
-#  3. Artefacts the Python tests use: FMUs (once the CLI exists) and the dynamics dump.
+#  3. Artefacts the Python tests use: every FMU, the dynamics and closed-loop dumps.
 #  4. pytest over tests/python; "no tests collected" (exit 5) is a failure.
 set -euo pipefail
 
@@ -13,23 +12,7 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 step() { printf '\n==> %s\n' "$*"; }
 
 # --- 1. Python environment ---------------------------------------------------------------
-PYTHON="${PYTHON:-python3}"
-VENV=.venv
-STAMP="$VENV/.requirements.stamp"
-
-if ! "$VENV/bin/python" -c 'import sys' >/dev/null 2>&1; then
-    step "creating $VENV with $("$PYTHON" --version 2>&1)"
-    rm -rf "$VENV"
-    "$PYTHON" -m venv "$VENV"
-fi
-want="$(sha256sum requirements.txt | cut -d' ' -f1) $("$VENV/bin/python" -c 'import sys; print(sys.version)' | head -1)"
-if [ "$(cat "$STAMP" 2>/dev/null || true)" != "$want" ]; then
-    step "installing requirements.txt into $VENV"
-    "$VENV/bin/python" -m pip install --disable-pip-version-check --no-input -q -r requirements.txt
-    printf '%s\n' "$want" > "$STAMP"
-else
-    step "$VENV is up to date with requirements.txt"
-fi
+source scripts/venv.sh
 
 # --- 2. Rust -----------------------------------------------------------------------------
 step "cargo fmt --all -- --check"
@@ -50,17 +33,14 @@ step "cargo test --doc --workspace"
 cargo test --doc --workspace
 
 # --- 3. Artefacts for the Python tests ---------------------------------------------------
-# >>> FMU build step: builds every FMU into fmus/ for the fmpy / libcosim tests. <<<
-if [ -f src/bin/robofmu.rs ]; then
-    step "cargo run --release --bin robofmu -- build"
-    cargo run --release --bin robofmu -- build
-fi
-# <<< end of FMU build step >>>
+# Every FMU into fmus/ for the fmpy / libcosim tests.
+step "cargo run --release --bin robofmu -- build"
+cargo run --release --bin robofmu -- build
 
-# The Pinocchio oracle runs this example itself; building it here keeps compile errors
-# in this log and compile time out of pytest's.
-step "cargo build --release --example dynamics_dump"
-cargo build --release --example dynamics_dump
+# The Pinocchio oracle and the FMU-vs-native tests run these examples themselves; building
+# them here keeps compile errors in this log and compile time out of pytest's.
+step "cargo build --release --example dynamics_dump --example closed_loop_dump"
+cargo build --release --example dynamics_dump --example closed_loop_dump
 
 # --- 4. Python tests ---------------------------------------------------------------------
 step "pytest tests/python"
