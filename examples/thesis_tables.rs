@@ -750,7 +750,7 @@ fn ur10_explanations(out: &mut String, outcomes: &[Outcome]) {
     );
     let mut rows: Vec<(&str, String)> = TABLE_5_9_EPSILONS.iter().map(|e| ("5.9", format!("ε = {e}"))).collect();
     rows.extend(DISTURBANCE_ROWS.iter().map(|(_, r)| ("5.10", r.to_string())));
-    rows.push(("finding", "ASMC gamma = 10".to_owned()));
+    rows.push(("finding", "ASMC gamma = 100".to_owned()));
     for (table, row) in rows {
         let Some(o) = find(outcomes, table, &row, Law::Asmc) else {
             continue;

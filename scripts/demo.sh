@@ -6,5 +6,5 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 source scripts/venv.sh
 printf '\n==> building every FMU into fmus/\n'
 cargo run --release --bin robofmu -- build
-printf '\n==> closed loop through fmpy: UR10 trajectory -> SMC-ERL -> perturbed, disturbed plant\n'
-.venv/bin/python examples/fmpy_closed_loop.py --arm ur10 --law smc_erl --uncertain --out fmus/demo_ur10_smc_erl.png
+printf "\n==> closed loop through fmpy: RR trajectory -> ARFBL -> perturbed, disturbed plant\n"
+.venv/bin/python examples/fmpy_closed_loop.py --arm rr --law arfbl --uncertain --out fmus/demo_rr_arfbl.png

@@ -371,8 +371,9 @@ pub fn rr_findings() -> Vec<Scenario<2>> {
 /// λ_i ∈ [20, 50], λ_i K1 ∈ [1000, 2500] is at least FBL's K_P = 1000.
 pub const UR10_STIFF_ERL_K1: f64 = 50.0;
 
-/// Adaptation gain γ of the slower ASMC variant in [`ur10_findings`].
-pub const UR10_SLOW_ASMC_GAMMA: f64 = 10.0;
+/// Adaptation gain γ of the faster ASMC variant in [`ur10_findings`]: the other arms'
+/// default, ten times UR10's (see `src/control/asmc.rs` for why UR10 defaults to 10).
+pub const UR10_FAST_ASMC_GAMMA: f64 = 100.0;
 
 /// Extra UR10 runs (no disturbance) that test two explanations of where tables 5.9/5.10
 /// differ: SMC-ERL with K1 = 50 on every joint (a reaching law as stiff as FBL), and ASMC
@@ -385,7 +386,7 @@ pub fn ur10_findings() -> Vec<Scenario<6>> {
         .collect();
     let gamma: Vec<(&'static str, f64)> = ["gamma[1]", "gamma[2]", "gamma[3]", "gamma[4]", "gamma[5]", "gamma[6]"]
         .into_iter()
-        .map(|name| (name, UR10_SLOW_ASMC_GAMMA))
+        .map(|name| (name, UR10_FAST_ASMC_GAMMA))
         .collect();
     vec![
         scenario(
@@ -400,7 +401,7 @@ pub fn ur10_findings() -> Vec<Scenario<6>> {
         ),
         scenario(
             "finding",
-            "ASMC gamma = 10",
+            "ASMC gamma = 100",
             Law::Asmc,
             gamma,
             ur10,

@@ -208,9 +208,11 @@ fn semantics_hold_tau_over_each_step_and_sub_step_with_internal_step() {
     let mut state = ArmState::<6>::zeros();
     for k in 0..50 {
         let t = k as f64 * 4e-3;
-        let r = trajectory.sample(t);
+        // Trajectory and law run at the time a stepped FMU has: t_{k-1} + h.
+        let model_time = if k == 0 { t } else { (k - 1) as f64 * 4e-3 + 4e-3 };
+        let r = trajectory.sample(model_time);
         let input = ControlInput {
-            time: t,
+            time: model_time,
             q: state.q,
             qd: state.qd,
             q_ref: r.q,

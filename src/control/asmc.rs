@@ -71,7 +71,10 @@ impl<const N: usize> Gains<N> for AsmcGains<N> {
         Self {
             lambda: thesis_lambda(arm_name),
             rho0,
-            gamma: JointVector::repeat(100.0),
+            // UR10's wrist is very light (D66 ≈ 0.0018 kg·m²): with γ = 100, ρ grows until
+            // ρ·h/(ε·D_ii) ≫ 2, the sampled loop (τ held for h = 1 ms) chatters and ρ sits at
+            // rho_max. γ = 10 keeps that ratio near 1 (docs/thesis_tables.md, UR10 findings).
+            gamma: JointVector::repeat(if arm_name == "ur10" { 10.0 } else { 100.0 }),
             dead_zone: JointVector::repeat(0.01),
             leakage: 0.0,
             rho_max: 1000.0,

@@ -143,9 +143,11 @@ impl FmuDefinition for ControllerFmu {
              <code>q_ref[i]</code>, <code>qd_ref[i]</code>, <code>qdd_ref[i]</code> to this FMU's \
              inputs of the same names, then reads <code>tau[i]</code> (direct feedthrough) and sets \
              the plant's <code>tau[i]</code>, then steps every FMU.</p>\n\
-             <pre>import fmpy\n\
-             md = fmpy.read_model_description('{id}.fmu')\n\
-             print([v.name for v in md.modelVariables if v.causality == 'parameter'])</pre>"
+             <pre>from fmpy import simulate_fmu\n\
+             # standalone: the law's effort for a held 0.1 rad position error on joint 1\n\
+             result = simulate_fmu('{id}.fmu', stop_time=1.0, output_interval=1e-3,\n\
+             \x20                     start_values={{'q_ref[1]': 0.1}})\n\
+             print(result['tau[1]'][:3])</pre>"
         )
     }
 }
