@@ -67,6 +67,7 @@ fn rr_matches_the_closed_forms() {
         .into_iter()
         .fold(0.0, f64::max)
     });
+    println!("rr closed forms: largest deviation {worst:.1e}");
     assert!(worst <= 1e-10, "largest deviation from the closed forms: {worst:e}");
 }
 
@@ -112,6 +113,7 @@ fn d_dot_minus_two_c_is_skew_symmetric() {
         ("scara", skew_symmetry(&scara())),
         ("ur10", skew_symmetry(&ur10())),
     ] {
+        println!("{name}: skew symmetry of Ḋ − 2C, largest |N + Nᵀ| relative to |Ḋ| {worst:.1e}");
         assert!(worst <= 1e-7, "{name}: |N + Nᵀ| = {worst:e}");
     }
 }
@@ -133,9 +135,14 @@ fn equations_of_motion_agree<const N: usize>(arm: &Arm<N>) -> f64 {
 
 #[test]
 fn mass_coriolis_gravity_compose_to_rnea() {
-    assert!(equations_of_motion_agree(&rr()) <= 1e-12);
-    assert!(equations_of_motion_agree(&scara()) <= 1e-12);
-    assert!(equations_of_motion_agree(&ur10()) <= 1e-12);
+    for (name, worst) in [
+        ("rr", equations_of_motion_agree(&rr())),
+        ("scara", equations_of_motion_agree(&scara())),
+        ("ur10", equations_of_motion_agree(&ur10())),
+    ] {
+        println!("{name}: D q̈ + C q̇ + F q̇ + g vs RNEA {worst:.1e}");
+        assert!(worst <= 1e-12, "{name}: {worst:e}");
+    }
 }
 
 fn inverse_of_forward<const N: usize>(arm: &Arm<N>) -> f64 {
@@ -149,9 +156,14 @@ fn inverse_of_forward<const N: usize>(arm: &Arm<N>) -> f64 {
 
 #[test]
 fn inverse_dynamics_of_forward_dynamics_returns_tau() {
-    assert!(inverse_of_forward(&rr()) <= 1e-12);
-    assert!(inverse_of_forward(&scara()) <= 1e-12);
-    assert!(inverse_of_forward(&ur10()) <= 1e-12);
+    for (name, worst) in [
+        ("rr", inverse_of_forward(&rr())),
+        ("scara", inverse_of_forward(&scara())),
+        ("ur10", inverse_of_forward(&ur10())),
+    ] {
+        println!("{name}: ID(FD(τ)) vs τ {worst:.1e}");
+        assert!(worst <= 1e-12, "{name}: {worst:e}");
+    }
 }
 
 /// The plain product of eq. 3.1 matrices, written out independently of the library.
@@ -206,6 +218,7 @@ fn kinematics_match_the_plain_dh_product_and_its_derivative() {
         ("scara", kinematics_errors(&scara())),
         ("ur10", kinematics_errors(&ur10())),
     ] {
+        println!("{name}: pose vs plain DH product {pose:.1e}, Jacobian vs finite differences {jacobian:.1e}");
         assert!(pose <= 1e-14, "{name}: pose error {pose:e}");
         assert!(jacobian <= 1e-7, "{name}: Jacobian error {jacobian:e}");
     }
@@ -255,9 +268,14 @@ fn gravity_is_gradient_of_potential<const N: usize>(arm: &Arm<N>) -> f64 {
 
 #[test]
 fn gravity_is_the_gradient_of_the_potential_energy() {
-    assert!(gravity_is_gradient_of_potential(&rr()) <= 1e-8);
-    assert!(gravity_is_gradient_of_potential(&scara()) <= 1e-8);
-    assert!(gravity_is_gradient_of_potential(&ur10()) <= 1e-8);
+    for (name, worst) in [
+        ("rr", gravity_is_gradient_of_potential(&rr())),
+        ("scara", gravity_is_gradient_of_potential(&scara())),
+        ("ur10", gravity_is_gradient_of_potential(&ur10())),
+    ] {
+        println!("{name}: g vs finite-difference gradient of P {worst:.1e}");
+        assert!(worst <= 1e-8, "{name}: {worst:e}");
+    }
 }
 
 #[test]
@@ -316,6 +334,7 @@ fn rk4_conserves_energy_of_free_motion() {
         1e-4,
     );
     for (name, drift) in [("rr", rr_drift), ("scara", scara_drift), ("ur10", ur10_drift)] {
+        println!("{name}: relative energy drift over 2 s {drift:.1e}");
         assert!(drift <= 1e-8, "{name}: relative energy drift {drift:e}");
     }
 }
