@@ -217,7 +217,9 @@ struct PlantFmuModel<const N: usize> {
     plant: Option<PlantModel<N>>,
     tau: JointVector<N>,
     state: ArmState<N>,
-    end_effector: [f64; 3],
+    /// The end-effector position of `state`, computed on the first read after a change
+    /// (forward kinematics is not free, and most masters never read it).
+    end_effector: Option<[f64; 3]>,
     workspace: Workspace<N>,
 }
 
@@ -252,7 +254,7 @@ impl<const N: usize> PlantFmuModel<N> {
             plant: None,
             tau: JointVector::zeros(),
             state: ArmState::zeros(),
-            end_effector: [0.0; 3],
+            end_effector: None,
             workspace: Workspace::new(),
         };
         model.reset();
@@ -283,13 +285,22 @@ impl<const N: usize> PlantFmuModel<N> {
         }
     }
 
-    fn update_end_effector(&mut self) {
+    fn invalidate_end_effector(&mut self) {
+        self.end_effector = None;
+    }
+
+    fn end_effector(&mut self) -> [f64; 3] {
+        if let Some(position) = self.end_effector {
+            return position;
+        }
         let arm = self.plant.as_ref().map_or(&self.nominal, |plant| &plant.arm);
         let position = arm
             .forward_kinematics(&self.state.q, &mut self.workspace)
             .translation
             .vector;
-        self.end_effector = [position.x, position.y, position.z];
+        let position = [position.x, position.y, position.z];
+        self.end_effector = Some(position);
+        position
     }
 
     /// The uncertainty the parameters describe, or the parameter that is wrong.
@@ -356,7 +367,7 @@ impl<const N: usize> Model for PlantFmuModel<N> {
         } else if let Some(i) = l.qd.index_of(vr) {
             Ok(self.state.qd[i])
         } else if let Some(k) = l.ee_pos.index_of(vr) {
-            Ok(self.end_effector[k])
+            Ok(self.end_effector()[k])
         } else if let Some(i) = l.tau.index_of(vr) {
             Ok(self.tau[i])
         } else {
@@ -376,7 +387,7 @@ impl<const N: usize> Model for PlantFmuModel<N> {
         if is_initial_state && self.plant.is_none() {
             // Before initialization ends the outputs show the initial state being set.
             self.state = ArmState::new(self.parameters.q0, self.parameters.qd0);
-            self.update_end_effector();
+            self.invalidate_end_effector();
         }
         Ok(())
     }
@@ -404,7 +415,7 @@ impl<const N: usize> Model for PlantFmuModel<N> {
         let plant = self.check_parameters()?;
         self.plant = Some(plant);
         self.state = ArmState::new(self.parameters.q0, self.parameters.qd0);
-        self.update_end_effector();
+        self.invalidate_end_effector();
         Ok(())
     }
 
@@ -424,7 +435,7 @@ impl<const N: usize> Model for PlantFmuModel<N> {
         ) {
             Ok(next) => {
                 self.state = next;
-                self.update_end_effector();
+                self.invalidate_end_effector();
                 Ok(())
             }
             // The state is left at t: the master may roll back or retry with a smaller step.
@@ -447,7 +458,7 @@ impl<const N: usize> Model for PlantFmuModel<N> {
         self.plant = None;
         self.tau = JointVector::zeros();
         self.state = ArmState::new(self.parameters.q0, self.parameters.qd0);
-        self.update_end_effector();
+        self.invalidate_end_effector();
     }
 
     fn save_state(&self, out: &mut StateWriter) {
@@ -505,7 +516,7 @@ impl<const N: usize> Model for PlantFmuModel<N> {
         self.plant = plant;
         self.tau = tau;
         self.state = state;
-        self.update_end_effector();
+        self.invalidate_end_effector();
         Ok(())
     }
 }
