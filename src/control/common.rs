@@ -92,6 +92,13 @@ impl BackwardDifference {
         snapshot.last_rate = self.last_rate;
     }
 
+    /// A snapshot holding only this estimator: the whole state of the non-adaptive laws.
+    pub fn snapshot<const N: usize>(&self) -> super::ControllerSnapshot<N> {
+        let mut snapshot = super::ControllerSnapshot::default();
+        self.save(&mut snapshot);
+        snapshot
+    }
+
     /// The estimator a snapshot describes.
     pub fn restored<const N: usize>(snapshot: &super::ControllerSnapshot<N>) -> Self {
         Self {

@@ -398,9 +398,7 @@ impl<const N: usize> Controller<N> for Rfbl<N> {
     }
 
     fn snapshot(&self) -> ControllerSnapshot<N> {
-        let mut snapshot = ControllerSnapshot::default();
-        self.core.lyapunov_rate.save(&mut snapshot);
-        snapshot
+        self.core.lyapunov_rate.snapshot()
     }
 
     fn restore(&mut self, snapshot: &ControllerSnapshot<N>) {

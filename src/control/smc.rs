@@ -165,9 +165,7 @@ impl<const N: usize> Controller<N> for Smc<N> {
     }
 
     fn snapshot(&self) -> ControllerSnapshot<N> {
-        let mut snapshot = ControllerSnapshot::default();
-        self.rate.save(&mut snapshot);
-        snapshot
+        self.rate.snapshot()
     }
 
     fn restore(&mut self, snapshot: &ControllerSnapshot<N>) {

@@ -130,9 +130,7 @@ impl<const N: usize> Controller<N> for SmcErl<N> {
     }
 
     fn snapshot(&self) -> ControllerSnapshot<N> {
-        let mut snapshot = ControllerSnapshot::default();
-        self.rate.save(&mut snapshot);
-        snapshot
+        self.rate.snapshot()
     }
 
     fn restore(&mut self, snapshot: &ControllerSnapshot<N>) {

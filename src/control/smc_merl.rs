@@ -196,9 +196,7 @@ impl<const N: usize> Controller<N> for SmcMerl<N> {
     }
 
     fn snapshot(&self) -> ControllerSnapshot<N> {
-        let mut snapshot = ControllerSnapshot::default();
-        self.rate.save(&mut snapshot);
-        snapshot
+        self.rate.snapshot()
     }
 
     fn restore(&mut self, snapshot: &ControllerSnapshot<N>) {
