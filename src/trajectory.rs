@@ -31,7 +31,7 @@ impl Sinusoid {
     /// Position, velocity and acceleration at time `t`.
     #[inline]
     pub fn sample(&self, t: f64) -> (f64, f64, f64) {
-        let (sin, cos) = (self.omega * t + self.phase).sin_cos();
+        let (sin, cos) = libm::sincos(self.omega * t + self.phase);
         (
             self.offset + self.amplitude * cos,
             -self.amplitude * self.omega * sin,

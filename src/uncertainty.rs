@@ -215,7 +215,7 @@ impl<const N: usize> Disturbance<N> {
                 amplitude,
                 omega,
                 phase,
-            } => JointVector::from_fn(|i, _| amplitude[i] * (omega[i] * t + phase[i]).sin()),
+            } => JointVector::from_fn(|i, _| amplitude[i] * libm::sin(omega[i] * t + phase[i])),
         }
     }
 

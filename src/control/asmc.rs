@@ -175,7 +175,7 @@ impl<const N: usize> Controller<N> for Asmc<N> {
         let g = &self.gains;
         let s = linear_surface(&g.lambda, input);
         if step > 0.0 {
-            let decay = (-g.leakage * step).exp();
+            let decay = libm::exp(-g.leakage * step);
             for i in 0..N {
                 let growth = if s[i].abs() > g.dead_zone[i] {
                     g.gamma[i] * s[i].abs()

@@ -110,13 +110,17 @@ pub struct SmcMerl<const N: usize> {
 
 /// sign(x)|x|^r: the real odd root, sign preserved.
 fn signed_power(x: f64, r: f64) -> f64 {
-    sign(x) * x.abs().powf(r)
+    sign(x) * libm::pow(x.abs(), r)
 }
 
 /// r |x|^{r−1}, with |x| held at `floor` when r < 1 (where it would diverge at 0).
 fn power_slope(x: f64, r: f64, floor: f64) -> f64 {
     let magnitude = if r < 1.0 { x.abs().max(floor) } else { x.abs() };
-    if r == 1.0 { 1.0 } else { r * magnitude.powf(r - 1.0) }
+    if r == 1.0 {
+        1.0
+    } else {
+        r * libm::pow(magnitude, r - 1.0)
+    }
 }
 
 impl<const N: usize> SmcMerl<N> {

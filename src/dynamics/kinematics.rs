@@ -6,55 +6,104 @@ use super::model::{Arm, JointKind, JointVector};
 use super::spatial::{Motion, SpatialInertia};
 use super::workspace::Workspace;
 
-/// The homogeneous transform of one DH row, eq. 3.1, as (rotation, translation).
+/// `R I Rᵀ` of a symmetric inertia `I` for the rotation with columns `axes`, as its six
+/// distinct entries (xx, yy, zz, xy, xz, yz). A principal-axes (diagonal) inertia, the
+/// common case, is `Σ_k I_kk r_k r_kᵀ`: 18 products instead of 54.
 #[inline]
-pub(crate) fn dh_transform(theta: f64, d: f64, a: f64, sin_alpha: f64, cos_alpha: f64) -> (Matrix3<f64>, Vector3<f64>) {
-    let (sin_theta, cos_theta) = theta.sin_cos();
-    let rotation = Matrix3::new(
-        cos_theta,
-        -sin_theta * cos_alpha,
-        sin_theta * sin_alpha,
-        sin_theta,
-        cos_theta * cos_alpha,
-        -cos_theta * sin_alpha,
-        0.0,
-        sin_alpha,
-        cos_alpha,
-    );
-    (rotation, Vector3::new(a * cos_theta, a * sin_theta, d))
+fn rotate_inertia(axes: &[Vector3<f64>; 3], inertia: &Matrix3<f64>) -> [f64; 6] {
+    let is_diagonal = inertia[(0, 1)] == 0.0 && inertia[(0, 2)] == 0.0 && inertia[(1, 2)] == 0.0;
+    // Columns of R I: for a diagonal inertia just the scaled axes.
+    let scaled = if is_diagonal {
+        [
+            axes[0] * inertia[(0, 0)],
+            axes[1] * inertia[(1, 1)],
+            axes[2] * inertia[(2, 2)],
+        ]
+    } else {
+        let column = |k: usize| axes[0] * inertia[(0, k)] + axes[1] * inertia[(1, k)] + axes[2] * inertia[(2, k)];
+        [column(0), column(1), column(2)]
+    };
+    // (R I Rᵀ)_ab = Σ_k (R I)_ak R_bk.
+    let entry = |a: usize, b: usize| scaled[0][a] * axes[0][b] + scaled[1][a] * axes[1][b] + scaled[2][a] * axes[2][b];
+    [
+        entry(0, 0),
+        entry(1, 1),
+        entry(2, 2),
+        entry(0, 1),
+        entry(0, 2),
+        entry(1, 2),
+    ]
+}
+
+/// The spatial inertia about the base origin of a body of `mass` at `center` whose
+/// rotated inertia about its centre is `at_center` (six entries as [`rotate_inertia`]):
+/// `I_O = I_c + m (cᵀc·1 − c cᵀ)` (parallel-axis theorem), with h = m c so that
+/// e.g. `m (c_y² + c_z²) = h_y c_y + h_z c_z`.
+#[inline]
+fn spatial_inertia(mass: f64, center: &Vector3<f64>, at_center: &[f64; 6]) -> SpatialInertia {
+    let h = center * mass;
+    let [xx, yy, zz, xy, xz, yz] = *at_center;
+    let (cx, cy, cz) = (center.x, center.y, center.z);
+    let xy = xy - h.x * cy;
+    let xz = xz - h.x * cz;
+    let yz = yz - h.y * cz;
+    SpatialInertia {
+        mass,
+        first_moment: h,
+        rotational: Matrix3::new(
+            xx + h.y * cy + h.z * cz,
+            xy,
+            xz,
+            xy,
+            yy + h.x * cx + h.z * cz,
+            yz,
+            xz,
+            yz,
+            zz + h.x * cx + h.y * cy,
+        ),
+    }
 }
 
 impl<const N: usize> Arm<N> {
     /// Computes every frame, joint axis and link inertia in the base frame for `q`.
     pub(crate) fn update_kinematics(&self, q: &JointVector<N>, ws: &mut Workspace<N>) {
-        let mut rotation = Matrix3::identity();
+        // Columns x, y, z of the rotation of frame i-1 and its origin.
+        let (mut x_axis, mut y_axis, mut z_axis) = (Vector3::x(), Vector3::y(), Vector3::z());
         let mut origin = Vector3::zeros();
         for i in 0..N {
             let row = &self.joints[i];
-            let axis = rotation.column(2).into_owned();
             ws.joint_motions[i] = match row.kind {
                 // Rotation about z(i-1) through o(i-1): the body point at the base origin
                 // moves with o(i-1) × z(i-1).
-                JointKind::Revolute => Motion::new(axis, origin.cross(&axis)),
-                JointKind::Prismatic => Motion::new(Vector3::zeros(), axis),
+                JointKind::Revolute => Motion::new(z_axis, origin.cross(&z_axis)),
+                JointKind::Prismatic => Motion::new(Vector3::zeros(), z_axis),
             };
             let trig = &mut ws.twist_trig[i];
             if trig.0.to_bits() != row.alpha.to_bits() {
-                let (s, c) = row.alpha.sin_cos();
+                let (s, c) = libm::sincos(row.alpha);
                 *trig = (row.alpha, s, c);
             }
+            let (sin_alpha, cos_alpha) = (trig.1, trig.2);
             let (theta, d) = row.theta_and_d(q[i]);
-            let (local_rotation, local_translation) = dh_transform(theta, d, row.a, trig.1, trig.2);
-            origin += rotation * local_translation;
-            rotation *= local_rotation;
-            ws.frame_rotations[i] = rotation;
+            let (sin_theta, cos_theta) = libm::sincos(theta);
+            // R(0,i) = R(0,i-1) Rz(θ) Rx(α) (eq. 3.1) column by column: Rz(θ) turns x and y
+            // about z, then Rx(α) turns y and z about the new x. 24 products instead of 27,
+            // and the translation R(0,i-1) (a cos θ, a sin θ, d) is simply a x(i) + d z(i-1).
+            let turned_x = x_axis * cos_theta + y_axis * sin_theta;
+            let turned_y = y_axis * cos_theta - x_axis * sin_theta;
+            origin += turned_x * row.a + z_axis * d;
+            x_axis = turned_x;
+            y_axis = turned_y * cos_alpha + z_axis * sin_alpha;
+            z_axis = z_axis * cos_alpha - turned_y * sin_alpha;
+            ws.frame_rotations[i] = Matrix3::from_columns(&[x_axis, y_axis, z_axis]);
             ws.frame_origins[i] = origin;
 
             let link = &self.links[i];
-            let center = origin + rotation * link.center_of_mass;
-            let inertia_at_center = rotation * link.inertia * rotation.transpose();
+            let com = &link.center_of_mass;
+            let center = origin + x_axis * com.x + y_axis * com.y + z_axis * com.z;
             ws.link_centers[i] = center;
-            ws.link_inertias[i] = SpatialInertia::from_body(link.mass, &center, &inertia_at_center);
+            let rotated = rotate_inertia(&[x_axis, y_axis, z_axis], &link.inertia);
+            ws.link_inertias[i] = spatial_inertia(link.mass, &center, &rotated);
         }
     }
 

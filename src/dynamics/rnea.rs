@@ -7,11 +7,13 @@ use super::workspace::Workspace;
 
 impl<const N: usize> Arm<N> {
     /// One RNEA sweep on kinematics already in `ws`. `with_gravity` adds g(q) by giving
-    /// the base a fictitious upward acceleration −g; friction is not included.
+    /// the base a fictitious upward acceleration −g; friction is not included. `qdd: None`
+    /// stands for q̈ = 0 (the bias n(q, q̇) that forward dynamics needs) without its products.
+    #[inline]
     pub(crate) fn rnea_pass(
         &self,
         qd: &JointVector<N>,
-        qdd: &JointVector<N>,
+        qdd: Option<&JointVector<N>>,
         with_gravity: bool,
         ws: &mut Workspace<N>,
     ) -> JointVector<N> {
@@ -23,12 +25,16 @@ impl<const N: usize> Arm<N> {
         };
         for i in 0..N {
             let joint_motion = ws.joint_motions[i];
-            velocity = velocity + joint_motion * qd[i];
-            // S_i is fixed in link i-1, so d/dt S_i = v_i ×m S_i.
-            acceleration = acceleration + joint_motion * qdd[i] + velocity.cross_motion(&joint_motion) * qd[i];
+            let joint_velocity = joint_motion * qd[i];
+            // S_i is fixed in link i-1, so d/dt (S_i q̇_i) = v_i ×m S_i q̇_i, and since
+            // S_i ×m S_i = 0 that is v_(i-1) ×m S_i q̇_i.
+            acceleration = acceleration + velocity.cross_motion(&joint_velocity);
+            velocity = velocity + joint_velocity;
+            if let Some(qdd) = qdd {
+                acceleration = acceleration + joint_motion * qdd[i];
+            }
             let inertia = &ws.link_inertias[i];
             let momentum = inertia.apply(&velocity);
-            ws.velocities[i] = velocity;
             ws.forces[i] = inertia.apply(&acceleration) + velocity.cross_force(&momentum);
         }
         let mut tau = JointVector::<N>::zeros();
@@ -50,19 +56,19 @@ impl<const N: usize> Arm<N> {
         ws: &mut Workspace<N>,
     ) -> JointVector<N> {
         self.update_kinematics(q, ws);
-        self.rnea_pass(qd, qdd, true, ws) + self.friction.component_mul(qd)
+        self.rnea_pass(qd, Some(qdd), true, ws) + self.friction.component_mul(qd)
     }
 
     /// n(q, q̇) = C(q, q̇) q̇ + F q̇ + g(q) of eq. 4.1.
     pub fn nonlinear_effects(&self, q: &JointVector<N>, qd: &JointVector<N>, ws: &mut Workspace<N>) -> JointVector<N> {
         self.update_kinematics(q, ws);
-        self.rnea_pass(qd, &JointVector::zeros(), true, ws) + self.friction.component_mul(qd)
+        self.rnea_pass(qd, None, true, ws) + self.friction.component_mul(qd)
     }
 
     /// The gravity torque g(q).
     pub fn gravity_torque(&self, q: &JointVector<N>, ws: &mut Workspace<N>) -> JointVector<N> {
         self.update_kinematics(q, ws);
-        self.rnea_pass(&JointVector::zeros(), &JointVector::zeros(), true, ws)
+        self.rnea_pass(&JointVector::zeros(), None, true, ws)
     }
 
     /// Both D(q) and n(q, q̇) from one kinematics pass: what computed-torque controllers
@@ -74,7 +80,7 @@ impl<const N: usize> Arm<N> {
         ws: &mut Workspace<N>,
     ) -> (super::JointMatrix<N>, JointVector<N>) {
         self.update_kinematics(q, ws);
-        let bias = self.rnea_pass(qd, &JointVector::zeros(), true, ws) + self.friction.component_mul(qd);
+        let bias = self.rnea_pass(qd, None, true, ws) + self.friction.component_mul(qd);
         (self.crba_pass(ws), bias)
     }
 }

@@ -21,8 +21,6 @@ pub struct Workspace<const N: usize> {
     pub(crate) link_centers: [Vector3<f64>; N],
     /// Composite inertia of links i..=N (CRBA).
     pub(crate) composite_inertias: [SpatialInertia; N],
-    /// Spatial velocity of link i (RNEA forward pass).
-    pub(crate) velocities: [Motion; N],
     /// Net spatial force on link i (RNEA).
     pub(crate) forces: [Force; N],
     /// (α, sin α, cos α) per joint: α is constant for an arm, so its sine and cosine are
@@ -39,7 +37,6 @@ impl<const N: usize> Workspace<N> {
             link_inertias: [SpatialInertia::default(); N],
             link_centers: [Vector3::zeros(); N],
             composite_inertias: [SpatialInertia::default(); N],
-            velocities: [Motion::zero(); N],
             forces: [Force::default(); N],
             // NaN never equals a real α, so the first evaluation fills the cache.
             twist_trig: [(f64::NAN, 0.0, 1.0); N],
