@@ -38,7 +38,7 @@ pub fn rr() -> Arm<2> {
 /// The SCARA arm of tables 5.4 and 5.5 (table 5.4 literally, not table 3.2).
 ///
 /// Joint 3 is prismatic along z; `q[3]` is the joint variable d3* itself, the DH offset
-/// is d3* − 0.15. With every α = 0, +q[3] points up, so the static load on joint 3 is
+/// is d3* − 0.15. With every α = 0, +q\[3\] points up, so the static load on joint 3 is
 /// (m3 + m4)·g. Link 0 of table 5.5 is the fixed base and does not enter the dynamics.
 pub fn scara() -> Arm<4> {
     let cylinder = |m, px, py, pz, r, l| LinkInertia::cylinder(m, Vector3::new(px, py, pz), r, l);

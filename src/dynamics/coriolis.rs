@@ -51,7 +51,7 @@ fn column(motion: &Motion) -> nalgebra::Vector6<f64> {
 impl<const N: usize> Arm<N> {
     /// C(q, q̇), with `C q̇ + F q̇ + g = n(q, q̇)` and `Ḋ − 2C` skew-symmetric.
     pub fn coriolis_matrix(&self, q: &JointVector<N>, qd: &JointVector<N>, ws: &mut Workspace<N>) -> JointMatrix<N> {
-        self.update_kinematics(q, ws);
+        self.update_kinematics::<false>(q, ws);
         let mut coriolis = JointMatrix::<N>::zeros();
         let mut jacobian = SMatrix::<f64, 6, N>::zeros();
         let mut jacobian_rate = SMatrix::<f64, 6, N>::zeros();

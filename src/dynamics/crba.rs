@@ -26,7 +26,7 @@ impl<const N: usize> Arm<N> {
 
     /// The joint-space inertia ("mass") matrix D(q), symmetric positive definite.
     pub fn mass_matrix(&self, q: &JointVector<N>, ws: &mut Workspace<N>) -> JointMatrix<N> {
-        self.update_kinematics(q, ws);
+        self.update_kinematics::<false>(q, ws);
         self.crba_pass(ws)
     }
 }

@@ -6,7 +6,7 @@ use super::workspace::Workspace;
 impl<const N: usize> Arm<N> {
     /// K = ½ q̇ᵀ D(q) q̇, summed link by link as ½ vᵢᵀ Iᵢ vᵢ.
     pub fn kinetic_energy(&self, q: &JointVector<N>, qd: &JointVector<N>, ws: &mut Workspace<N>) -> f64 {
-        self.update_kinematics(q, ws);
+        self.update_kinematics::<false>(q, ws);
         let mut velocity = super::spatial::Motion::zero();
         let mut energy = 0.0;
         for i in 0..N {
@@ -19,7 +19,7 @@ impl<const N: usize> Arm<N> {
     /// P = −Σ mᵢ gᵀ c_i (eq. 3.15 with g the gravitational acceleration vector), zero
     /// with every centre of mass at the base origin.
     pub fn potential_energy(&self, q: &JointVector<N>, ws: &mut Workspace<N>) -> f64 {
-        self.update_kinematics(q, ws);
+        self.update_kinematics::<true>(q, ws);
         (0..N)
             .map(|i| -self.links[i].mass * self.gravity.dot(&ws.link_centers[i]))
             .sum()

@@ -65,8 +65,10 @@ fn spatial_inertia(mass: f64, center: &Vector3<f64>, at_center: &[f64; 6]) -> Sp
 }
 
 impl<const N: usize> Arm<N> {
-    /// Computes every frame, joint axis and link inertia in the base frame for `q`.
-    pub(crate) fn update_kinematics(&self, q: &JointVector<N>, ws: &mut Workspace<N>) {
+    /// Computes every joint axis and link inertia in the base frame for `q`, and with
+    /// `FRAMES` also stores every frame and centre of mass (what forward kinematics, the
+    /// Jacobian and the potential energy read; the dynamics algorithms do not need them).
+    pub(crate) fn update_kinematics<const FRAMES: bool>(&self, q: &JointVector<N>, ws: &mut Workspace<N>) {
         // Columns x, y, z of the rotation of frame i-1 and its origin.
         let (mut x_axis, mut y_axis, mut z_axis) = (Vector3::x(), Vector3::y(), Vector3::z());
         let mut origin = Vector3::zeros();
@@ -95,13 +97,17 @@ impl<const N: usize> Arm<N> {
             x_axis = turned_x;
             y_axis = turned_y * cos_alpha + z_axis * sin_alpha;
             z_axis = z_axis * cos_alpha - turned_y * sin_alpha;
-            ws.frame_rotations[i] = Matrix3::from_columns(&[x_axis, y_axis, z_axis]);
-            ws.frame_origins[i] = origin;
+            if FRAMES {
+                ws.frame_rotations[i] = Matrix3::from_columns(&[x_axis, y_axis, z_axis]);
+                ws.frame_origins[i] = origin;
+            }
 
             let link = &self.links[i];
             let com = &link.center_of_mass;
             let center = origin + x_axis * com.x + y_axis * com.y + z_axis * com.z;
-            ws.link_centers[i] = center;
+            if FRAMES {
+                ws.link_centers[i] = center;
+            }
             let rotated = rotate_inertia(&[x_axis, y_axis, z_axis], &link.inertia);
             ws.link_inertias[i] = spatial_inertia(link.mass, &center, &rotated);
         }
@@ -111,7 +117,7 @@ impl<const N: usize> Arm<N> {
     /// [`Workspace::frame_rotation`] and [`Workspace::frame_origin`]) and returns the
     /// end-effector pose `T(0, N) = T(0,1) · … · T(N-1, N)`.
     pub fn forward_kinematics(&self, q: &JointVector<N>, ws: &mut Workspace<N>) -> Isometry3<f64> {
-        self.update_kinematics(q, ws);
+        self.update_kinematics::<true>(q, ws);
         Self::end_effector_from(ws)
     }
 
@@ -132,7 +138,7 @@ impl<const N: usize> Arm<N> {
     /// `[v; ω]`: column i is `[z(i-1) × (o(N) − o(i-1)); z(i-1)]` for a revolute joint
     /// (eq. 3.10) and `[z(i-1); 0]` for a prismatic one (eq. 3.11).
     pub fn jacobian(&self, q: &JointVector<N>, ws: &mut Workspace<N>) -> SMatrix<f64, 6, N> {
-        self.update_kinematics(q, ws);
+        self.update_kinematics::<true>(q, ws);
         let end = ws.frame_origin(N);
         let mut jacobian = SMatrix::<f64, 6, N>::zeros();
         for i in 0..N {

@@ -55,19 +55,19 @@ impl<const N: usize> Arm<N> {
         qdd: &JointVector<N>,
         ws: &mut Workspace<N>,
     ) -> JointVector<N> {
-        self.update_kinematics(q, ws);
+        self.update_kinematics::<false>(q, ws);
         self.rnea_pass(qd, Some(qdd), true, ws) + self.friction.component_mul(qd)
     }
 
     /// n(q, q̇) = C(q, q̇) q̇ + F q̇ + g(q) of eq. 4.1.
     pub fn nonlinear_effects(&self, q: &JointVector<N>, qd: &JointVector<N>, ws: &mut Workspace<N>) -> JointVector<N> {
-        self.update_kinematics(q, ws);
+        self.update_kinematics::<false>(q, ws);
         self.rnea_pass(qd, None, true, ws) + self.friction.component_mul(qd)
     }
 
     /// The gravity torque g(q).
     pub fn gravity_torque(&self, q: &JointVector<N>, ws: &mut Workspace<N>) -> JointVector<N> {
-        self.update_kinematics(q, ws);
+        self.update_kinematics::<false>(q, ws);
         self.rnea_pass(&JointVector::zeros(), None, true, ws)
     }
 
@@ -79,7 +79,7 @@ impl<const N: usize> Arm<N> {
         qd: &JointVector<N>,
         ws: &mut Workspace<N>,
     ) -> (super::JointMatrix<N>, JointVector<N>) {
-        self.update_kinematics(q, ws);
+        self.update_kinematics::<false>(q, ws);
         let bias = self.rnea_pass(qd, None, true, ws) + self.friction.component_mul(qd);
         (self.crba_pass(ws), bias)
     }

@@ -43,7 +43,8 @@ impl<const N: usize> Workspace<N> {
         }
     }
 
-    /// Orientation of frame `i` (0 = base) after the last kinematics evaluation.
+    /// Orientation of frame `i` (0 = base) after the last [`Arm::forward_kinematics`](super::Arm::forward_kinematics) or
+    /// [`Arm::jacobian`](super::Arm::jacobian) (the dynamics algorithms do not update it).
     pub fn frame_rotation(&self, i: usize) -> Matrix3<f64> {
         if i == 0 {
             Matrix3::identity()
@@ -52,7 +53,8 @@ impl<const N: usize> Workspace<N> {
         }
     }
 
-    /// Origin of frame `i` (0 = base) after the last kinematics evaluation.
+    /// Origin of frame `i` (0 = base) after the last [`Arm::forward_kinematics`](super::Arm::forward_kinematics) or
+    /// [`Arm::jacobian`](super::Arm::jacobian).
     pub fn frame_origin(&self, i: usize) -> Vector3<f64> {
         if i == 0 {
             Vector3::zeros()
