@@ -689,3 +689,49 @@ fn threads_each_with_their_own_instance() {
         assert_eq!(handle.join().unwrap(), serial);
     }
 }
+
+#[test]
+fn a_noop_marker_in_the_resources_gives_the_noop_model_behind_the_same_checks() {
+    let dir = std::env::temp_dir().join(format!("robofmu-noop-abi-{}", std::process::id()));
+    let resources = dir.join("resources");
+    std::fs::create_dir_all(&resources).unwrap();
+    let uri = format!("file://{}", resources.display());
+    let start = |uri: &str| {
+        let fmu = Instance::with("ur10_plant", &guid("ur10_plant"), CO_SIMULATION, Some(uri), true).unwrap();
+        assert_eq!(fmu.set("q0[2]", 0.5), OK);
+        assert_eq!(fmu.set("tau[1]", 100.0), OK);
+        fmu.initialize(0.0, None);
+        for k in 0..100 {
+            assert_eq!(fmu.step(k as f64 * 1e-3, 1e-3), OK);
+        }
+        fmu
+    };
+    // Without the marker: the real plant moves.
+    let real = start(&uri);
+    assert_ne!(real.get(&["q[1]", "q[2]"]), vec![0.0, 0.5]);
+
+    std::fs::write(resources.join(robofmu::fmu::noop::NOOP_MARKER), "noop").unwrap();
+    let noop = start(&uri);
+    assert_eq!(
+        noop.get(&["q[1]", "q[2]"]),
+        vec![0.0, 0.0],
+        "outputs keep their start (none: 0)"
+    );
+    assert_eq!(noop.get(&["tau[1]", "q0[2]", "internal_step"]), vec![100.0, 0.5, 1e-3]);
+    let trace = noop
+        .messages()
+        .into_iter()
+        .find(|m| m.text.starts_with("fmi2Instantiate"))
+        .unwrap();
+    assert!(trace.text.contains("model Noop"), "{}", trace.text);
+    // The ABI's checks are the same: a wrong communication point is refused, with a message.
+    assert_eq!(noop.step(5.0, 1e-3), ERROR);
+    assert!(
+        noop.messages()
+            .last()
+            .unwrap()
+            .text
+            .contains("does not match the FMU's time")
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -2,7 +2,8 @@
 
 use std::io::Read;
 
-use robofmu::fmu::{FmuKind, package, runtime_description};
+use robofmu::fmu::noop::{NOOP_MARKER, NOOP_MARKER_TEXT};
+use robofmu::fmu::{FmuKind, ModelVariant, package, runtime_description};
 
 /// Stand-in library bytes: packaging copies them verbatim, whatever they are (the real
 /// library is exercised by the ABI tests; deflating its debug build here would be slow).
@@ -107,4 +108,42 @@ fn trajectory_declarations_follow_spec_section_4() {
     let q3 = scara.variable("q_ref[3]").unwrap();
     assert_eq!(package::unit_of(&scara, q3), "m");
     assert_eq!(package::unit_of(&scara, scara.variable("q_ref[2]").unwrap()), "rad");
+}
+
+#[test]
+fn noop_variants_share_description_and_library_and_carry_the_marker() {
+    let base = std::env::temp_dir().join(format!("robofmu-noop-package-test-{}", std::process::id()));
+    let (real_dir, noop_dir) = (base.join("real"), base.join("noop"));
+    std::fs::create_dir_all(&real_dir).unwrap();
+    std::fs::create_dir_all(&noop_dir).unwrap();
+    let library = library();
+    for kind in [
+        FmuKind::Plant(robofmu::fmu::Robot::Ur10),
+        FmuKind::Controller(robofmu::fmu::Robot::Rr, robofmu::fmu::Law::Asmc),
+    ] {
+        let definition = kind.definition().unwrap();
+        let real = package::write_fmu(definition.as_ref(), &library, &real_dir).unwrap();
+        let noop = package::write_fmu_as(definition.as_ref(), &library, &noop_dir, ModelVariant::Noop).unwrap();
+        assert_eq!(real.file_name(), noop.file_name());
+        let mut real = zip::ZipArchive::new(std::fs::File::open(&real).unwrap()).unwrap();
+        let mut noop = zip::ZipArchive::new(std::fs::File::open(&noop).unwrap()).unwrap();
+        assert_eq!(
+            entry(&mut real, "modelDescription.xml"),
+            entry(&mut noop, "modelDescription.xml"),
+            "{kind}: byte-identical modelDescription.xml"
+        );
+        let so = format!("binaries/linux64/{}.so", kind.model_identifier());
+        assert_eq!(entry(&mut noop, &so), library);
+        assert_eq!(
+            entry(&mut noop, &format!("resources/{NOOP_MARKER}")),
+            NOOP_MARKER_TEXT.as_bytes()
+        );
+        assert!(
+            real.by_name(&format!("resources/{NOOP_MARKER}")).is_err(),
+            "{kind}: the real FMU has no marker"
+        );
+        let html = String::from_utf8(entry(&mut noop, "documentation/index.html")).unwrap();
+        assert!(html.contains("No-op FMU"), "{kind}: the documentation says what it is");
+    }
+    std::fs::remove_dir_all(&base).unwrap();
 }

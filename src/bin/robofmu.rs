@@ -1,7 +1,7 @@
 //! `robofmu`: build, list and describe the FMUs.
 //!
 //! ```text
-//! cargo run --release --bin robofmu -- build [--library PATH] [--out DIR]
+//! cargo run --release --bin robofmu -- build [--library PATH] [--out DIR] [--noop]
 //! cargo run --release --bin robofmu -- list
 //! cargo run --release --bin robofmu -- info <modelIdentifier> [--xml]
 //! ```
@@ -10,14 +10,21 @@
 //! `cdylib` (`librobofmu.so`) next to the executable (e.g. `target/release/`) whenever it
 //! builds the executable, so `cargo run --release --bin robofmu -- build` always ships a
 //! fresh, stripped release library. `--library` picks another one.
+//!
+//! `build --noop` writes the no-op variant of every FMU (default into `fmus/noop/`): the
+//! same modelDescription.xml and library plus `resources/noop`, which makes every instance
+//! run a model that computes nothing (`robofmu::fmu::noop`); the floor of
+//! `scripts/bench_fmpy_master.py`.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use robofmu::fmu::{FmuDefinition, FmuKind, package, runtime_description};
+use robofmu::fmu::{FmuDefinition, FmuKind, ModelVariant, package, runtime_description};
 
 const USAGE: &str = "usage:
-  robofmu build [--library PATH] [--out DIR]   write every implemented FMU into DIR (default fmus/)
+  robofmu build [--library PATH] [--out DIR] [--noop]
+                                               write every implemented FMU into DIR (default fmus/);
+                                               --noop: their no-op variants (default DIR fmus/noop/)
   robofmu list                                 the 33 FMUs of the catalogue and their GUIDs
   robofmu info <modelIdentifier> [--xml]       variables of one FMU (or its modelDescription.xml)";
 
@@ -80,7 +87,7 @@ fn option_value<'a>(args: &'a [String], name: &str) -> Result<Option<&'a str>, S
 
 fn build(args: &[String]) -> Result<(), String> {
     for arg in args.iter().filter(|arg| arg.starts_with("--")) {
-        if arg != "--library" && arg != "--out" {
+        if !matches!(arg.as_str(), "--library" | "--out" | "--noop") {
             return Err(format!("unknown option {arg}\n{USAGE}"));
         }
     }
@@ -88,7 +95,16 @@ fn build(args: &[String]) -> Result<(), String> {
         Some(path) => PathBuf::from(path),
         None => default_library()?,
     };
-    let out_dir = PathBuf::from(option_value(args, "--out")?.unwrap_or("fmus"));
+    let variant = if args.iter().any(|arg| arg == "--noop") {
+        ModelVariant::Noop
+    } else {
+        ModelVariant::Real
+    };
+    let default_out = match variant {
+        ModelVariant::Real => "fmus",
+        ModelVariant::Noop => "fmus/noop",
+    };
+    let out_dir = PathBuf::from(option_value(args, "--out")?.unwrap_or(default_out));
     let library = std::fs::read(&library_path).map_err(|e| {
         format!(
             "cannot read the library {}: {e}\n(build it with `cargo build --release`, or \
@@ -112,13 +128,18 @@ fn build(args: &[String]) -> Result<(), String> {
         let Some(definition) = kind.definition() else {
             continue;
         };
-        let path = package::write_fmu(definition.as_ref(), &library, &out_dir).map_err(|e| format!("{kind}: {e}"))?;
+        let path = package::write_fmu_as(definition.as_ref(), &library, &out_dir, variant)
+            .map_err(|e| format!("{kind}: {e}"))?;
         println!("{}", path.display());
         written += 1;
     }
     let planned = FmuKind::all().len() - written;
+    let what = match variant {
+        ModelVariant::Real => "FMUs",
+        ModelVariant::Noop => "no-op FMUs",
+    };
     println!(
-        "{written} FMUs written to {} ({} KiB library each); {planned} of the catalogue not \
+        "{written} {what} written to {} ({} KiB library each); {planned} of the catalogue not \
          implemented yet",
         out_dir.display(),
         library.len() / 1024

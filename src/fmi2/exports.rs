@@ -17,7 +17,7 @@ use super::logger::{Category, Logger};
 use super::panic;
 use super::resource::resource_path;
 use super::types::*;
-use crate::fmu::{BaseType, Instance, Model, StepFailure, StepRejection, VariableError};
+use crate::fmu::{BaseType, Instance, Model, ModelVariant, StepFailure, StepRejection, VariableError};
 
 // ---------------------------------------------------------------------------------------
 // Pointer helpers: the only places raw pointers from the importer are turned into
@@ -285,27 +285,25 @@ pub unsafe extern "C" fn fmi2Instantiate(
             return refuse(format_args!("fmi2Instantiate: fmuGUID is NULL"));
         };
         let guid = guid.to_string_lossy();
-        let instance = match Instance::from_guid(&guid) {
+        let resource_location = c_str(fmu_resource_location);
+        let decoded = resource_location.map(|uri| resource_path(uri.to_bytes()));
+        let resource_dir = decoded.as_ref().and_then(|decoded| decoded.as_ref().ok()).cloned();
+        // `robofmu build --noop` FMUs carry resources/noop (see crate::fmu::noop).
+        let variant = ModelVariant::from_resources(resource_dir.as_deref());
+        let instance = match Instance::from_guid(&guid, variant) {
             Ok(instance) => instance,
             Err(error) => return refuse(format_args!("fmi2Instantiate: {error}")),
         };
-        let resource_dir = match c_str(fmu_resource_location) {
-            None => None,
-            Some(uri) => match resource_path(uri.to_bytes()) {
-                Ok(path) => Some(path),
-                Err(reason) => {
-                    logger.log(
-                        Fmi2Status::Warning,
-                        Category::Warning,
-                        format_args!(
-                            "fmi2Instantiate: ignoring fmuResourceLocation {:?}: {reason}",
-                            uri.to_string_lossy()
-                        ),
-                    );
-                    None
-                }
-            },
-        };
+        if let (Some(uri), Some(Err(reason))) = (resource_location, decoded) {
+            logger.log(
+                Fmi2Status::Warning,
+                Category::Warning,
+                format_args!(
+                    "fmi2Instantiate: ignoring fmuResourceLocation {:?}: {reason}",
+                    uri.to_string_lossy()
+                ),
+            );
+        }
         let mut component = Box::new(Component {
             magic: COMPONENT_MAGIC,
             instance,
@@ -317,7 +315,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
         let resources = component.resource_dir.clone();
         let id = component.instance.model_identifier().to_owned();
         component.trace(format_args!(
-            "fmi2Instantiate: {id}, GUID {guid}, resources {resources:?}"
+            "fmi2Instantiate: {id}, GUID {guid}, resources {resources:?}, model {variant:?}"
         ));
         Box::into_raw(component).cast()
     })

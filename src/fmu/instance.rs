@@ -8,6 +8,7 @@ use modeldesc::{Causality, FmiModelDescription, Initial, Variability, VariableVa
 
 use super::catalogue::FmuKind;
 use super::model::{Model, StateError, StepFailure, ValueReference};
+use super::noop::{ModelVariant, NoopModel};
 use super::state::{StateReader, StateWriter};
 use super::{FmuDefinition, runtime_description};
 
@@ -132,6 +133,7 @@ pub struct Instance {
     /// Per base type, indexed by value reference.
     variables: [Vec<Option<VariableInfo>>; 4],
     model: Box<dyn Model>,
+    variant: ModelVariant,
     start_time: f64,
     stop_time: Option<f64>,
     time: f64,
@@ -139,8 +141,9 @@ pub struct Instance {
 }
 
 impl Instance {
-    /// The instance of the catalogue FMU whose model description has this GUID.
-    pub fn from_guid(guid: &str) -> Result<Self, InstantiateError> {
+    /// The instance of the catalogue FMU whose model description has this GUID, running
+    /// its real model or the no-op one.
+    pub fn from_guid(guid: &str, variant: ModelVariant) -> Result<Self, InstantiateError> {
         let mut known = Vec::new();
         for kind in FmuKind::all() {
             let Some(definition) = kind.definition() else {
@@ -151,7 +154,7 @@ impl Instance {
                 reason: error.to_string(),
             })?;
             if description.guid == guid {
-                return Self::new(definition.as_ref(), description);
+                return Self::new(definition.as_ref(), description, variant);
             }
             known.push(format!("{} {}", kind.model_identifier(), description.guid));
         }
@@ -161,13 +164,20 @@ impl Instance {
         })
     }
 
-    fn new(definition: &dyn FmuDefinition, description: FmiModelDescription) -> Result<Self, InstantiateError> {
+    fn new(
+        definition: &dyn FmuDefinition,
+        description: FmiModelDescription,
+        variant: ModelVariant,
+    ) -> Result<Self, InstantiateError> {
         let model_identifier = definition.model_identifier();
         let broken = |reason: String| InstantiateError::Broken {
             model_identifier: model_identifier.clone(),
             reason,
         };
-        let model = definition.instantiate(&description).map_err(broken)?;
+        let model = match variant {
+            ModelVariant::Real => definition.instantiate(&description).map_err(broken)?,
+            ModelVariant::Noop => Box::new(NoopModel::new(&description)),
+        };
         let mut variables: [Vec<Option<VariableInfo>>; 4] = Default::default();
         for variable in &description.model_variables.variables {
             let table = &mut variables[BaseType::of(&variable.value).slot()];
@@ -188,6 +198,7 @@ impl Instance {
             description,
             variables,
             model,
+            variant,
             start_time: 0.0,
             stop_time: None,
             time: 0.0,
@@ -201,6 +212,10 @@ impl Instance {
 
     pub fn guid(&self) -> &str {
         &self.description.guid
+    }
+
+    pub fn variant(&self) -> ModelVariant {
+        self.variant
     }
 
     pub fn description(&self) -> &FmiModelDescription {
@@ -485,7 +500,7 @@ mod tests {
     }
 
     fn ramp() -> Instance {
-        Instance::new(&RampFmu, runtime_description(&RampFmu).unwrap()).unwrap()
+        Instance::new(&RampFmu, runtime_description(&RampFmu).unwrap(), ModelVariant::Real).unwrap()
     }
 
     #[test]

@@ -77,6 +77,7 @@ pub mod catalogue;
 pub mod controller;
 mod instance;
 mod model;
+pub mod noop;
 pub mod package;
 pub mod plant;
 mod state;
@@ -85,6 +86,7 @@ pub mod trajectory;
 pub use catalogue::{FmuKind, Law, Robot};
 pub use instance::{BaseType, Instance, InstantiateError, StepRejection, VariableInfo};
 pub use model::{Model, StateError, StepFailure, ValueReference, VariableError};
+pub use noop::ModelVariant;
 pub use state::{StateReader, StateWriter};
 
 use modeldesc::{Category, FmiModelDescription, ModelDeclaration};

@@ -1,6 +1,6 @@
 //! Packaging: one `.fmu` (a zip) per FMU kind, holding `modelDescription.xml`,
 //! `binaries/linux64/<modelIdentifier>.so` (a copy of the one library) and
-//! `documentation/index.html`.
+//! `documentation/index.html`; a no-op FMU also `resources/noop`.
 
 use std::fmt::Write as _;
 use std::fs::File;
@@ -12,6 +12,7 @@ use zip::CompressionMethod;
 use zip::write::{SimpleFileOptions, ZipWriter};
 
 use super::FmuDefinition;
+use super::noop::{ModelVariant, NOOP_MARKER, NOOP_MARKER_TEXT};
 
 /// Anything that stops a `.fmu` from being written.
 #[derive(Debug)]
@@ -53,9 +54,29 @@ impl From<modeldesc::Error> for PackageError {
 
 /// Write `<out_dir>/<modelIdentifier>.fmu` with `library` (the cdylib's bytes) inside.
 pub fn write_fmu(definition: &dyn FmuDefinition, library: &[u8], out_dir: &Path) -> Result<PathBuf, PackageError> {
+    write_fmu_as(definition, library, out_dir, ModelVariant::Real)
+}
+
+/// [`write_fmu`] for either model: a [`ModelVariant::Noop`] FMU has the same
+/// `modelDescription.xml` and library, plus `resources/noop` (see [`super::noop`]) and a
+/// note saying so at the top of its documentation.
+pub fn write_fmu_as(
+    definition: &dyn FmuDefinition,
+    library: &[u8],
+    out_dir: &Path,
+    variant: ModelVariant,
+) -> Result<PathBuf, PackageError> {
     let description = definition.declaration().build()?;
     let xml = description.to_xml()?;
-    let html = documentation_html(definition, &description);
+    let mut html = documentation_html(definition, &description);
+    if variant == ModelVariant::Noop {
+        let note = format!(
+            "<p><strong>No-op FMU.</strong> {}</p>\n",
+            escape(NOOP_MARKER_TEXT.trim_end())
+        );
+        let body = html.find("<body>\n").map_or(0, |at| at + "<body>\n".len());
+        html.insert_str(body, &note);
+    }
     let id = definition.model_identifier();
 
     let path = out_dir.join(format!("{id}.fmu"));
@@ -70,6 +91,11 @@ pub fn write_fmu(definition: &dyn FmuDefinition, library: &[u8], out_dir: &Path)
     zip.add_directory("binaries/linux64/", options)?;
     zip.start_file(format!("binaries/linux64/{id}.so"), options)?;
     zip.write_all(library)?;
+    if variant == ModelVariant::Noop {
+        zip.add_directory("resources/", options)?;
+        zip.start_file(format!("resources/{NOOP_MARKER}"), options)?;
+        zip.write_all(NOOP_MARKER_TEXT.as_bytes())?;
+    }
     zip.add_directory("documentation/", options)?;
     zip.start_file("documentation/index.html", options)?;
     zip.write_all(html.as_bytes())?;
