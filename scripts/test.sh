@@ -1,26 +1,48 @@
 #!/usr/bin/env bash
 # The project's test command: `bash scripts/test.sh` (what .ci/run runs).
 #
-#  1. Python environment: .venv with requirements.txt (scripts/venv.sh).
-#  2. Rust: rustfmt check, clippy with warnings as errors, nextest (or cargo test), doctests.
-#  3. Artefacts the Python tests use: every FMU, the dynamics and closed-loop dumps.
-#  4. pytest over tests/python; "no tests collected" (exit 5) is a failure.
+#  1. System and Python environment: libclang-dev (the `fmi` crate of importer-tests runs
+#     bindgen), .venv with requirements.txt (scripts/venv.sh).
+#  2. Rust: rustfmt check, clippy with warnings as errors.
+#  3. Every FMU into fmus/ (and their no-op variants into fmus/noop/): the importer tests
+#     (Rust and Python) load them.
+#  4. nextest (or cargo test) over the workspace, importer-tests included; doctests.
+#  5. Artefacts the Python tests use: the dynamics and closed-loop dumps.
+#  6. pytest over tests/python; "no tests collected" (exit 5) is a failure.
 set -euo pipefail
 
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
 step() { printf '\n==> %s\n' "$*"; }
 
-# --- 1. Python environment ---------------------------------------------------------------
+# --- 1. System packages and Python environment ------------------------------------------
+# importer-tests depends on the `fmi` crate, whose fmi-sys generates its bindings with
+# bindgen at build time: that needs libclang (clippy --workspace builds it too).
+if ! dpkg -s libclang-dev >/dev/null 2>&1; then
+    step "apt-get install libclang-dev"
+    sudo=""
+    if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
+    $sudo apt-get update
+    $sudo env DEBIAN_FRONTEND=noninteractive apt-get install -y libclang-dev
+fi
+
 source scripts/venv.sh
 
-# --- 2. Rust -----------------------------------------------------------------------------
+# --- 2. Rust static checks ---------------------------------------------------------------
 step "cargo fmt --all -- --check"
 cargo fmt --all -- --check
 
-step "cargo clippy --all-targets -- -D warnings"
+step "cargo clippy --workspace --all-targets -- -D warnings"
 cargo clippy --workspace --all-targets -- -D warnings
 
+# --- 3. The FMUs -------------------------------------------------------------------------
+# Before the Rust tests: importer-tests runs closed loops of fmus/*.fmu through the fmi crate.
+step "cargo run --release --bin robofmu -- build"
+cargo run --release --bin robofmu -- build
+step "cargo run --release --bin robofmu -- build --noop"
+cargo run --release --bin robofmu -- build --noop
+
+# --- 4. Rust tests -----------------------------------------------------------------------
 if command -v cargo-nextest >/dev/null 2>&1; then
     step "cargo nextest run --workspace"
     cargo nextest run --workspace
@@ -32,17 +54,13 @@ fi
 step "cargo test --doc --workspace"
 cargo test --doc --workspace
 
-# --- 3. Artefacts for the Python tests ---------------------------------------------------
-# Every FMU into fmus/ for the fmpy / libcosim tests.
-step "cargo run --release --bin robofmu -- build"
-cargo run --release --bin robofmu -- build
-
+# --- 5. Artefacts for the Python tests ---------------------------------------------------
 # The Pinocchio oracle and the FMU-vs-native tests run these examples themselves; building
 # them here keeps compile errors in this log and compile time out of pytest's.
 step "cargo build --release --example dynamics_dump --example closed_loop_dump"
 cargo build --release --example dynamics_dump --example closed_loop_dump
 
-# --- 4. Python tests ---------------------------------------------------------------------
+# --- 6. Python tests ---------------------------------------------------------------------
 step "pytest tests/python"
 rc=0
 "$VENV/bin/python" -m pytest tests/python -q || rc=$?
