@@ -9,10 +9,10 @@ The no-op FMUs are produced by the Rust side: `robofmu build --noop --out fmus/n
 must write, for every FMU of fmus/, an .fmu with a byte-identical modelDescription.xml
 (same GUID, variables, value references) whose model does nothing: fmi2DoStep only checks
 its arguments and advances time, fmi2GetReal returns start values (or zeros), fmi2SetReal
-stores. Without them this script fails rather than invent a floor.
+stores (src/fmu/noop.rs). Without them this script fails rather than invent a floor.
 
-Prints a table of the median (and min) wall time of N runs, µs per communication step,
-and the ratio to the floor.
+Prints a table of the median (and min) wall time and the median CPU time of N runs of
+each, interleaved, µs per communication step (median wall), and the ratios to the floor.
 """
 
 from __future__ import annotations
@@ -29,18 +29,28 @@ sys.path.insert(0, str(REPO / "tests/python"))
 from fmu_master import LAWS, ClosedLoop  # noqa: E402
 
 
-def time_runs(fmu_dir: Path, law: str, runs: int, duration: float) -> list[float]:
-    """Wall time of `ClosedLoop.run` only: fresh instances each run (fmpy frees the library
-    with the instance), extraction and library loading outside the timed region."""
-    times = []
-    for _ in range(runs):
-        loop = ClosedLoop("ur10", law, fmu_dir)
-        try:
-            start = time.perf_counter()
-            loop.run(duration)
-            times.append(time.perf_counter() - start)
-        finally:
-            loop.close()
+def time_one_run(fmu_dir: Path, law: str, duration: float) -> tuple[float, float]:
+    """(wall, CPU) seconds of `ClosedLoop.run` only: fresh instances (fmpy frees the library
+    with the instance), extraction and library loading outside the timed region. CPU time
+    (this process only) is what to compare on a machine shared with other jobs: time spent
+    waiting for a core is in the wall time, not in the CPU time."""
+    loop = ClosedLoop("ur10", law, fmu_dir)
+    try:
+        wall, cpu = time.perf_counter(), time.process_time()
+        loop.run(duration)
+        return time.perf_counter() - wall, time.process_time() - cpu
+    finally:
+        loop.close()
+
+
+def time_runs(directories: dict[str, Path], law: str, runs: int, duration: float) -> dict[str, list[tuple[float, float]]]:
+    """`runs` runs of each set of FMUs, interleaved (and in alternating order), so that a
+    drift in the machine's speed hits both sets alike."""
+    times: dict[str, list[tuple[float, float]]] = {label: [] for label in directories}
+    labels = list(directories)
+    for i in range(runs):
+        for label in labels if i % 2 == 0 else reversed(labels):
+            times[label].append(time_one_run(directories[label], law, duration))
     return times
 
 
@@ -72,15 +82,24 @@ def main() -> int:
     same_model_descriptions(args.fmus, args.noop, names)
 
     steps = round(args.duration / 1e-3) + 1
+    directories = {"robofmu FMUs": args.fmus, "no-op FMUs (floor)": args.noop}
+    times = time_runs(directories, args.law, args.runs, args.duration)
     rows = []
-    for label, directory in (("robofmu FMUs", args.fmus), ("no-op FMUs (floor)", args.noop)):
-        t = time_runs(directory, args.law, args.runs, args.duration)
-        rows.append((label, statistics.median(t), min(t)))
-    floor = rows[1][1]
-    print(f"UR10 + {args.law}, {args.duration:g} s at 1 kHz ({steps} communication points), median of {args.runs} runs")
-    print(f"{'FMUs':<22}{'median s':>10}{'min s':>10}{'µs/step':>10}{'× floor':>9}")
-    for label, median, best in rows:
-        print(f"{label:<22}{median:>10.3f}{best:>10.3f}{median / steps * 1e6:>10.1f}{median / floor:>9.2f}")
+    for label, runs in times.items():
+        wall = [w for w, _ in runs]
+        cpu = [c for _, c in runs]
+        rows.append((label, statistics.median(wall), min(wall), statistics.median(cpu)))
+    floor_wall, floor_cpu = rows[1][1], rows[1][3]
+    print(
+        f"UR10 + {args.law}, {args.duration:g} s at 1 kHz ({steps} communication points), "
+        f"median of {args.runs} interleaved runs"
+    )
+    print(f"{'FMUs':<20}{'wall s':>9}{'min s':>9}{'CPU s':>9}{'µs/step':>9}{'× floor':>9}{'CPU × floor':>13}")
+    for label, wall, best, cpu in rows:
+        print(
+            f"{label:<20}{wall:>9.3f}{best:>9.3f}{cpu:>9.3f}{wall / steps * 1e6:>9.1f}"
+            f"{wall / floor_wall:>9.2f}{cpu / floor_cpu:>13.2f}"
+        )
     return 0
 
 
