@@ -9,8 +9,18 @@ use super::catalogue::{FmuKind, Robot};
 use super::model::{Model, StateError, StepFailure, ValueReference, VariableError};
 use super::state::{StateReader, StateWriter};
 use super::{FmuDefinition, VrBlock, base_declaration};
-use crate::dynamics::{Arm, ArmState, JointVector, Workspace, rr, scara, ur10};
+use crate::dynamics::{Arm, ArmState, JointVector, Workspace, rr, scara, substep_count, ur10};
 use crate::uncertainty::{Disturbance, DisturbanceKind, Perturbation, PlantModel, Uncertainty, UncertaintyError};
+
+/// The smallest `internal_step` (the declared minimum): smaller ones are refused, since
+/// every communication step would need more than [`MAX_SUBSTEPS_PER_STEP`] sub-steps.
+const MIN_INTERNAL_STEP: f64 = 1e-9;
+
+/// The most RK4 sub-steps one `fmi2DoStep` takes (about 5 s of computing for the UR10):
+/// a step that would need more is discarded at once, so that a huge communication step
+/// (or a tiny internal step) cannot keep `fmi2DoStep` busy for hours. 10⁶ sub-steps of the
+/// default 1 ms are a communication step of 1000 s.
+const MAX_SUBSTEPS_PER_STEP: usize = 1_000_000;
 
 /// The definition of `<robot>_plant`.
 pub struct PlantFmu {
@@ -81,8 +91,8 @@ impl FmuDefinition for PlantFmu {
             .variable(
                 VariableDecl::parameter("internal_step", 1e-3)
                     .declared_type("Time")
-                    .min(1e-9)
-                    .description("Largest RK4 sub-step; a communication step h is split into ceil(h / internal_step) equal sub-steps"),
+                    .min(MIN_INTERNAL_STEP)
+                    .description("Largest RK4 sub-step; a communication step h is split into ceil(h / internal_step) equal sub-steps (at most 1e6; a step that needs more is discarded)"),
             )
             .variable(
                 VariableDecl::parameter("uncertainty", 0.0)
@@ -328,8 +338,8 @@ impl<const N: usize> PlantFmuModel<N> {
         let l = self.layout;
         let p = &self.parameters;
         let internal_step = p.internal_step;
-        if !(internal_step.is_finite() && internal_step > 0.0) {
-            return Err(VariableError::new(l.internal_step, "must be finite and > 0"));
+        if !(internal_step.is_finite() && internal_step >= MIN_INTERNAL_STEP) {
+            return Err(VariableError::new(l.internal_step, "must be finite and >= 1e-9"));
         }
         if p.seed < 0 {
             return Err(VariableError::new(l.seed, "must be >= 0"));
@@ -425,6 +435,13 @@ impl<const N: usize> Model for PlantFmuModel<N> {
                 reason: "the plant is not initialized",
             });
         };
+        if substep_count(h, self.parameters.internal_step) > MAX_SUBSTEPS_PER_STEP {
+            return Err(StepFailure::Discard {
+                reason: "the step would need more than 1e6 RK4 sub-steps of internal_step; \
+                         the state is kept at the start of the step (take shorter communication steps)",
+                last_successful_time: t,
+            });
+        }
         match plant.advance(
             t,
             &self.state,
