@@ -1,7 +1,7 @@
-//! The plant FMUs through the exported C functions when the numbers get large or wrong:
-//! what a diverging plant and a long communication step do. Each test's name says what it
-//! pins down; none of these may ever hand a NaN or an infinity to the importer behind
-//! fmi2OK.
+//! The plant and controller FMUs through the exported C functions when the numbers get
+//! large or wrong: what a diverging plant, a long communication step and an overflowing
+//! control law do. Each test's name says what it pins down; none of these may ever hand a
+//! NaN or an infinity to the importer behind fmi2OK.
 
 mod common;
 
@@ -242,4 +242,67 @@ fn an_internal_step_below_the_declared_minimum_is_refused() {
     assert_eq!(fmu.set("internal_step", 1e-9), OK);
     fmu.initialize(0.0, None);
     assert_eq!(fmu.step(0.0, 1e-4), OK, "1e5 sub-steps: {:?}", fmu.messages());
+}
+
+/// Sets a controller's input vector `name` to `values` (1-based names).
+fn set_inputs(fmu: &Instance, name: &str, values: &[f64]) {
+    for (i, value) in values.iter().enumerate() {
+        assert_eq!(fmu.set(&format!("{name}[{}]", i + 1), *value), OK);
+    }
+}
+
+#[test]
+fn a_control_law_that_overflows_reports_an_error_not_a_nan() {
+    let api = api();
+    for law in ["fbl", "smc_merl", "asmc"] {
+        let model = format!("ur10_{law}");
+        let fmu = Instance::new(&model);
+        fmu.initialize(0.0, None);
+        set_inputs(&fmu, "q_ref", &[0.1; 6]);
+        assert!(fmu.get(&["tau[1]"])[0].is_finite(), "{model}");
+        // A finite but absurd state: K_P e, C(q, q̇) q̇ and the Lyapunov function overflow.
+        set_inputs(&fmu, "q", &[1e307; 6]);
+        set_inputs(&fmu, "qd", &[1e300; 6]);
+        fmu.clear_log();
+        let mut tau = 0.0;
+        let vr = fmu.vr("tau[1]");
+        // SAFETY (test code): a live instance, one value reference, one output slot.
+        let status = unsafe { (api.fmi2GetReal)(fmu.c, &vr, 1, &mut tau) };
+        assert_eq!(status, ERROR, "{model}: tau[1] = {tau}");
+        fmu.assert_error_logged(&["fmi2GetReal", "tau[1]", "is not finite"]);
+    }
+}
+
+#[test]
+fn an_adaptive_law_whose_state_overflows_discards_the_step() {
+    let api = api();
+    let fmu = Instance::new("ur10_asmc");
+    fmu.initialize(0.0, None);
+    set_inputs(&fmu, "q_ref", &[0.1; 6]);
+    for k in 0..10 {
+        assert_eq!(fmu.step(k as f64 * 1e-3, 1e-3), OK);
+    }
+    let rho = fmu.get(&["rho"]);
+    let mut saved = ptr::null_mut();
+    // SAFETY (test code): a live instance and a valid out pointer.
+    unsafe { assert_eq!((api.fmi2GetFMUstate)(fmu.c, &mut saved), OK) };
+    set_inputs(&fmu, "q", &[1e300; 6]);
+    fmu.clear_log();
+    assert_eq!(fmu.step(0.01, 1e-3), DISCARD, "{:?}", fmu.messages());
+    let discard = fmu
+        .messages()
+        .into_iter()
+        .find(|m| m.status == DISCARD)
+        .expect("a discard message");
+    assert!(discard.text.contains("adaptive state"), "{}", discard.text);
+    assert_eq!(last_successful_time(&fmu), 0.01);
+    // Rolled back to before the step, the law goes on with sane inputs.
+    // SAFETY (test code): `saved` is a live state of this instance, freed once.
+    unsafe {
+        assert_eq!((api.fmi2SetFMUstate)(fmu.c, saved), OK);
+        assert_eq!((api.fmi2FreeFMUstate)(fmu.c, &mut saved), OK);
+    }
+    assert_eq!(fmu.get(&["rho"]), rho);
+    assert_eq!(fmu.step(0.01, 1e-3), OK);
+    assert!(fmu.get(&["tau[1]", "rho", "V", "Vdot"]).iter().all(|v| v.is_finite()));
 }

@@ -298,11 +298,32 @@ impl<const N: usize> ControllerModel<N> {
     }
 }
 
+/// Why an output the law computed is refused: absurd (finite) inputs or gains, e.g. an
+/// error of 1e300, overflow the law's arithmetic, and a NaN must not pass as a value.
+const NOT_FINITE: &str = "is not finite: the law overflowed at the held inputs, gains and adaptive state";
+
+/// Why a step is discarded: the same overflow in what `advance` integrates.
+const STATE_NOT_FINITE: &str = "the law's adaptive state (rho or the V-dot estimate) is not finite after the step; \
+                                the state is kept at the start of the step";
+
+fn finite_output(vr: ValueReference, value: f64) -> Result<f64, VariableError> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(VariableError::new(vr, NOT_FINITE))
+    }
+}
+
+fn snapshot_is_finite<const N: usize>(snapshot: &ControllerSnapshot<N>) -> bool {
+    let (t, v, c) = snapshot.rate_point.unwrap_or_default();
+    snapshot.adaptive_gain.iter().all(|g| g.is_finite()) && [t, v, c, snapshot.last_rate].iter().all(|x| x.is_finite())
+}
+
 impl<const N: usize> Model for ControllerModel<N> {
     fn get_real(&mut self, vr: ValueReference) -> Result<f64, VariableError> {
         let l = self.layout;
         if let Some(i) = l.tau.index_of(vr) {
-            return Ok(self.evaluate()?.0[i]);
+            return finite_output(vr, self.evaluate()?.0[i]);
         }
         if let Some((rho, lyapunov, lyapunov_rate, sliding)) = l.diagnostics {
             let pick = |d: &Diagnostics<N>| {
@@ -318,7 +339,7 @@ impl<const N: usize> Model for ControllerModel<N> {
             };
             if vr == rho || vr == lyapunov || vr == lyapunov_rate || sliding.index_of(vr).is_some() {
                 let diagnostics = self.evaluate()?.1;
-                return pick(&diagnostics).ok_or(VariableError::unknown(vr));
+                return finite_output(vr, pick(&diagnostics).ok_or(VariableError::unknown(vr))?);
             }
         }
         if let Some(k) = l.parameters.index_of(vr) {
@@ -367,7 +388,15 @@ impl<const N: usize> Model for ControllerModel<N> {
         };
         // The inputs held over [t, t + h] are those `tau` was evaluated at, time included
         // (the FMU's own time, which the ABI checked against t).
+        let before = controller.snapshot();
         controller.advance(&self.input, h);
+        if !snapshot_is_finite(&controller.snapshot()) {
+            controller.restore(&before);
+            return Err(StepFailure::Discard {
+                reason: STATE_NOT_FINITE,
+                last_successful_time: t,
+            });
+        }
         self.input.time = t + h;
         self.evaluated = None;
         Ok(())
