@@ -1,7 +1,7 @@
-//! The plant and controller FMUs through the exported C functions when the numbers get
-//! large or wrong: what a diverging plant, a long communication step and an overflowing
-//! control law do. Each test's name says what it pins down; none of these may ever hand a
-//! NaN or an infinity to the importer behind fmi2OK.
+//! The plant, controller and trajectory FMUs through the exported C functions when the
+//! numbers get large or wrong: what a diverging plant, a long communication step and an
+//! overflowing control law or trajectory do. Each test's name says what it pins down; none
+//! of these may ever hand a NaN or an infinity to the importer behind fmi2OK.
 
 mod common;
 
@@ -305,4 +305,41 @@ fn an_adaptive_law_whose_state_overflows_discards_the_step() {
     assert_eq!(fmu.get(&["rho"]), rho);
     assert_eq!(fmu.step(0.01, 1e-3), OK);
     assert!(fmu.get(&["tau[1]", "rho", "V", "Vdot"]).iter().all(|v| v.is_finite()));
+}
+
+#[test]
+fn trajectory_parameters_and_times_that_overflow_are_refused() {
+    let api = api();
+    let fmu = Instance::new("rr_trajectory");
+    assert_eq!(fmu.set("amplitude[2]", 1e200), OK);
+    assert_eq!(fmu.set("omega[2]", 1e100), OK);
+    // SAFETY (test code): a live instance.
+    unsafe {
+        assert_eq!((api.fmi2SetupExperiment)(fmu.c, 0, 0.0, 0.0, 0, 0.0), OK);
+        assert_eq!((api.fmi2EnterInitializationMode)(fmu.c), OK);
+        assert_eq!((api.fmi2ExitInitializationMode)(fmu.c), ERROR);
+    }
+    fmu.assert_error_logged(&["invalid parameter amplitude[2]", "overflow"]);
+
+    // Sane parameters, an absurd time: omega * t = 1e10 * 1e300 overflows.
+    let fmu = Instance::new("rr_trajectory");
+    assert_eq!(fmu.set("omega[1]", 1e10), OK);
+    fmu.initialize(1e300, None);
+    let mut value = 0.0;
+    let vr = fmu.vr("q_ref[1]");
+    // SAFETY (test code): a live instance, one value reference, one output slot.
+    unsafe {
+        assert_eq!(
+            (api.fmi2GetReal)(fmu.c, &vr, 1, &mut value),
+            ERROR,
+            "q_ref[1] = {value}"
+        )
+    };
+    fmu.assert_error_logged(&["q_ref[1]", "is not finite at this time"]);
+
+    // A step whose end overflows is refused before anything moves.
+    let fmu = Instance::new("rr_trajectory");
+    fmu.initialize(1e308, None);
+    assert_eq!(fmu.step(1e308, 1e308), ERROR);
+    fmu.assert_error_logged(&["fmi2DoStep", "overflows"]);
 }

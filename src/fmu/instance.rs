@@ -84,6 +84,7 @@ impl fmt::Display for InstantiateError {
 pub enum StepRejection {
     StepSize(f64),
     NotFinite(f64),
+    EndNotFinite { current: f64, h: f64 },
     TimeMismatch { expected: f64, given: f64 },
     PastStopTime { end: f64, stop: f64 },
     Model(StepFailure),
@@ -98,6 +99,10 @@ impl fmt::Display for StepRejection {
             StepRejection::NotFinite(t) => {
                 write!(f, "currentCommunicationPoint = {t} is not finite")
             }
+            StepRejection::EndNotFinite { current, h } => write!(
+                f,
+                "currentCommunicationPoint + communicationStepSize = {current} + {h} overflows"
+            ),
             StepRejection::TimeMismatch { expected, given } => write!(
                 f,
                 "currentCommunicationPoint = {given} does not match the FMU's time {expected}"
@@ -273,6 +278,9 @@ impl Instance {
             });
         }
         let end = current + h;
+        if !end.is_finite() {
+            return Err(StepRejection::EndNotFinite { current, h });
+        }
         if let Some(stop) = self.stop_time
             && end > stop + TIME_TOLERANCE * stop.abs().max(h)
         {

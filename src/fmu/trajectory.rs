@@ -161,12 +161,24 @@ impl<const N: usize> Model for TrajectoryModel<N> {
         let l = self.layout;
         // One joint's closed form: cheaper than sampling all N joints per call.
         let joint = |i: usize| self.trajectory.joints[i].sample(self.time);
+        // The parameters bound every output (exit_initialization), but at an absurd time
+        // omega * t + phase itself can overflow: such a sample is refused, never returned.
+        let finite = |value: f64| {
+            if value.is_finite() {
+                Ok(value)
+            } else {
+                Err(VariableError::new(
+                    vr,
+                    "is not finite at this time (omega * t + phase overflows)",
+                ))
+            }
+        };
         if let Some(i) = l.q_ref.index_of(vr) {
-            Ok(joint(i).0)
+            finite(joint(i).0)
         } else if let Some(i) = l.qd_ref.index_of(vr) {
-            Ok(joint(i).1)
+            finite(joint(i).1)
         } else if let Some(i) = l.qdd_ref.index_of(vr) {
-            Ok(joint(i).2)
+            finite(joint(i).2)
         } else {
             self.parameter(vr).map(|value| *value).ok_or(VariableError::unknown(vr))
         }
@@ -194,6 +206,18 @@ impl<const N: usize> Model for TrajectoryModel<N> {
                 if !value.is_finite() {
                     return Err(VariableError::new(block.get(i), "must be finite"));
                 }
+            }
+            // |q| <= |offset| + |amplitude|, |qd| <= |amplitude omega|, |qdd| <= |amplitude omega^2|.
+            let bounds = [
+                joint.offset.abs() + joint.amplitude.abs(),
+                joint.amplitude * joint.omega,
+                joint.amplitude * joint.omega * joint.omega,
+            ];
+            if bounds.iter().any(|bound| !bound.is_finite()) {
+                return Err(VariableError::new(
+                    l.amplitude.get(i),
+                    "makes the reference overflow: |offset| + |amplitude| and amplitude * omega^2 must be finite",
+                ));
             }
         }
         Ok(())
