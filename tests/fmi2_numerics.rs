@@ -1,7 +1,8 @@
 //! The plant, controller and trajectory FMUs through the exported C functions when the
-//! numbers get large or wrong: what a diverging plant, a long communication step and an
-//! overflowing control law or trajectory do. Each test's name says what it pins down; none
-//! of these may ever hand a NaN or an infinity to the importer behind fmi2OK.
+//! numbers get large or wrong: what a diverging plant, a long communication step, an
+//! overflowing control law or trajectory, and a corrupted FMU state do. Each test's name
+//! says what it pins down; none of these may ever hand a NaN or an infinity to the importer
+//! behind fmi2OK.
 
 mod common;
 
@@ -342,4 +343,44 @@ fn trajectory_parameters_and_times_that_overflow_are_refused() {
     fmu.initialize(1e308, None);
     assert_eq!(fmu.step(1e308, 1e308), ERROR);
     fmu.assert_error_logged(&["fmi2DoStep", "overflows"]);
+}
+
+#[test]
+fn a_serialized_state_holding_a_non_finite_number_is_refused() {
+    let api = api();
+    let fmu = Instance::new("ur10_plant");
+    assert_eq!(fmu.set("q0[2]", -1.25), OK);
+    fmu.initialize(0.0, None);
+    let mut state = ptr::null_mut();
+    let mut size = 0;
+    // SAFETY (test code): a live instance and state; `bytes` has `size` bytes.
+    unsafe {
+        assert_eq!((api.fmi2GetFMUstate)(fmu.c, &mut state), OK);
+        assert_eq!((api.fmi2SerializedFMUstateSize)(fmu.c, state, &mut size), OK);
+        let mut bytes = vec![0 as std::ffi::c_char; size];
+        assert_eq!((api.fmi2SerializeFMUstate)(fmu.c, state, bytes.as_mut_ptr(), size), OK);
+        assert_eq!((api.fmi2FreeFMUstate)(fmu.c, &mut state), OK);
+        // q0[2] and the state's q[2] hold -1.25: make them -inf, as one corrupted byte can.
+        let pattern = (-1.25f64).to_le_bytes().map(|b| b as std::ffi::c_char);
+        let positions: Vec<usize> = (0..size - 8).filter(|&i| bytes[i..i + 8] == pattern).collect();
+        assert_eq!(positions.len(), 2, "q0[2] and q[2]");
+        let last = positions[1];
+        bytes[last..last + 8].copy_from_slice(&f64::NEG_INFINITY.to_le_bytes().map(|b| b as std::ffi::c_char));
+        // The envelope is intact, so deserializing works; setting the state is refused and
+        // changes nothing.
+        let mut restored = ptr::null_mut();
+        assert_eq!(
+            (api.fmi2DeSerializeFMUstate)(fmu.c, bytes.as_ptr(), size, &mut restored),
+            OK
+        );
+        let before = bits(&read_outputs(&fmu));
+        assert_eq!(
+            (api.fmi2SetFMUstate)(fmu.c, restored),
+            ERROR,
+            "a plant state with q[2] = -inf"
+        );
+        fmu.assert_error_logged(&["fmi2SetFMUstate", "non-finite number"]);
+        assert_eq!(bits(&read_outputs(&fmu)), before);
+        assert_eq!((api.fmi2FreeFMUstate)(fmu.c, &mut restored), OK);
+    }
 }

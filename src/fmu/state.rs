@@ -34,7 +34,8 @@ impl StateWriter {
         self.bytes.extend_from_slice(&value.to_le_bytes());
     }
 
-    /// The exact bit pattern, NaN payloads included.
+    /// The exact bit pattern (`-0.0` included). No valid state holds a NaN or an infinity:
+    /// [`StateReader::f64`] refuses them.
     pub fn f64(&mut self, value: f64) {
         self.u64(value.to_bits());
     }
@@ -109,8 +110,16 @@ impl<'a> StateReader<'a> {
         Ok(u64::from_le_bytes(self.array()?))
     }
 
+    /// A finite number: every number of a valid state is (inputs and parameters are set
+    /// finite, steps that would leave a non-finite state are discarded), so a NaN or an
+    /// infinity means a corrupted state, which must not become outputs.
     pub fn f64(&mut self) -> Result<f64, StateError> {
-        Ok(f64::from_bits(self.u64()?))
+        let value = f64::from_bits(self.u64()?);
+        if value.is_finite() {
+            Ok(value)
+        } else {
+            Err(StateError("the saved state holds a non-finite number"))
+        }
     }
 
     pub fn bool(&mut self) -> Result<bool, StateError> {
@@ -151,7 +160,6 @@ mod tests {
     #[test]
     fn round_trip_keeps_bits() {
         let mut writer = StateWriter::new();
-        writer.f64(f64::from_bits(0x7ff8_0000_dead_beef));
         writer.f64(-0.0);
         writer.bytes(b"guid");
         writer.bool(true);
@@ -159,12 +167,29 @@ mod tests {
         let bytes = writer.into_bytes();
 
         let mut reader = StateReader::new(&bytes);
-        assert_eq!(reader.f64().unwrap().to_bits(), 0x7ff8_0000_dead_beef);
         assert_eq!(reader.f64().unwrap().to_bits(), (-0.0f64).to_bits());
         assert_eq!(reader.bytes().unwrap(), b"guid");
         assert!(reader.bool().unwrap());
         assert_eq!(reader.vector::<3>().unwrap(), SVector::<f64, 3>::new(1.0, 2.0, 3.0));
         reader.finish().unwrap();
+    }
+
+    #[test]
+    fn non_finite_numbers_are_refused() {
+        for value in [
+            f64::NAN,
+            f64::from_bits(0x7ff8_0000_dead_beef),
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ] {
+            let mut writer = StateWriter::new();
+            writer.f64(value);
+            let bytes = writer.into_bytes();
+            assert_eq!(
+                StateReader::new(&bytes).f64(),
+                Err(StateError("the saved state holds a non-finite number"))
+            );
+        }
     }
 
     #[test]
