@@ -154,8 +154,8 @@ pub fn api() -> &'static Api {
     API.get_or_init(|| Api::load(&library_path()))
 }
 
-/// The model descriptions of the catalogue FMUs, as the library builds them (once).
-fn description(model_identifier: &str) -> &'static modeldesc::FmiModelDescription {
+/// The model description of a catalogue FMU, as the library builds it (once per test binary).
+pub fn description(model_identifier: &str) -> &'static modeldesc::FmiModelDescription {
     static DESCRIPTIONS: OnceLock<Vec<(String, modeldesc::FmiModelDescription)>> = OnceLock::new();
     let all = DESCRIPTIONS.get_or_init(|| {
         robofmu::fmu::FmuKind::all()
