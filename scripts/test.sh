@@ -37,6 +37,10 @@ cargo test --doc --workspace
 step "cargo run --release --bin robofmu -- build"
 cargo run --release --bin robofmu -- build
 
+# The shipped library under valgrind memcheck: leaks and invalid accesses fail the run.
+step "bash scripts/memcheck.sh"
+bash scripts/memcheck.sh
+
 # The Pinocchio oracle and the FMU-vs-native tests run these examples themselves; building
 # them here keeps compile errors in this log and compile time out of pytest's.
 step "cargo build --release --example dynamics_dump --example closed_loop_dump"
