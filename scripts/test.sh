@@ -6,7 +6,8 @@
 #  2. Rust: rustfmt check, clippy with warnings as errors.
 #  3. Every FMU into fmus/ (and their no-op variants into fmus/noop/): the importer tests
 #     (Rust and Python) load them.
-#  4. nextest (or cargo test) over the workspace, importer-tests included; doctests.
+#  4. nextest (or cargo test) over the workspace, importer-tests included; doctests; the
+#     shipped library under valgrind memcheck (scripts/memcheck.sh).
 #  5. Artefacts the Python tests use: the dynamics and closed-loop dumps.
 #  6. pytest over tests/python; "no tests collected" (exit 5) is a failure.
 set -euo pipefail
@@ -53,6 +54,10 @@ fi
 
 step "cargo test --doc --workspace"
 cargo test --doc --workspace
+
+# The shipped library under valgrind memcheck: leaks and invalid accesses fail the run.
+step "bash scripts/memcheck.sh"
+bash scripts/memcheck.sh
 
 # --- 5. Artefacts for the Python tests ---------------------------------------------------
 # The Pinocchio oracle and the FMU-vs-native tests run these examples themselves; building
