@@ -11,7 +11,6 @@
 
 use crate::dynamics::{Arm, JointVector};
 
-use super::common::BackwardDifference;
 use super::params::{GainError, Gains, ParameterVisitor};
 use super::rfbl::{RfblGains, RobustFblCore};
 use super::{ControlInput, Controller, ControllerSnapshot, Diagnostics};
@@ -52,7 +51,6 @@ pub struct Arfbl<const N: usize> {
     core: RobustFblCore<N>,
     k_rho: f64,
     rho: f64,
-    diagnostics: Diagnostics<N>,
 }
 
 impl<const N: usize> Arfbl<N> {
@@ -65,7 +63,6 @@ impl<const N: usize> Arfbl<N> {
             rho: core.gains.rho,
             core,
             k_rho: gains.k_rho,
-            diagnostics: Diagnostics::default(),
         })
     }
 
@@ -81,43 +78,34 @@ impl<const N: usize> Controller<N> for Arfbl<N> {
 
     fn torque(&mut self, input: &ControlInput<N>) -> JointVector<N> {
         let signals = self.core.signals(input);
-        self.diagnostics = self.core.diagnostics(&signals, input.time, self.rho);
-        self.core.torque(input, &signals.z, self.rho)
+        self.core.torque(input, &signals, self.rho)
     }
 
     fn advance(&mut self, input: &ControlInput<N>, step: f64) {
         let signals = self.core.signals(input);
-        let (lyapunov_rate, _) = self.core.lyapunov_rate.rate(input.time, signals.lyapunov);
+        let (lyapunov_rate, _) = self.core.monitor.rate(input.time, signals.lyapunov);
         // Eq. 4.34.
         if lyapunov_rate > 0.0 && step > 0.0 {
             self.rho += self.k_rho * step;
         }
-        self.core
-            .lyapunov_rate
-            .record(input.time, signals.lyapunov, signals.dissipation);
-        self.diagnostics.rho = self.rho;
-        self.diagnostics.rho_joint = JointVector::repeat(self.rho);
+        self.core.record_adapted(input.time, &signals, self.rho);
     }
 
     fn diagnostics(&self) -> Diagnostics<N> {
-        self.diagnostics
+        self.core.monitor.diagnostics()
     }
 
     fn reset(&mut self) {
         self.rho = self.core.gains.rho;
-        self.core.lyapunov_rate = BackwardDifference::default();
-        self.diagnostics = Diagnostics::default();
+        self.core.monitor.reset();
     }
 
     fn snapshot(&self) -> ControllerSnapshot<N> {
-        let mut snapshot = ControllerSnapshot::default();
-        snapshot.adaptive_gain[0] = self.rho;
-        self.core.lyapunov_rate.save(&mut snapshot);
-        snapshot
+        self.core.snapshot_with_rho(self.rho)
     }
 
     fn restore(&mut self, snapshot: &ControllerSnapshot<N>) {
         self.rho = snapshot.adaptive_gain[0];
-        self.core.lyapunov_rate = BackwardDifference::restored(snapshot);
+        self.core.monitor.restore(snapshot);
     }
 }

@@ -30,10 +30,10 @@
 use crate::dynamics::{Arm, JointVector};
 
 use super::common::{
-    BackwardDifference, NominalModel, check_non_negative, check_non_negative_vector, check_positive_vector, per_joint,
+    LyapunovMonitor, NominalModel, check_non_negative, check_non_negative_vector, check_positive_vector, per_joint,
 };
 use super::params::{GainError, Gains, ParameterVisitor};
-use super::smc::{constant_reaching_torque, linear_surface, sliding_diagnostics, thesis_lambda};
+use super::smc::{constant_reaching_torque, linear_surface, sliding_lyapunov, thesis_lambda};
 use super::{ControlInput, Controller, ControllerSnapshot, Diagnostics};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -127,8 +127,7 @@ pub struct Asmc<const N: usize> {
     model: NominalModel<N>,
     gains: AsmcGains<N>,
     rho: JointVector<N>,
-    rate: BackwardDifference,
-    diagnostics: Diagnostics<N>,
+    monitor: LyapunovMonitor<N>,
 }
 
 impl<const N: usize> Asmc<N> {
@@ -149,8 +148,7 @@ impl<const N: usize> Asmc<N> {
             model: NominalModel::new(nominal)?,
             rho: gains.rho0,
             gains,
-            rate: BackwardDifference::default(),
-            diagnostics: Diagnostics::default(),
+            monitor: LyapunovMonitor::default(),
         })
     }
 
@@ -167,7 +165,7 @@ impl<const N: usize> Controller<N> for Asmc<N> {
     fn torque(&mut self, input: &ControlInput<N>) -> JointVector<N> {
         let g = self.gains;
         let s = linear_surface(&g.lambda, input);
-        self.diagnostics = sliding_diagnostics(&s, &self.rho, &self.rate, input.time);
+        self.monitor.show(input.time, sliding_lyapunov(&s), s, self.rho);
         constant_reaching_torque(&mut self.model, input, &g.lambda, &s, &self.rho, g.epsilon)
     }
 
@@ -191,32 +189,25 @@ impl<const N: usize> Controller<N> for Asmc<N> {
                 self.rho[i] = next.clamp(g.rho0[i], g.rho_max);
             }
         }
-        self.rate.record(input.time, 0.5 * s.norm_squared(), 0.0);
-        self.diagnostics.rho = self.rho.max();
-        self.diagnostics.rho_joint = self.rho;
+        self.monitor.record(input.time, sliding_lyapunov(&s), 0.0);
+        self.monitor.show_gain(self.rho);
     }
 
     fn diagnostics(&self) -> Diagnostics<N> {
-        self.diagnostics
+        self.monitor.diagnostics()
     }
 
     fn reset(&mut self) {
         self.rho = self.gains.rho0;
-        self.rate = BackwardDifference::default();
-        self.diagnostics = Diagnostics::default();
+        self.monitor.reset();
     }
 
     fn snapshot(&self) -> ControllerSnapshot<N> {
-        let mut snapshot = ControllerSnapshot {
-            adaptive_gain: self.rho,
-            ..Default::default()
-        };
-        self.rate.save(&mut snapshot);
-        snapshot
+        self.monitor.snapshot_with_gain(self.rho)
     }
 
     fn restore(&mut self, snapshot: &ControllerSnapshot<N>) {
         self.rho = snapshot.adaptive_gain;
-        self.rate = BackwardDifference::restored(snapshot);
+        self.monitor.restore(snapshot);
     }
 }

@@ -4,6 +4,7 @@
 use crate::dynamics::{Arm, JointMatrix, JointVector, Workspace};
 
 use super::params::GainError;
+use super::{ControllerSnapshot, Diagnostics};
 
 /// The controller's own copy of the nominal arm (D̂, n̂) and its scratch space.
 #[derive(Clone, Debug)]
@@ -87,20 +88,13 @@ impl BackwardDifference {
     }
 
     /// Stores this estimator's state in `snapshot`.
-    pub fn save<const N: usize>(&self, snapshot: &mut super::ControllerSnapshot<N>) {
+    pub fn save<const N: usize>(&self, snapshot: &mut ControllerSnapshot<N>) {
         snapshot.rate_point = self.last;
         snapshot.last_rate = self.last_rate;
     }
 
-    /// A snapshot holding only this estimator: the whole state of the non-adaptive laws.
-    pub fn snapshot<const N: usize>(&self) -> super::ControllerSnapshot<N> {
-        let mut snapshot = super::ControllerSnapshot::default();
-        self.save(&mut snapshot);
-        snapshot
-    }
-
     /// The estimator a snapshot describes.
-    pub fn restored<const N: usize>(snapshot: &super::ControllerSnapshot<N>) -> Self {
+    pub fn restored<const N: usize>(snapshot: &ControllerSnapshot<N>) -> Self {
         Self {
             last: snapshot.rate_point,
             last_rate: snapshot.last_rate,
@@ -110,6 +104,74 @@ impl BackwardDifference {
     pub fn record(&mut self, time: f64, value: f64, companion: f64) {
         self.last_rate = self.rate(time, value).0;
         self.last = Some((time, value, companion));
+    }
+}
+
+/// What every law with a Lyapunov function keeps besides its gains and adaptive ρ: the V̇
+/// estimator and the diagnostics of the last `torque`. One place for the reset, snapshot
+/// and restore that the robust and sliding laws would otherwise each write out.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct LyapunovMonitor<const N: usize> {
+    rate: BackwardDifference,
+    diagnostics: Diagnostics<N>,
+}
+
+impl<const N: usize> LyapunovMonitor<N> {
+    /// Sets the diagnostics of a `torque` evaluation: V, the sliding variable (s or z) and ρ
+    /// per joint (the scalar ρ shown is the largest ρ_i), with V̇ estimated at `time`.
+    pub fn show(&mut self, time: f64, lyapunov: f64, sliding: JointVector<N>, rho_joint: JointVector<N>) {
+        self.diagnostics = Diagnostics {
+            rho: rho_joint.max(),
+            rho_joint,
+            lyapunov,
+            lyapunov_rate: self.rate.rate(time, lyapunov).0,
+            sliding,
+        };
+    }
+
+    /// Shows ρ as `advance` left it, before the next `torque` refreshes the rest.
+    pub fn show_gain(&mut self, rho_joint: JointVector<N>) {
+        self.diagnostics.rho = rho_joint.max();
+        self.diagnostics.rho_joint = rho_joint;
+    }
+
+    pub fn diagnostics(&self) -> Diagnostics<N> {
+        self.diagnostics
+    }
+
+    /// See [`BackwardDifference::rate`].
+    pub fn rate(&self, time: f64, lyapunov: f64) -> (f64, Option<f64>) {
+        self.rate.rate(time, lyapunov)
+    }
+
+    /// Records the communication point `advance` ends on; see [`BackwardDifference::record`].
+    pub fn record(&mut self, time: f64, lyapunov: f64, companion: f64) {
+        self.rate.record(time, lyapunov, companion);
+    }
+
+    pub fn reset(&mut self) {
+        *self = Self::default();
+    }
+
+    /// The whole state of a law without adaptive gains.
+    pub fn snapshot(&self) -> ControllerSnapshot<N> {
+        self.snapshot_with_gain(JointVector::zeros())
+    }
+
+    /// The state of an adaptive law: its ρ (per joint, or in entry 0 for a scalar ρ) and
+    /// the V̇ estimator.
+    pub fn snapshot_with_gain(&self, adaptive_gain: JointVector<N>) -> ControllerSnapshot<N> {
+        let mut snapshot = ControllerSnapshot {
+            adaptive_gain,
+            ..Default::default()
+        };
+        self.rate.save(&mut snapshot);
+        snapshot
+    }
+
+    /// Puts back the V̇ estimator; the diagnostics follow at the next `torque`.
+    pub fn restore(&mut self, snapshot: &ControllerSnapshot<N>) {
+        self.rate = BackwardDifference::restored(snapshot);
     }
 }
 

@@ -24,7 +24,7 @@
 
 use crate::dynamics::{Arm, JointVector};
 
-use super::common::{BackwardDifference, check_non_negative};
+use super::common::check_non_negative;
 use super::params::{GainError, Gains, ParameterVisitor};
 use super::rfbl::{RfblGains, RobustFblCore};
 use super::{ControlInput, Controller, ControllerSnapshot, Diagnostics};
@@ -79,7 +79,6 @@ pub struct Marfbl<const N: usize> {
     core: RobustFblCore<N>,
     gains: MarfblGains<N>,
     rho: f64,
-    diagnostics: Diagnostics<N>,
 }
 
 impl<const N: usize> Marfbl<N> {
@@ -94,7 +93,6 @@ impl<const N: usize> Marfbl<N> {
             rho: core.gains.rho.max(gains.rho_min),
             core,
             gains,
-            diagnostics: Diagnostics::default(),
         })
     }
 
@@ -110,13 +108,12 @@ impl<const N: usize> Controller<N> for Marfbl<N> {
 
     fn torque(&mut self, input: &ControlInput<N>) -> JointVector<N> {
         let signals = self.core.signals(input);
-        self.diagnostics = self.core.diagnostics(&signals, input.time, self.rho);
-        self.core.torque(input, &signals.z, self.rho)
+        self.core.torque(input, &signals, self.rho)
     }
 
     fn advance(&mut self, input: &ControlInput<N>, step: f64) {
         let signals = self.core.signals(input);
-        let (lyapunov_rate, previous_dissipation) = self.core.lyapunov_rate.rate(input.time, signals.lyapunov);
+        let (lyapunov_rate, previous_dissipation) = self.core.monitor.rate(input.time, signals.lyapunov);
         if let Some(previous_dissipation) = previous_dissipation
             && step > 0.0
         {
@@ -124,32 +121,24 @@ impl<const N: usize> Controller<N> for Marfbl<N> {
             let rate = modified_rho_rate(lyapunov_rate, ideal_rate, self.gains.k_rho, self.gains.k_a);
             self.rho = (self.rho + rate * step).max(self.gains.rho_min);
         }
-        self.core
-            .lyapunov_rate
-            .record(input.time, signals.lyapunov, signals.dissipation);
-        self.diagnostics.rho = self.rho;
-        self.diagnostics.rho_joint = JointVector::repeat(self.rho);
+        self.core.record_adapted(input.time, &signals, self.rho);
     }
 
     fn diagnostics(&self) -> Diagnostics<N> {
-        self.diagnostics
+        self.core.monitor.diagnostics()
     }
 
     fn reset(&mut self) {
         self.rho = self.core.gains.rho.max(self.gains.rho_min);
-        self.core.lyapunov_rate = BackwardDifference::default();
-        self.diagnostics = Diagnostics::default();
+        self.core.monitor.reset();
     }
 
     fn snapshot(&self) -> ControllerSnapshot<N> {
-        let mut snapshot = ControllerSnapshot::default();
-        snapshot.adaptive_gain[0] = self.rho;
-        self.core.lyapunov_rate.save(&mut snapshot);
-        snapshot
+        self.core.snapshot_with_rho(self.rho)
     }
 
     fn restore(&mut self, snapshot: &ControllerSnapshot<N>) {
         self.rho = snapshot.adaptive_gain[0];
-        self.core.lyapunov_rate = BackwardDifference::restored(snapshot);
+        self.core.monitor.restore(snapshot);
     }
 }

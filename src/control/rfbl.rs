@@ -24,7 +24,7 @@ use nalgebra::DMatrix;
 
 use crate::dynamics::{Arm, JointMatrix, JointVector};
 
-use super::common::{BackwardDifference, NominalModel, check_finite, check_non_negative, check_positive};
+use super::common::{LyapunovMonitor, NominalModel, check_finite, check_non_negative, check_positive};
 use super::fbl::FblGains;
 use super::lyapunov::{lyapunov_residual, solve_lyapunov};
 use super::params::{GainError, Gains, ParameterVisitor};
@@ -251,7 +251,8 @@ pub(crate) struct RobustFblCore<const N: usize> {
     q22: JointMatrix<N>,
     /// ‖[K_P K_D]‖₂ for eq. 4.28.
     k_norm: f64,
-    pub lyapunov_rate: BackwardDifference,
+    /// V̇ estimator and diagnostics, for RFBL and the adaptive variants alike.
+    pub monitor: LyapunovMonitor<N>,
 }
 
 impl<const N: usize> RobustFblCore<N> {
@@ -276,7 +277,7 @@ impl<const N: usize> RobustFblCore<N> {
             q21: block(&q, 1, 0),
             q22: block(&q, 1, 1),
             k_norm,
-            lyapunov_rate: BackwardDifference::default(),
+            monitor: LyapunovMonitor::default(),
         })
     }
 
@@ -320,8 +321,12 @@ impl<const N: usize> RobustFblCore<N> {
         }
     }
 
-    pub fn torque(&mut self, input: &ControlInput<N>, z: &JointVector<N>, rho: f64) -> JointVector<N> {
-        let a = self.gains.pd.outer_loop(input) + self.robust_term(z, rho);
+    /// τ = D̂ a + n̂ with the robust term at `rho` (eq. 4.5, 4.11), and the diagnostics of
+    /// this evaluation.
+    pub fn torque(&mut self, input: &ControlInput<N>, signals: &ErrorSignals<N>, rho: f64) -> JointVector<N> {
+        self.monitor
+            .show(input.time, signals.lyapunov, signals.z, JointVector::repeat(rho));
+        let a = self.gains.pd.outer_loop(input) + self.robust_term(&signals.z, rho);
         if self.gains.constant_inertia > 0.0 {
             // Eq. 4.23: D̂ = D̄ I.
             a * self.gains.constant_inertia + self.model.nonlinear_effects(&input.q, &input.qd)
@@ -330,27 +335,34 @@ impl<const N: usize> RobustFblCore<N> {
         }
     }
 
-    pub fn diagnostics(&self, signals: &ErrorSignals<N>, time: f64, rho: f64) -> Diagnostics<N> {
-        Diagnostics {
-            rho,
-            rho_joint: JointVector::repeat(rho),
-            lyapunov: signals.lyapunov,
-            lyapunov_rate: self.lyapunov_rate.rate(time, signals.lyapunov).0,
-            sliding: signals.z,
-        }
+    /// Records the point `advance` ends on: V for the V̇ difference, ξᵀPξ for MARFBL's V̇_id.
+    pub fn record(&mut self, time: f64, signals: &ErrorSignals<N>) {
+        self.monitor.record(time, signals.lyapunov, signals.dissipation);
+    }
+
+    /// [`Self::record`] for the laws that adapt a scalar ρ (ARFBL, MARFBL), showing the
+    /// adapted ρ in the diagnostics.
+    pub fn record_adapted(&mut self, time: f64, signals: &ErrorSignals<N>, rho: f64) {
+        self.record(time, signals);
+        self.monitor.show_gain(JointVector::repeat(rho));
+    }
+
+    /// The state of a law that adapts a scalar ρ: ρ in entry 0 of the adaptive gain.
+    pub fn snapshot_with_rho(&self, rho: f64) -> ControllerSnapshot<N> {
+        let mut adaptive_gain = JointVector::zeros();
+        adaptive_gain[0] = rho;
+        self.monitor.snapshot_with_gain(adaptive_gain)
     }
 }
 
 pub struct Rfbl<const N: usize> {
     core: RobustFblCore<N>,
-    diagnostics: Diagnostics<N>,
 }
 
 impl<const N: usize> Rfbl<N> {
     pub fn new(nominal: Arm<N>, gains: RfblGains<N>) -> Result<Self, GainError> {
         Ok(Self {
             core: RobustFblCore::new(nominal, gains)?,
-            diagnostics: Diagnostics::default(),
         })
     }
 
@@ -376,32 +388,28 @@ impl<const N: usize> Controller<N> for Rfbl<N> {
     fn torque(&mut self, input: &ControlInput<N>) -> JointVector<N> {
         let signals = self.core.signals(input);
         let rho = self.rho(&signals);
-        self.diagnostics = self.core.diagnostics(&signals, input.time, rho);
-        self.core.torque(input, &signals.z, rho)
+        self.core.torque(input, &signals, rho)
     }
 
     fn advance(&mut self, input: &ControlInput<N>, _step: f64) {
         // No adaptive state: only the point of the V̇ difference.
         let signals = self.core.signals(input);
-        self.core
-            .lyapunov_rate
-            .record(input.time, signals.lyapunov, signals.dissipation);
+        self.core.record(input.time, &signals);
     }
 
     fn diagnostics(&self) -> Diagnostics<N> {
-        self.diagnostics
+        self.core.monitor.diagnostics()
     }
 
     fn reset(&mut self) {
-        self.core.lyapunov_rate = BackwardDifference::default();
-        self.diagnostics = Diagnostics::default();
+        self.core.monitor.reset();
     }
 
     fn snapshot(&self) -> ControllerSnapshot<N> {
-        self.core.lyapunov_rate.snapshot()
+        self.core.monitor.snapshot()
     }
 
     fn restore(&mut self, snapshot: &ControllerSnapshot<N>) {
-        self.core.lyapunov_rate = BackwardDifference::restored(snapshot);
+        self.core.monitor.restore(snapshot);
     }
 }

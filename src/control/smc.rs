@@ -14,7 +14,7 @@
 use crate::dynamics::{Arm, JointVector};
 
 use super::common::{
-    BackwardDifference, NominalModel, check_non_negative, check_non_negative_vector, check_positive_vector, per_joint,
+    LyapunovMonitor, NominalModel, check_non_negative, check_non_negative_vector, check_positive_vector, per_joint,
     sat_vector,
 };
 use super::params::{GainError, Gains, ParameterVisitor};
@@ -83,25 +83,14 @@ impl<const N: usize> Gains<N> for SmcGains<N> {
     }
 }
 
-/// s = λ e + ė (eq. 4.36) and the shared V = ½ sᵀs diagnostics.
+/// s = λ e + ė (eq. 4.36), shared with SMC-ERL and ASMC.
 pub(crate) fn linear_surface<const N: usize>(lambda: &JointVector<N>, input: &ControlInput<N>) -> JointVector<N> {
     lambda.component_mul(&input.position_error()) + input.velocity_error()
 }
 
-pub(crate) fn sliding_diagnostics<const N: usize>(
-    s: &JointVector<N>,
-    rho: &JointVector<N>,
-    rate: &BackwardDifference,
-    time: f64,
-) -> Diagnostics<N> {
-    let lyapunov = 0.5 * s.norm_squared();
-    Diagnostics {
-        rho: rho.max(),
-        rho_joint: *rho,
-        lyapunov,
-        lyapunov_rate: rate.rate(time, lyapunov).0,
-        sliding: *s,
-    }
+/// V = ½ sᵀs, the Lyapunov function of every sliding law.
+pub(crate) fn sliding_lyapunov<const N: usize>(s: &JointVector<N>) -> f64 {
+    0.5 * s.norm_squared()
 }
 
 /// τ = n̂ + D̂(q̈_d + λ ė) + ρ ∘ sat(s/ε) (eq. 4.39, 4.42), shared with ASMC.
@@ -120,8 +109,7 @@ pub(crate) fn constant_reaching_torque<const N: usize>(
 pub struct Smc<const N: usize> {
     model: NominalModel<N>,
     gains: SmcGains<N>,
-    rate: BackwardDifference,
-    diagnostics: Diagnostics<N>,
+    monitor: LyapunovMonitor<N>,
 }
 
 impl<const N: usize> Smc<N> {
@@ -132,8 +120,7 @@ impl<const N: usize> Smc<N> {
         Ok(Self {
             model: NominalModel::new(nominal)?,
             gains,
-            rate: BackwardDifference::default(),
-            diagnostics: Diagnostics::default(),
+            monitor: LyapunovMonitor::default(),
         })
     }
 }
@@ -146,29 +133,28 @@ impl<const N: usize> Controller<N> for Smc<N> {
     fn torque(&mut self, input: &ControlInput<N>) -> JointVector<N> {
         let g = self.gains;
         let s = linear_surface(&g.lambda, input);
-        self.diagnostics = sliding_diagnostics(&s, &g.rho, &self.rate, input.time);
+        self.monitor.show(input.time, sliding_lyapunov(&s), s, g.rho);
         constant_reaching_torque(&mut self.model, input, &g.lambda, &s, &g.rho, g.epsilon)
     }
 
     fn advance(&mut self, input: &ControlInput<N>, _step: f64) {
         let s = linear_surface(&self.gains.lambda, input);
-        self.rate.record(input.time, 0.5 * s.norm_squared(), 0.0);
+        self.monitor.record(input.time, sliding_lyapunov(&s), 0.0);
     }
 
     fn diagnostics(&self) -> Diagnostics<N> {
-        self.diagnostics
+        self.monitor.diagnostics()
     }
 
     fn reset(&mut self) {
-        self.rate = BackwardDifference::default();
-        self.diagnostics = Diagnostics::default();
+        self.monitor.reset();
     }
 
     fn snapshot(&self) -> ControllerSnapshot<N> {
-        self.rate.snapshot()
+        self.monitor.snapshot()
     }
 
     fn restore(&mut self, snapshot: &ControllerSnapshot<N>) {
-        self.rate = BackwardDifference::restored(snapshot);
+        self.monitor.restore(snapshot);
     }
 }

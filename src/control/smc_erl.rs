@@ -16,10 +16,10 @@
 use crate::dynamics::{Arm, JointVector};
 
 use super::common::{
-    BackwardDifference, NominalModel, check_non_negative, check_non_negative_vector, check_positive_vector, sat_vector,
+    LyapunovMonitor, NominalModel, check_non_negative, check_non_negative_vector, check_positive_vector, sat_vector,
 };
 use super::params::{GainError, Gains, ParameterVisitor};
-use super::smc::{linear_surface, sliding_diagnostics, thesis_lambda};
+use super::smc::{linear_surface, sliding_lyapunov, thesis_lambda};
 use super::{ControlInput, Controller, ControllerSnapshot, Diagnostics};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -79,8 +79,7 @@ impl<const N: usize> Gains<N> for SmcErlGains<N> {
 pub struct SmcErl<const N: usize> {
     model: NominalModel<N>,
     gains: SmcErlGains<N>,
-    rate: BackwardDifference,
-    diagnostics: Diagnostics<N>,
+    monitor: LyapunovMonitor<N>,
 }
 
 impl<const N: usize> SmcErl<N> {
@@ -92,8 +91,7 @@ impl<const N: usize> SmcErl<N> {
         Ok(Self {
             model: NominalModel::new(nominal)?,
             gains,
-            rate: BackwardDifference::default(),
-            diagnostics: Diagnostics::default(),
+            monitor: LyapunovMonitor::default(),
         })
     }
 }
@@ -106,7 +104,8 @@ impl<const N: usize> Controller<N> for SmcErl<N> {
     fn torque(&mut self, input: &ControlInput<N>) -> JointVector<N> {
         let g = self.gains;
         let s = linear_surface(&g.lambda, input);
-        self.diagnostics = sliding_diagnostics(&s, &JointVector::zeros(), &self.rate, input.time);
+        self.monitor
+            .show(input.time, sliding_lyapunov(&s), s, JointVector::zeros());
         // Eq. 4.40 with K₃ = λ.
         let a = input.qdd_ref
             + g.k1.component_mul(&s)
@@ -117,23 +116,22 @@ impl<const N: usize> Controller<N> for SmcErl<N> {
 
     fn advance(&mut self, input: &ControlInput<N>, _step: f64) {
         let s = linear_surface(&self.gains.lambda, input);
-        self.rate.record(input.time, 0.5 * s.norm_squared(), 0.0);
+        self.monitor.record(input.time, sliding_lyapunov(&s), 0.0);
     }
 
     fn diagnostics(&self) -> Diagnostics<N> {
-        self.diagnostics
+        self.monitor.diagnostics()
     }
 
     fn reset(&mut self) {
-        self.rate = BackwardDifference::default();
-        self.diagnostics = Diagnostics::default();
+        self.monitor.reset();
     }
 
     fn snapshot(&self) -> ControllerSnapshot<N> {
-        self.rate.snapshot()
+        self.monitor.snapshot()
     }
 
     fn restore(&mut self, snapshot: &ControllerSnapshot<N>) {
-        self.rate = BackwardDifference::restored(snapshot);
+        self.monitor.restore(snapshot);
     }
 }

@@ -23,10 +23,10 @@
 use crate::dynamics::{Arm, JointVector};
 
 use super::common::{
-    BackwardDifference, NominalModel, check_non_negative, check_non_negative_vector, check_positive, sat_vector, sign,
+    LyapunovMonitor, NominalModel, check_non_negative, check_non_negative_vector, check_positive, sat_vector, sign,
 };
 use super::params::{GainError, Gains, ParameterVisitor};
-use super::smc::sliding_diagnostics;
+use super::smc::sliding_lyapunov;
 use super::{ControlInput, Controller, ControllerSnapshot, Diagnostics};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -104,8 +104,7 @@ pub struct SmcMerl<const N: usize> {
     /// m/p and k/l.
     first_exponent: f64,
     second_exponent: f64,
-    rate: BackwardDifference,
-    diagnostics: Diagnostics<N>,
+    monitor: LyapunovMonitor<N>,
 }
 
 /// sign(x)|x|^r: the real odd root, sign preserved.
@@ -143,8 +142,7 @@ impl<const N: usize> SmcMerl<N> {
             gains,
             first_exponent,
             second_exponent,
-            rate: BackwardDifference::default(),
-            diagnostics: Diagnostics::default(),
+            monitor: LyapunovMonitor::default(),
         })
     }
 
@@ -174,7 +172,8 @@ impl<const N: usize> Controller<N> for SmcMerl<N> {
 
     fn torque(&mut self, input: &ControlInput<N>) -> JointVector<N> {
         let s = self.surface(input);
-        self.diagnostics = sliding_diagnostics(&s, &JointVector::zeros(), &self.rate, input.time);
+        self.monitor
+            .show(input.time, sliding_lyapunov(&s), s, JointVector::zeros());
         let g = &self.gains;
         let slope = self.surface_slope(&input.position_error());
         // Eq. 4.41.
@@ -187,23 +186,22 @@ impl<const N: usize> Controller<N> for SmcMerl<N> {
 
     fn advance(&mut self, input: &ControlInput<N>, _step: f64) {
         let s = self.surface(input);
-        self.rate.record(input.time, 0.5 * s.norm_squared(), 0.0);
+        self.monitor.record(input.time, sliding_lyapunov(&s), 0.0);
     }
 
     fn diagnostics(&self) -> Diagnostics<N> {
-        self.diagnostics
+        self.monitor.diagnostics()
     }
 
     fn reset(&mut self) {
-        self.rate = BackwardDifference::default();
-        self.diagnostics = Diagnostics::default();
+        self.monitor.reset();
     }
 
     fn snapshot(&self) -> ControllerSnapshot<N> {
-        self.rate.snapshot()
+        self.monitor.snapshot()
     }
 
     fn restore(&mut self, snapshot: &ControllerSnapshot<N>) {
-        self.rate = BackwardDifference::restored(snapshot);
+        self.monitor.restore(snapshot);
     }
 }
