@@ -382,23 +382,21 @@ pub struct IntegerVariable {
     pub start: Option<i32>,
 }
 
-/// `<Boolean>` inside a `<ScalarVariable>`.
+/// `<Boolean>` or `<String>` inside a `<ScalarVariable>`: the two types whose only
+/// attributes are `declaredType` and `start` (the XSD gives them no others).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct BooleanVariable {
+pub struct StartOnlyVariable<T> {
     #[serde(rename = "@declaredType", skip_serializing_if = "Option::is_none", default)]
     pub declared_type: Option<String>,
     #[serde(rename = "@start", skip_serializing_if = "Option::is_none", default)]
-    pub start: Option<bool>,
+    pub start: Option<T>,
 }
 
+/// `<Boolean>` inside a `<ScalarVariable>`.
+pub type BooleanVariable = StartOnlyVariable<bool>;
+
 /// `<String>` inside a `<ScalarVariable>`.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct StringVariable {
-    #[serde(rename = "@declaredType", skip_serializing_if = "Option::is_none", default)]
-    pub declared_type: Option<String>,
-    #[serde(rename = "@start", skip_serializing_if = "Option::is_none", default)]
-    pub start: Option<String>,
-}
+pub type StringVariable = StartOnlyVariable<String>;
 
 /// `<ModelStructure>`. Co-Simulation FMUs of robofmu expose no `<Derivatives>`.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]

@@ -2,6 +2,7 @@
 
 mod common;
 
+use modeldesc::{VariableDecl, VariableValue};
 use quick_xml::events::Event;
 
 fn plant_xml() -> String {
@@ -85,6 +86,33 @@ fn round_trips_through_serde() {
         let expected = if built.model_name == "rr_plant" { 4 } else { 0 };
         assert_eq!(plant_like, expected);
     }
+}
+
+/// The robofmu FMUs declare no Boolean or String variable: this pins how those two are
+/// written (attribute order, escaping) and read back.
+#[test]
+fn writes_boolean_and_string_variables() {
+    let mut built = common::rr_plant()
+        .variable(VariableDecl::parameter("enabled", 0.0).boolean(Some(true)))
+        .variable(VariableDecl::parameter("label", 0.0).string(Some("a < b".into())))
+        .build()
+        .unwrap();
+    // The builder has no declaredType for these types: set it on the model.
+    for variable in &mut built.model_variables.variables {
+        match &mut variable.value {
+            VariableValue::Boolean(boolean) => boolean.declared_type = Some("Switch".into()),
+            VariableValue::String(string) => string.declared_type = Some("Label".into()),
+            _ => {}
+        }
+    }
+    let xml = built.to_xml().unwrap();
+    for element in [
+        r#"<Boolean declaredType="Switch" start="true"/>"#,
+        r#"<String declaredType="Label" start="a &lt; b"/>"#,
+    ] {
+        assert!(xml.contains(element), "{element} not in\n{xml}");
+    }
+    assert_eq!(modeldesc::from_xml(&xml).unwrap(), built);
 }
 
 #[test]
