@@ -951,67 +951,54 @@ fn status_not_available(component: &mut Component, function: &str, kind: c_int) 
     Fmi2Status::Discard
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetStatus(c: Fmi2Component, kind: c_int, value: *mut Fmi2Status) -> Fmi2Status {
-    const F: &str = "fmi2GetStatus";
-    call(c, F, STATUS, |component| {
-        if out_value(value).is_none() {
-            return component.fail(format_args!("{F}: value is NULL"));
+/// The five status getters: the NULL check, then the one kind this getter can answer
+/// (`answer` gives its value), else `status_not_available`.
+fn get_status<T>(
+    c: Fmi2Component,
+    function: &'static str,
+    kind: c_int,
+    value: *mut T,
+    answer: impl FnOnce(&mut Component, c_int) -> Option<T>,
+) -> Fmi2Status {
+    call(c, function, STATUS, |component| {
+        let Some(value) = out_value(value) else {
+            return component.fail(format_args!("{function}: value is NULL"));
+        };
+        if let Some(answered) = answer(component, kind) {
+            *value = answered;
+            return Fmi2Status::Ok;
         }
-        status_not_available(component, F, kind)
+        status_not_available(component, function, kind)
     })
 }
 
 #[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetStatus(c: Fmi2Component, kind: c_int, value: *mut Fmi2Status) -> Fmi2Status {
+    get_status(c, "fmi2GetStatus", kind, value, |_, _| None)
+}
+
+#[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2GetRealStatus(c: Fmi2Component, kind: c_int, value: *mut Fmi2Real) -> Fmi2Status {
-    const F: &str = "fmi2GetRealStatus";
-    call(c, F, STATUS, |component| {
-        let Some(value) = out_value(value) else {
-            return component.fail(format_args!("{F}: value is NULL"));
-        };
-        if kind == FMI2_LAST_SUCCESSFUL_TIME {
-            *value = component.instance.last_successful_time();
-            return Fmi2Status::Ok;
-        }
-        status_not_available(component, F, kind)
+    get_status(c, "fmi2GetRealStatus", kind, value, |component, kind| {
+        (kind == FMI2_LAST_SUCCESSFUL_TIME).then(|| component.instance.last_successful_time())
     })
 }
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2GetIntegerStatus(c: Fmi2Component, kind: c_int, value: *mut Fmi2Integer) -> Fmi2Status {
-    const F: &str = "fmi2GetIntegerStatus";
-    call(c, F, STATUS, |component| {
-        if out_value(value).is_none() {
-            return component.fail(format_args!("{F}: value is NULL"));
-        }
-        status_not_available(component, F, kind)
-    })
+    get_status(c, "fmi2GetIntegerStatus", kind, value, |_, _| None)
 }
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2GetBooleanStatus(c: Fmi2Component, kind: c_int, value: *mut Fmi2Boolean) -> Fmi2Status {
-    const F: &str = "fmi2GetBooleanStatus";
-    call(c, F, STATUS, |component| {
-        let Some(value) = out_value(value) else {
-            return component.fail(format_args!("{F}: value is NULL"));
-        };
-        if kind == FMI2_TERMINATED {
-            // The FMU never asks to end the simulation; after a discard the master may
-            // roll back and retry with a smaller step.
-            *value = FMI2_FALSE;
-            return Fmi2Status::Ok;
-        }
-        status_not_available(component, F, kind)
+    // The FMU never asks to end the simulation; after a discard the master may roll back
+    // and retry with a smaller step.
+    get_status(c, "fmi2GetBooleanStatus", kind, value, |_, kind| {
+        (kind == FMI2_TERMINATED).then_some(FMI2_FALSE)
     })
 }
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2GetStringStatus(c: Fmi2Component, kind: c_int, value: *mut Fmi2String) -> Fmi2Status {
-    const F: &str = "fmi2GetStringStatus";
-    call(c, F, STATUS, |component| {
-        if out_value(value).is_none() {
-            return component.fail(format_args!("{F}: value is NULL"));
-        }
-        status_not_available(component, F, kind)
-    })
+    get_status(c, "fmi2GetStringStatus", kind, value, |_, _| None)
 }
