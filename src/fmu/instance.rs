@@ -3,6 +3,7 @@
 //! versioned, GUID-tagged FMU-state envelope.
 
 use std::fmt;
+use std::sync::OnceLock;
 
 use modeldesc::{Causality, FmiModelDescription, Initial, Variability, VariableValue};
 
@@ -54,6 +55,28 @@ pub struct VariableInfo {
     pub variability: Variability,
     /// The effective `initial` (the standard's default when the XML omits it).
     pub initial: Option<Initial>,
+}
+
+/// Every implemented FMU of the catalogue with its model description, built once per
+/// process: a description takes its XML and a SHA-256 to build (the GUID), and finding an
+/// FMU by GUID would otherwise build up to 33 of them in every `fmi2Instantiate`. It is
+/// immutable once built, so instances still share no mutable state.
+fn catalogue_descriptions() -> &'static Result<Vec<(FmuKind, FmiModelDescription)>, InstantiateError> {
+    static DESCRIPTIONS: OnceLock<Result<Vec<(FmuKind, FmiModelDescription)>, InstantiateError>> = OnceLock::new();
+    DESCRIPTIONS.get_or_init(|| {
+        FmuKind::all()
+            .into_iter()
+            .filter_map(|kind| kind.definition().map(|definition| (kind, definition)))
+            .map(|(kind, definition)| {
+                runtime_description(definition.as_ref())
+                    .map(|description| (kind, description))
+                    .map_err(|error| InstantiateError::Broken {
+                        model_identifier: kind.model_identifier(),
+                        reason: error.to_string(),
+                    })
+            })
+            .collect()
+    })
 }
 
 /// Why no instance could be made.
@@ -149,24 +172,20 @@ impl Instance {
     /// The instance of the catalogue FMU whose model description has this GUID, running
     /// its real model or the no-op one.
     pub fn from_guid(guid: &str, variant: ModelVariant) -> Result<Self, InstantiateError> {
-        let mut known = Vec::new();
-        for kind in FmuKind::all() {
-            let Some(definition) = kind.definition() else {
-                continue;
-            };
-            let description = runtime_description(definition.as_ref()).map_err(|error| InstantiateError::Broken {
-                model_identifier: kind.model_identifier(),
-                reason: error.to_string(),
-            })?;
-            if description.guid == guid {
-                return Self::new(definition.as_ref(), description, variant);
+        let catalogue = catalogue_descriptions().as_ref().map_err(Clone::clone)?;
+        match catalogue.iter().find(|(_, description)| description.guid == guid) {
+            Some((kind, description)) => {
+                let definition = kind.definition().expect("the catalogue holds only implemented FMUs");
+                Self::new(definition.as_ref(), description.clone(), variant)
             }
-            known.push(format!("{} {}", kind.model_identifier(), description.guid));
+            None => Err(InstantiateError::UnknownGuid {
+                guid: guid.to_owned(),
+                known: catalogue
+                    .iter()
+                    .map(|(kind, description)| format!("{} {}", kind.model_identifier(), description.guid))
+                    .collect(),
+            }),
         }
-        Err(InstantiateError::UnknownGuid {
-            guid: guid.to_owned(),
-            known,
-        })
     }
 
     fn new(
