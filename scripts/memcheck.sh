@@ -126,7 +126,8 @@ check_model() {
 JOBS="${ROBOFMU_MEMCHECK_JOBS:-$(nproc)}"
 started=${EPOCHREALTIME/./}
 pids=()
-for id in $MODELS; do
+# The slowest (last listed) first, so that the cores stay busy to the end.
+for id in $(printf '%s\n' $MODELS | tac); do
     rm -f "$OUT/$id.result"
     while [ "$(jobs -rp | wc -l)" -ge "$JOBS" ]; do wait -n || true; done
     check_model "$id" &
