@@ -6,22 +6,25 @@ use super::workspace::Workspace;
 impl<const N: usize> Arm<N> {
     /// CRBA on kinematics already in `ws`: `D_ij = S_iᵀ I^c_j S_j` for i ≤ j, where
     /// `I^c_j` is the inertia of links j..=N. In base coordinates composites are sums.
-    pub(crate) fn crba_pass(&self, ws: &mut Workspace<N>) -> JointMatrix<N> {
+    /// Returns the upper triangle column by column (`columns[j][i] = D_ij`, i ≤ j; the
+    /// entries below the diagonal are zero), what the forward-dynamics solve reads.
+    #[inline(never)]
+    pub(crate) fn crba_upper_columns(&self, ws: &mut Workspace<N>) -> [[f64; N]; N] {
         let mut composite = super::spatial::SpatialInertia::default();
         for j in (0..N).rev() {
             composite = composite + ws.link_inertias[j];
             ws.composite_inertias[j] = composite;
         }
-        let mut mass_matrix = JointMatrix::<N>::zeros();
-        for j in 0..N {
+        core::array::from_fn(|j| {
             let force = ws.composite_inertias[j].apply(&ws.joint_motions[j]);
-            for i in 0..=j {
-                let entry = ws.joint_motions[i].dot(&force);
-                mass_matrix[(i, j)] = entry;
-                mass_matrix[(j, i)] = entry;
-            }
-        }
-        mass_matrix
+            core::array::from_fn(|i| if i <= j { ws.joint_motions[i].dot(&force) } else { 0.0 })
+        })
+    }
+
+    /// The symmetric D(q) from kinematics already in `ws`.
+    pub(crate) fn crba_pass(&self, ws: &mut Workspace<N>) -> JointMatrix<N> {
+        let columns = self.crba_upper_columns(ws);
+        JointMatrix::<N>::from_fn(|i, j| if i <= j { columns[j][i] } else { columns[i][j] })
     }
 
     /// The joint-space inertia ("mass") matrix D(q), symmetric positive definite.

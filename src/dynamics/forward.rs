@@ -1,4 +1,5 @@
-//! Forward dynamics: q̈ = D(q)⁻¹ (τ − n(q, q̇)), by CRBA, RNEA and a Cholesky solve.
+//! Forward dynamics: q̈ = D(q)⁻¹ (τ − n(q, q̇)), by CRBA, RNEA and a root-free Cholesky
+//! (L Λ Lᵀ) solve.
 
 use super::model::{Arm, JointVector};
 use super::workspace::Workspace;
@@ -32,9 +33,10 @@ impl<const N: usize> Arm<N> {
         tau: &JointVector<N>,
         ws: &mut Workspace<N>,
     ) -> Result<JointVector<N>, DynamicsError> {
-        let (mass_matrix, bias) = self.mass_matrix_and_nonlinear_effects(q, qd, ws);
-        let cholesky = mass_matrix.cholesky().ok_or(DynamicsError::SingularMassMatrix)?;
-        let qdd = cholesky.solve(&(tau - bias));
+        self.update_kinematics::<false>(q, ws);
+        let bias = self.rnea_pass(qd, None, true, ws) + self.friction.component_mul(qd);
+        let mass_matrix = self.crba_upper_columns(ws);
+        let qdd = super::ldlt::solve_symmetric_positive_definite(&mass_matrix, &(tau - bias))?;
         if qdd.iter().all(|v| v.is_finite()) {
             Ok(qdd)
         } else {

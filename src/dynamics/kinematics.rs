@@ -68,6 +68,7 @@ impl<const N: usize> Arm<N> {
     /// Computes every joint axis and link inertia in the base frame for `q`, and with
     /// `FRAMES` also stores every frame and centre of mass (what forward kinematics, the
     /// Jacobian and the potential energy read; the dynamics algorithms do not need them).
+    #[inline(never)]
     pub(crate) fn update_kinematics<const FRAMES: bool>(&self, q: &JointVector<N>, ws: &mut Workspace<N>) {
         // Columns x, y, z of the rotation of frame i-1 and its origin.
         let (mut x_axis, mut y_axis, mut z_axis) = (Vector3::x(), Vector3::y(), Vector3::z());

@@ -24,6 +24,7 @@ mod energy;
 mod forward;
 mod integrator;
 mod kinematics;
+mod ldlt;
 pub mod model;
 mod rnea;
 pub mod spatial;

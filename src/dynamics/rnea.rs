@@ -9,7 +9,7 @@ impl<const N: usize> Arm<N> {
     /// One RNEA sweep on kinematics already in `ws`. `with_gravity` adds g(q) by giving
     /// the base a fictitious upward acceleration −g; friction is not included. `qdd: None`
     /// stands for q̈ = 0 (the bias n(q, q̇) that forward dynamics needs) without its products.
-    #[inline]
+    #[inline(never)]
     pub(crate) fn rnea_pass(
         &self,
         qd: &JointVector<N>,
