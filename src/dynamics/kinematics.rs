@@ -65,9 +65,9 @@ fn spatial_inertia(mass: f64, center: &Vector3<f64>, at_center: &[f64; 6]) -> Sp
 }
 
 impl<const N: usize> Arm<N> {
-    /// Computes every joint axis and link inertia in the base frame for `q`, and with
-    /// `FRAMES` also stores every frame and centre of mass (what forward kinematics, the
-    /// Jacobian and the potential energy read; the dynamics algorithms do not need them).
+    /// Computes every joint axis, centre of mass and link inertia in the base frame for
+    /// `q`, and with `FRAMES` also stores every frame (what forward kinematics and the
+    /// Jacobian read; the dynamics algorithms do not need them).
     #[inline(never)]
     pub(crate) fn update_kinematics<const FRAMES: bool>(&self, q: &JointVector<N>, ws: &mut Workspace<N>) {
         // Columns x, y, z of the rotation of frame i-1 and its origin.
@@ -106,10 +106,9 @@ impl<const N: usize> Arm<N> {
             let link = &self.links[i];
             let com = &link.center_of_mass;
             let center = origin + x_axis * com.x + y_axis * com.y + z_axis * com.z;
-            if FRAMES {
-                ws.link_centers[i] = center;
-            }
+            ws.link_centers[i] = center;
             let rotated = rotate_inertia(&[x_axis, y_axis, z_axis], &link.inertia);
+            ws.central_inertias[i] = rotated;
             ws.link_inertias[i] = spatial_inertia(link.mass, &center, &rotated);
         }
     }

@@ -2,8 +2,42 @@
 //! coordinates): τ = D(q) q̈ + C(q, q̇) q̇ + F q̇ + g(q), eq. 4.1.
 
 use super::model::{Arm, JointVector};
+use nalgebra::Vector3;
+
 use super::spatial::{Force, Motion};
 use super::workspace::Workspace;
+
+/// The force a link needs for its motion, about the base origin: Newton's and Euler's
+/// equations at the centre of mass `center` (F = m a_c, n_c = I_c ω̇ + ω × I_c ω), moved to
+/// the origin (n_O = n_c + c × F). Equal to `I_O a + v ×f I_O v` of the spatial form, with
+/// 51 products instead of 66. `velocity` and `acceleration` are spatial, so the centre's
+/// velocity is v_c = v_O + ω × c and its (classical) acceleration a_c = a_O + ω̇ × c + ω × v_c.
+#[inline]
+fn newton_euler(
+    mass: f64,
+    center: &Vector3<f64>,
+    central_inertia: &[f64; 6],
+    velocity: &Motion,
+    acceleration: &Motion,
+) -> Force {
+    let (omega, omega_dot) = (&velocity.angular, &acceleration.angular);
+    let center_velocity = velocity.linear + omega.cross(center);
+    let center_acceleration = acceleration.linear + omega_dot.cross(center) + omega.cross(&center_velocity);
+    let force = center_acceleration * mass;
+    let [xx, yy, zz, xy, xz, yz] = *central_inertia;
+    let inertia_times = |w: &Vector3<f64>| {
+        Vector3::new(
+            xx * w.x + xy * w.y + xz * w.z,
+            xy * w.x + yy * w.y + yz * w.z,
+            xz * w.x + yz * w.y + zz * w.z,
+        )
+    };
+    let central_moment = inertia_times(omega_dot) + omega.cross(&inertia_times(omega));
+    Force {
+        angular: central_moment + center.cross(&force),
+        linear: force,
+    }
+}
 
 impl<const N: usize> Arm<N> {
     /// One RNEA sweep on kinematics already in `ws`. `with_gravity` adds g(q) by giving
@@ -27,15 +61,21 @@ impl<const N: usize> Arm<N> {
             let joint_motion = ws.joint_motions[i];
             let joint_velocity = joint_motion * qd[i];
             // S_i is fixed in link i-1, so d/dt (S_i q̇_i) = v_i ×m S_i q̇_i, and since
-            // S_i ×m S_i = 0 that is v_(i-1) ×m S_i q̇_i.
-            acceleration = acceleration + velocity.cross_motion(&joint_velocity);
+            // S_i ×m S_i = 0 that is v_(i-1) ×m S_i q̇_i (zero for the first link).
+            if i > 0 {
+                acceleration = acceleration + velocity.cross_motion(&joint_velocity);
+            }
             velocity = velocity + joint_velocity;
             if let Some(qdd) = qdd {
                 acceleration = acceleration + joint_motion * qdd[i];
             }
-            let inertia = &ws.link_inertias[i];
-            let momentum = inertia.apply(&velocity);
-            ws.forces[i] = inertia.apply(&acceleration) + velocity.cross_force(&momentum);
+            ws.forces[i] = newton_euler(
+                self.links[i].mass,
+                &ws.link_centers[i],
+                &ws.central_inertias[i],
+                &velocity,
+                &acceleration,
+            );
         }
         let mut tau = JointVector::<N>::zeros();
         let mut transmitted = Force::default();

@@ -19,6 +19,9 @@ pub struct Workspace<const N: usize> {
     pub(crate) link_inertias: [SpatialInertia; N],
     /// Link i's centre of mass in the base frame.
     pub(crate) link_centers: [Vector3<f64>; N],
+    /// Link i's inertia about its centre of mass in base axes, as the six distinct entries
+    /// (xx, yy, zz, xy, xz, yz): what the Newton–Euler equations of the RNEA use.
+    pub(crate) central_inertias: [[f64; 6]; N],
     /// Composite inertia of links i..=N (CRBA).
     pub(crate) composite_inertias: [SpatialInertia; N],
     /// Net spatial force on link i (RNEA).
@@ -36,6 +39,7 @@ impl<const N: usize> Workspace<N> {
             joint_motions: [Motion::zero(); N],
             link_inertias: [SpatialInertia::default(); N],
             link_centers: [Vector3::zeros(); N],
+            central_inertias: [[0.0; 6]; N],
             composite_inertias: [SpatialInertia::default(); N],
             forces: [Force::default(); N],
             // NaN never equals a real α, so the first evaluation fills the cache.
