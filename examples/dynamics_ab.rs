@@ -13,7 +13,8 @@
 //!   the time, since a shared VM's speed drifts by up to 2× between minutes.
 //!
 //! Each round times 51 repeats of 1000 calls per route, alternating the routes repeat by
-//! repeat; the table gives the median over rounds of each round's median and minimum.
+//! repeat; the table gives the median over rounds of each round's median and minimum, and
+//! the median over all repeats of the time relative to `control` in the same repeat.
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -86,6 +87,9 @@ fn main() {
     const REPEATS: usize = 51;
     let mut round_medians = vec![Vec::new(); routes.len()];
     let mut round_minima = vec![Vec::new(); routes.len()];
+    // Per repeat, each route's time over the control's of the same repeat: the samples are
+    // milliseconds apart, so a change of the machine's speed cancels.
+    let mut ratios = vec![Vec::new(); routes.len()];
     for _ in 0..rounds {
         let mut samples = vec![Vec::with_capacity(REPEATS); routes.len()];
         for _ in 0..REPEATS {
@@ -97,17 +101,26 @@ fn main() {
                 samples[index].push(start.elapsed().as_nanos() as f64 / f64::from(CALLS));
             }
         }
+        let control_index = routes.len() - 1;
+        for index in 0..routes.len() {
+            let relative = samples[index]
+                .iter()
+                .zip(&samples[control_index])
+                .map(|(time, control)| time / control);
+            ratios[index].extend(relative);
+        }
         for (index, per_call) in samples.iter_mut().enumerate() {
             round_minima[index].push(per_call.iter().copied().fold(f64::INFINITY, f64::min));
             round_medians[index].push(median(per_call));
         }
     }
-    println!("| UR10 forward dynamics, ns per call | median | min |\n|---|---|---|");
+    println!("| UR10 forward dynamics, ns per call | median | min | ÷ control |\n|---|---|---|---|");
     for (index, (name, _)) in routes.iter().enumerate() {
         println!(
-            "| {name} | {:.0} | {:.0} |",
+            "| {name} | {:.0} | {:.0} | {:.3} |",
             median(&mut round_medians[index]),
-            median(&mut round_minima[index])
+            median(&mut round_minima[index]),
+            median(&mut ratios[index])
         );
     }
 }

@@ -26,6 +26,9 @@ impl std::error::Error for DynamicsError {}
 
 impl<const N: usize> Arm<N> {
     /// The joint accelerations under efforts `tau` (friction included).
+    // Not inlined: RK4 calls it four times, and four inlined copies of the solve only
+    // enlarge the code that the four stages run through.
+    #[inline(never)]
     pub fn forward_dynamics(
         &self,
         q: &JointVector<N>,

@@ -9,7 +9,9 @@ use super::workspace::Workspace;
 /// `R I Rᵀ` of a symmetric inertia `I` for the rotation with columns `axes`, as its six
 /// distinct entries (xx, yy, zz, xy, xz, yz). A principal-axes (diagonal) inertia, the
 /// common case, is `Σ_k I_kk r_k r_kᵀ`: 18 products instead of 54.
-#[inline]
+// Always inlined: as a call it passes the axes and returns the entries through memory,
+// which cost a tenth of a forward dynamics evaluation (perf, examples/dynamics_ab.rs).
+#[inline(always)]
 fn rotate_inertia(axes: &[Vector3<f64>; 3], inertia: &Matrix3<f64>) -> [f64; 6] {
     let is_diagonal = inertia[(0, 1)] == 0.0 && inertia[(0, 2)] == 0.0 && inertia[(1, 2)] == 0.0;
     // Columns of R I: for a diagonal inertia just the scaled axes.
@@ -39,7 +41,7 @@ fn rotate_inertia(axes: &[Vector3<f64>; 3], inertia: &Matrix3<f64>) -> [f64; 6] 
 /// rotated inertia about its centre is `at_center` (six entries as [`rotate_inertia`]):
 /// `I_O = I_c + m (cᵀc·1 − c cᵀ)` (parallel-axis theorem), with h = m c so that
 /// e.g. `m (c_y² + c_z²) = h_y c_y + h_z c_z`.
-#[inline]
+#[inline(always)]
 fn spatial_inertia(mass: f64, center: &Vector3<f64>, at_center: &[f64; 6]) -> SpatialInertia {
     let h = center * mass;
     let [xx, yy, zz, xy, xz, yz] = *at_center;
