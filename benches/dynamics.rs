@@ -27,10 +27,28 @@ fn bench_arm<const N: usize>(c: &mut Criterion, arm: &Arm<N>) {
     group.finish();
 }
 
+/// No dynamics: 48 `libm::sin` calls, the same workload as the `control` route of
+/// `examples/dynamics_ab.rs`. This VM's speed drifts by up to 2× between minutes (another
+/// guest on the core's sibling thread, by all signs); this line says which speed a run had.
+fn yardstick(c: &mut Criterion, when: &str) {
+    let q = JointVector::<6>::from_fn(|i, _| 0.3 + 0.2 * i as f64);
+    c.bench_function(&format!("machine/yardstick_48_sin_{when}"), |b| {
+        b.iter(|| {
+            let mut x = *black_box(&q);
+            for _ in 0..8 {
+                x = x.map(|v| libm::sin(v) * 1.1 + 0.1);
+            }
+            x
+        })
+    });
+}
+
 fn dynamics(c: &mut Criterion) {
+    yardstick(c, "before");
     bench_arm(c, &rr());
     bench_arm(c, &scara());
     bench_arm(c, &ur10());
+    yardstick(c, "after");
 }
 
 criterion_group!(benches, dynamics);

@@ -22,7 +22,7 @@ LABELS = {
     "pinocchio_aba_local": "Pinocchio C++: ABA (LOCAL convention, the default)",
     "pinocchio_aba_world": "Pinocchio C++: ABA (WORLD convention)",
     "pinocchio_python_aba": "Pinocchio Python: `pin.aba` in a Python loop",
-    OURS: "robofmu: `Arm::forward_dynamics` (CRBA + RNEA + Cholesky)",
+    OURS: "robofmu: `Arm::forward_dynamics` (CRBA + RNEA + L Λ Lᵀ)",
 }
 CPP_ROUTES = [r for r in LABELS if r.startswith("pinocchio_") and r != "pinocchio_python_aba"]
 TOLERANCE = 1e-9
