@@ -35,6 +35,20 @@ pub struct ControlInput<const N: usize> {
     pub qdd_ref: JointVector<N>,
 }
 
+/// t = 0 with every signal zero: what an FMU holds before its inputs are first set.
+impl<const N: usize> Default for ControlInput<N> {
+    fn default() -> Self {
+        Self {
+            time: 0.0,
+            q: JointVector::zeros(),
+            qd: JointVector::zeros(),
+            q_ref: JointVector::zeros(),
+            qd_ref: JointVector::zeros(),
+            qdd_ref: JointVector::zeros(),
+        }
+    }
+}
+
 impl<const N: usize> ControlInput<N> {
     /// e_q = q_d − q.
     pub fn position_error(&self) -> JointVector<N> {

@@ -218,14 +218,7 @@ impl<const N: usize> ControllerModel<N> {
             gains: defaults.clone(),
             defaults,
             controller: None,
-            input: ControlInput {
-                time: 0.0,
-                q: JointVector::zeros(),
-                qd: JointVector::zeros(),
-                q_ref: JointVector::zeros(),
-                qd_ref: JointVector::zeros(),
-                qdd_ref: JointVector::zeros(),
-            },
+            input: ControlInput::default(),
             evaluated: None,
         };
         model.reset();
@@ -406,14 +399,7 @@ impl<const N: usize> Model for ControllerModel<N> {
         self.gains.clone_from(&self.defaults);
         self.controller = None;
         self.evaluated = None;
-        self.input = ControlInput {
-            time: 0.0,
-            q: JointVector::zeros(),
-            qd: JointVector::zeros(),
-            q_ref: JointVector::zeros(),
-            qd_ref: JointVector::zeros(),
-            qdd_ref: JointVector::zeros(),
-        };
+        self.input = ControlInput::default();
     }
 
     fn save_state(&self, out: &mut StateWriter) {
