@@ -23,37 +23,8 @@ use robofmu::dynamics::{Arm, JointVector, Workspace, ur10};
 
 type Route = fn(&Arm<6>, &JointVector<6>, &JointVector<6>, &JointVector<6>, &mut Workspace<6>) -> JointVector<6>;
 
-fn nalgebra_cholesky(
-    arm: &Arm<6>,
-    q: &JointVector<6>,
-    qd: &JointVector<6>,
-    tau: &JointVector<6>,
-    ws: &mut Workspace<6>,
-) -> JointVector<6> {
-    let (mass_matrix, bias) = arm.mass_matrix_and_nonlinear_effects(q, qd, ws);
-    mass_matrix
-        .cholesky()
-        .expect("D(q) positive definite")
-        .solve(&(tau - bias))
-}
-
-fn forward_dynamics(
-    arm: &Arm<6>,
-    q: &JointVector<6>,
-    qd: &JointVector<6>,
-    tau: &JointVector<6>,
-    ws: &mut Workspace<6>,
-) -> JointVector<6> {
-    arm.forward_dynamics(q, qd, tau, ws).expect("forward dynamics")
-}
-
-fn control(
-    _: &Arm<6>,
-    q: &JointVector<6>,
-    _: &JointVector<6>,
-    _: &JointVector<6>,
-    _: &mut Workspace<6>,
-) -> JointVector<6> {
+/// 48 `libm::sin` calls and no dynamics.
+fn control(q: &JointVector<6>) -> JointVector<6> {
     let mut x = *q;
     for _ in 0..8 {
         x = x.map(|v| libm::sin(v) * 1.1 + 0.1);
@@ -69,9 +40,17 @@ fn median(values: &mut [f64]) -> f64 {
 fn main() {
     let rounds: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(5);
     let routes: [(&str, Route); 3] = [
-        ("nalgebra Cholesky", nalgebra_cholesky),
-        ("forward_dynamics", forward_dynamics),
-        ("control", control),
+        ("nalgebra Cholesky", |arm, q, qd, tau, ws| {
+            let (mass_matrix, bias) = arm.mass_matrix_and_nonlinear_effects(q, qd, ws);
+            mass_matrix
+                .cholesky()
+                .expect("D(q) positive definite")
+                .solve(&(tau - bias))
+        }),
+        ("forward_dynamics", |arm, q, qd, tau, ws| {
+            arm.forward_dynamics(q, qd, tau, ws).expect("forward dynamics")
+        }),
+        ("control", |_, q, _, _, _| control(q)),
     ];
     let arm = black_box(ur10());
     let mut ws = Workspace::<6>::new();
