@@ -37,7 +37,7 @@ impl<const N: usize> Arm<N> {
         ws: &mut Workspace<N>,
     ) -> Result<JointVector<N>, DynamicsError> {
         self.update_kinematics::<false>(q, ws);
-        let bias = self.rnea_pass(qd, None, true, ws) + self.friction.component_mul(qd);
+        let bias = self.nonlinear_effects_pass(qd, ws);
         let mass_matrix = self.crba_upper_columns(ws);
         let qdd = super::ldlt::solve_symmetric_positive_definite(&mass_matrix, &(tau - bias))?;
         if qdd.iter().all(|v| v.is_finite()) {

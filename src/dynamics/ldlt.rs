@@ -5,7 +5,9 @@
 //! by latency, not by arithmetic. Each column of `L Lᵀ` waits for a square root and then a
 //! division, and nalgebra's substitutions divide by the diagonal on every row. Here no
 //! square root is taken, each pivot is inverted once while the factorization proceeds, and
-//! both substitutions only multiply. Measured on the UR10 in `examples/dynamics_ab.rs`.
+//! both substitutions only multiply. In `examples/dynamics_ab.rs` the UR10 forward dynamics
+//! through this solve took 1.59–1.64× the control workload, through nalgebra's Cholesky
+//! 1.71–1.75× (three interleaved runs): about 6 % less.
 
 use super::forward::DynamicsError;
 use super::model::JointVector;

@@ -1,9 +1,9 @@
 //! Inverse dynamics by the recursive Newton–Euler algorithm (Featherstone's RNEA, in base
 //! coordinates): τ = D(q) q̈ + C(q, q̇) q̇ + F q̇ + g(q), eq. 4.1.
 
-use super::model::{Arm, JointVector};
 use nalgebra::Vector3;
 
+use super::model::{Arm, JointVector};
 use super::spatial::{Force, Motion};
 use super::workspace::Workspace;
 
@@ -99,10 +99,16 @@ impl<const N: usize> Arm<N> {
         self.rnea_pass(qd, Some(qdd), true, ws) + self.friction.component_mul(qd)
     }
 
+    /// n(q, q̇) on kinematics already in `ws`: the bias RNEA pass plus friction.
+    #[inline]
+    pub(crate) fn nonlinear_effects_pass(&self, qd: &JointVector<N>, ws: &mut Workspace<N>) -> JointVector<N> {
+        self.rnea_pass(qd, None, true, ws) + self.friction.component_mul(qd)
+    }
+
     /// n(q, q̇) = C(q, q̇) q̇ + F q̇ + g(q) of eq. 4.1.
     pub fn nonlinear_effects(&self, q: &JointVector<N>, qd: &JointVector<N>, ws: &mut Workspace<N>) -> JointVector<N> {
         self.update_kinematics::<false>(q, ws);
-        self.rnea_pass(qd, None, true, ws) + self.friction.component_mul(qd)
+        self.nonlinear_effects_pass(qd, ws)
     }
 
     /// The gravity torque g(q).
@@ -120,7 +126,7 @@ impl<const N: usize> Arm<N> {
         ws: &mut Workspace<N>,
     ) -> (super::JointMatrix<N>, JointVector<N>) {
         self.update_kinematics::<false>(q, ws);
-        let bias = self.rnea_pass(qd, None, true, ws) + self.friction.component_mul(qd);
+        let bias = self.nonlinear_effects_pass(qd, ws);
         (self.crba_pass(ws), bias)
     }
 }
