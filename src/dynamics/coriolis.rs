@@ -29,7 +29,7 @@ fn motion_cross_matrix(motion: &Motion) -> Matrix6<f64> {
 fn inertia_matrix(inertia: &SpatialInertia) -> Matrix6<f64> {
     let h = skew(&inertia.first_moment);
     let mut m = Matrix6::zeros();
-    m.fixed_view_mut::<3, 3>(0, 0).copy_from(&inertia.rotational);
+    m.fixed_view_mut::<3, 3>(0, 0).copy_from(&inertia.rotational_matrix());
     m.fixed_view_mut::<3, 3>(0, 3).copy_from(&h);
     m.fixed_view_mut::<3, 3>(3, 0).copy_from(&(-h));
     m.fixed_view_mut::<3, 3>(3, 3)
@@ -61,9 +61,10 @@ impl<const N: usize> Arm<N> {
             velocity = velocity + joint_motion * qd[i];
             jacobian.set_column(i, &column(&joint_motion));
             jacobian_rate.set_column(i, &column(&velocity.cross_motion(&joint_motion)));
-            let inertia = inertia_matrix(&ws.link_inertias[i]);
+            let link_inertia = self.link_inertia(ws, i);
+            let inertia = inertia_matrix(&link_inertia);
             let cross = motion_cross_matrix(&velocity);
-            let momentum = ws.link_inertias[i].apply(&velocity);
+            let momentum = link_inertia.apply(&velocity);
             let mut k = Matrix6::zeros();
             k.fixed_view_mut::<3, 3>(0, 0).copy_from(&(-skew(&momentum.angular)));
             k.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-skew(&momentum.linear)));

@@ -11,7 +11,7 @@ impl<const N: usize> Arm<N> {
         let mut energy = 0.0;
         for i in 0..N {
             velocity = velocity + ws.joint_motions[i] * qd[i];
-            energy += 0.5 * velocity.dot(&ws.link_inertias[i].apply(&velocity));
+            energy += 0.5 * velocity.dot(&self.link_inertia(ws, i).apply(&velocity));
         }
         energy
     }

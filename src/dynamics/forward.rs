@@ -26,9 +26,6 @@ impl std::error::Error for DynamicsError {}
 
 impl<const N: usize> Arm<N> {
     /// The joint accelerations under efforts `tau` (friction included).
-    // Not inlined: RK4 calls it four times, and four inlined copies of the solve only
-    // enlarge the code that the four stages run through.
-    #[inline(never)]
     pub fn forward_dynamics(
         &self,
         q: &JointVector<N>,
@@ -36,14 +33,30 @@ impl<const N: usize> Arm<N> {
         tau: &JointVector<N>,
         ws: &mut Workspace<N>,
     ) -> Result<JointVector<N>, DynamicsError> {
-        self.update_kinematics::<false>(q, ws);
-        let bias = self.nonlinear_effects_pass(qd, ws);
-        let mass_matrix = self.crba_upper_columns(ws);
-        let qdd = super::ldlt::solve_symmetric_positive_definite(&mass_matrix, &(tau - bias))?;
-        if qdd.iter().all(|v| v.is_finite()) {
-            Ok(qdd)
-        } else {
-            Err(DynamicsError::NonFinite)
-        }
+        forward_dynamics_for_cpu(self, q, qd, tau, ws)
+    }
+}
+
+/// Compiled for baseline x86-64 and for AVX2, chosen at run time (see the module docs of
+/// [`crate::dynamics`]).
+// Not inlined: RK4 calls it four times, and four inlined copies of the solve only
+// enlarge the code that the four stages run through.
+#[inline(never)]
+#[multiversion::multiversion(targets("x86_64+avx+avx2"))]
+fn forward_dynamics_for_cpu<const N: usize>(
+    arm: &Arm<N>,
+    q: &JointVector<N>,
+    qd: &JointVector<N>,
+    tau: &JointVector<N>,
+    ws: &mut Workspace<N>,
+) -> Result<JointVector<N>, DynamicsError> {
+    arm.update_kinematics::<false>(q, ws);
+    let bias = arm.nonlinear_effects_pass(qd, ws);
+    let mass_matrix = arm.crba_upper_columns(ws);
+    let qdd = super::ldlt::solve_symmetric_positive_definite(&mass_matrix, &(tau - bias))?;
+    if qdd.iter().all(|v| v.is_finite()) {
+        Ok(qdd)
+    } else {
+        Err(DynamicsError::NonFinite)
     }
 }

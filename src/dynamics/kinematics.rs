@@ -3,7 +3,7 @@
 use nalgebra::{Isometry3, Matrix3, Rotation3, SMatrix, Translation3, UnitQuaternion, Vector3};
 
 use super::model::{Arm, JointKind, JointVector};
-use super::spatial::{Motion, SpatialInertia};
+use super::spatial::{Motion, SpatialInertia, SymmetricInertia};
 use super::workspace::Workspace;
 
 /// `R I Rᵀ` of a symmetric inertia `I` for the rotation with columns `axes`, as its six
@@ -12,7 +12,7 @@ use super::workspace::Workspace;
 // Always inlined: as a call it passes the axes and returns the entries through memory,
 // which cost a tenth of a forward dynamics evaluation (perf, examples/dynamics_ab.rs).
 #[inline(always)]
-fn rotate_inertia(axes: &[Vector3<f64>; 3], inertia: &Matrix3<f64>) -> [f64; 6] {
+fn rotate_inertia(axes: &[Vector3<f64>; 3], inertia: &Matrix3<f64>) -> SymmetricInertia {
     let is_diagonal = inertia[(0, 1)] == 0.0 && inertia[(0, 2)] == 0.0 && inertia[(1, 2)] == 0.0;
     // Columns of R I: for a diagonal inertia just the scaled axes.
     let scaled = if is_diagonal {
@@ -37,40 +37,11 @@ fn rotate_inertia(axes: &[Vector3<f64>; 3], inertia: &Matrix3<f64>) -> [f64; 6] 
     ]
 }
 
-/// The spatial inertia about the base origin of a body of `mass` at `center` whose
-/// rotated inertia about its centre is `at_center` (six entries as [`rotate_inertia`]):
-/// `I_O = I_c + m (cᵀc·1 − c cᵀ)` (parallel-axis theorem), with h = m c so that
-/// e.g. `m (c_y² + c_z²) = h_y c_y + h_z c_z`.
-#[inline(always)]
-fn spatial_inertia(mass: f64, center: &Vector3<f64>, at_center: &[f64; 6]) -> SpatialInertia {
-    let h = center * mass;
-    let [xx, yy, zz, xy, xz, yz] = *at_center;
-    let (cx, cy, cz) = (center.x, center.y, center.z);
-    let xy = xy - h.x * cy;
-    let xz = xz - h.x * cz;
-    let yz = yz - h.y * cz;
-    SpatialInertia {
-        mass,
-        first_moment: h,
-        rotational: Matrix3::new(
-            xx + h.y * cy + h.z * cz,
-            xy,
-            xz,
-            xy,
-            yy + h.x * cx + h.z * cz,
-            yz,
-            xz,
-            yz,
-            zz + h.x * cx + h.y * cy,
-        ),
-    }
-}
-
 impl<const N: usize> Arm<N> {
-    /// Computes every joint axis, centre of mass and link inertia in the base frame for
+    /// Computes every joint axis, centre of mass and central inertia in the base frame for
     /// `q`, and with `FRAMES` also stores every frame (what forward kinematics and the
     /// Jacobian read; the dynamics algorithms do not need them).
-    #[inline(never)]
+    #[inline(always)]
     pub(crate) fn update_kinematics<const FRAMES: bool>(&self, q: &JointVector<N>, ws: &mut Workspace<N>) {
         // Columns x, y, z of the rotation of frame i-1 and its origin.
         let (mut x_axis, mut y_axis, mut z_axis) = (Vector3::x(), Vector3::y(), Vector3::z());
@@ -109,10 +80,14 @@ impl<const N: usize> Arm<N> {
             let com = &link.center_of_mass;
             let center = origin + x_axis * com.x + y_axis * com.y + z_axis * com.z;
             ws.link_centers[i] = center;
-            let rotated = rotate_inertia(&[x_axis, y_axis, z_axis], &link.inertia);
-            ws.central_inertias[i] = rotated;
-            ws.link_inertias[i] = spatial_inertia(link.mass, &center, &rotated);
+            ws.central_inertias[i] = rotate_inertia(&[x_axis, y_axis, z_axis], &link.inertia);
         }
+    }
+
+    /// Link i's spatial inertia about the base origin, from kinematics already in `ws`.
+    #[inline(always)]
+    pub(crate) fn link_inertia(&self, ws: &Workspace<N>, i: usize) -> SpatialInertia {
+        SpatialInertia::from_central(self.links[i].mass, &ws.link_centers[i], &ws.central_inertias[i])
     }
 
     /// Forward kinematics: fills the workspace with every frame (read them with

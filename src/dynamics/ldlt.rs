@@ -16,7 +16,7 @@ use super::model::JointVector;
 /// column by column: `upper_columns[j][i] = D_ij` for `i ≤ j` (entries below the diagonal
 /// are not read). A pivot that is not positive means D is not positive definite; a NaN or
 /// infinite pivot means a non-finite input.
-#[inline]
+#[inline(always)]
 pub(crate) fn solve_symmetric_positive_definite<const N: usize>(
     upper_columns: &[[f64; N]; N],
     rhs: &JointVector<N>,

@@ -16,6 +16,13 @@
 //! | forward dynamics | [`Arm::forward_dynamics`] (CRBA + RNEA + Cholesky) | eq. 4.1 |
 //! | energy | [`Arm::total_energy`] | eq. 3.14, 3.15 |
 //! | RK4 | [`Arm::rk4_step`], [`Arm::integrate`] | |
+//!
+//! The hot calls (forward dynamics, hence RK4; inverse dynamics and n(q, q̇), what the
+//! controllers call) are compiled twice, for baseline x86-64 and for CPUs with AVX2, and
+//! the `multiversion` crate picks one at run time. The FMUs must run on any x86-64, while
+//! on a current CPU the VEX-encoded code does the same work in about a fifth fewer
+//! instructions. Both run the same IEEE operations in the same order (Rust forms no fused
+//! multiply-add unless asked), so their results are bit-identical.
 
 pub mod arms;
 mod coriolis;

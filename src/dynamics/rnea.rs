@@ -4,7 +4,7 @@
 use nalgebra::Vector3;
 
 use super::model::{Arm, JointVector};
-use super::spatial::{Force, Motion};
+use super::spatial::{Force, Motion, SymmetricInertia, symmetric_times};
 use super::workspace::Workspace;
 
 /// The force a link needs for its motion, about the base origin: Newton's and Euler's
@@ -12,11 +12,11 @@ use super::workspace::Workspace;
 /// the origin (n_O = n_c + c × F). Equal to `I_O a + v ×f I_O v` of the spatial form, with
 /// 51 products instead of 66. `velocity` and `acceleration` are spatial, so the centre's
 /// velocity is v_c = v_O + ω × c and its (classical) acceleration a_c = a_O + ω̇ × c + ω × v_c.
-#[inline]
+#[inline(always)]
 fn newton_euler(
     mass: f64,
     center: &Vector3<f64>,
-    central_inertia: &[f64; 6],
+    central_inertia: &SymmetricInertia,
     velocity: &Motion,
     acceleration: &Motion,
 ) -> Force {
@@ -24,15 +24,8 @@ fn newton_euler(
     let center_velocity = velocity.linear + omega.cross(center);
     let center_acceleration = acceleration.linear + omega_dot.cross(center) + omega.cross(&center_velocity);
     let force = center_acceleration * mass;
-    let [xx, yy, zz, xy, xz, yz] = *central_inertia;
-    let inertia_times = |w: &Vector3<f64>| {
-        Vector3::new(
-            xx * w.x + xy * w.y + xz * w.z,
-            xy * w.x + yy * w.y + yz * w.z,
-            xz * w.x + yz * w.y + zz * w.z,
-        )
-    };
-    let central_moment = inertia_times(omega_dot) + omega.cross(&inertia_times(omega));
+    let central_moment =
+        symmetric_times(central_inertia, omega_dot) + omega.cross(&symmetric_times(central_inertia, omega));
     Force {
         angular: central_moment + center.cross(&force),
         linear: force,
@@ -43,7 +36,7 @@ impl<const N: usize> Arm<N> {
     /// One RNEA sweep on kinematics already in `ws`. `with_gravity` adds g(q) by giving
     /// the base a fictitious upward acceleration −g; friction is not included. `qdd: None`
     /// stands for q̈ = 0 (the bias n(q, q̇) that forward dynamics needs) without its products.
-    #[inline(never)]
+    #[inline(always)]
     pub(crate) fn rnea_pass(
         &self,
         qd: &JointVector<N>,
@@ -95,20 +88,18 @@ impl<const N: usize> Arm<N> {
         qdd: &JointVector<N>,
         ws: &mut Workspace<N>,
     ) -> JointVector<N> {
-        self.update_kinematics::<false>(q, ws);
-        self.rnea_pass(qd, Some(qdd), true, ws) + self.friction.component_mul(qd)
+        inverse_dynamics_for_cpu(self, q, qd, qdd, ws)
     }
 
     /// n(q, q̇) on kinematics already in `ws`: the bias RNEA pass plus friction.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn nonlinear_effects_pass(&self, qd: &JointVector<N>, ws: &mut Workspace<N>) -> JointVector<N> {
         self.rnea_pass(qd, None, true, ws) + self.friction.component_mul(qd)
     }
 
     /// n(q, q̇) = C(q, q̇) q̇ + F q̇ + g(q) of eq. 4.1.
     pub fn nonlinear_effects(&self, q: &JointVector<N>, qd: &JointVector<N>, ws: &mut Workspace<N>) -> JointVector<N> {
-        self.update_kinematics::<false>(q, ws);
-        self.nonlinear_effects_pass(qd, ws)
+        nonlinear_effects_for_cpu(self, q, qd, ws)
     }
 
     /// The gravity torque g(q).
@@ -129,4 +120,30 @@ impl<const N: usize> Arm<N> {
         let bias = self.nonlinear_effects_pass(qd, ws);
         (self.crba_pass(ws), bias)
     }
+}
+
+// The controllers' hot calls, compiled for baseline x86-64 and for AVX2, chosen at run
+// time (see the module docs of `crate::dynamics`).
+
+#[multiversion::multiversion(targets("x86_64+avx+avx2"))]
+fn inverse_dynamics_for_cpu<const N: usize>(
+    arm: &Arm<N>,
+    q: &JointVector<N>,
+    qd: &JointVector<N>,
+    qdd: &JointVector<N>,
+    ws: &mut Workspace<N>,
+) -> JointVector<N> {
+    arm.update_kinematics::<false>(q, ws);
+    arm.rnea_pass(qd, Some(qdd), true, ws) + arm.friction.component_mul(qd)
+}
+
+#[multiversion::multiversion(targets("x86_64+avx+avx2"))]
+fn nonlinear_effects_for_cpu<const N: usize>(
+    arm: &Arm<N>,
+    q: &JointVector<N>,
+    qd: &JointVector<N>,
+    ws: &mut Workspace<N>,
+) -> JointVector<N> {
+    arm.update_kinematics::<false>(q, ws);
+    arm.nonlinear_effects_pass(qd, ws)
 }

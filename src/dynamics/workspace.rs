@@ -2,7 +2,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::spatial::{Force, Motion, SpatialInertia};
+use super::spatial::{Force, Motion, SymmetricInertia};
 
 /// Every intermediate value of one evaluation, sized at compile time so that no
 /// evaluation allocates. One workspace serves any arm with `N` joints; it holds no
@@ -15,15 +15,11 @@ pub struct Workspace<const N: usize> {
     pub(crate) frame_origins: [Vector3<f64>; N],
     /// Joint i's motion subspace S_i (axis z(i-1) through o(i-1)), in base coordinates.
     pub(crate) joint_motions: [Motion; N],
-    /// Link i's spatial inertia about the base origin.
-    pub(crate) link_inertias: [SpatialInertia; N],
     /// Link i's centre of mass in the base frame.
     pub(crate) link_centers: [Vector3<f64>; N],
     /// Link i's inertia about its centre of mass in base axes, as the six distinct entries
     /// (xx, yy, zz, xy, xz, yz): what the Newton–Euler equations of the RNEA use.
-    pub(crate) central_inertias: [[f64; 6]; N],
-    /// Composite inertia of links i..=N (CRBA).
-    pub(crate) composite_inertias: [SpatialInertia; N],
+    pub(crate) central_inertias: [SymmetricInertia; N],
     /// Net spatial force on link i (RNEA).
     pub(crate) forces: [Force; N],
     /// (α, sin α, cos α) per joint: α is constant for an arm, so its sine and cosine are
@@ -37,10 +33,8 @@ impl<const N: usize> Workspace<N> {
             frame_rotations: [Matrix3::identity(); N],
             frame_origins: [Vector3::zeros(); N],
             joint_motions: [Motion::zero(); N],
-            link_inertias: [SpatialInertia::default(); N],
             link_centers: [Vector3::zeros(); N],
             central_inertias: [[0.0; 6]; N],
-            composite_inertias: [SpatialInertia::default(); N],
             forces: [Force::default(); N],
             // NaN never equals a real α, so the first evaluation fills the cache.
             twist_trig: [(f64::NAN, 0.0, 1.0); N],
