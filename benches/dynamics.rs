@@ -44,6 +44,7 @@ fn yardstick(c: &mut Criterion, when: &str) {
 }
 
 fn dynamics(c: &mut Criterion) {
+    eprintln!("robofmu dynamics build in use: {}", robofmu::dynamics::cpu_path());
     yardstick(c, "before");
     bench_arm(c, &rr());
     bench_arm(c, &scara());

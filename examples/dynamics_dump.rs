@@ -142,8 +142,13 @@ fn run() -> Result<(), String> {
             "--arm" => arm = value()?,
             "--count" => count = value()?.parse().map_err(|e| format!("--count: {e}"))?,
             "--seed" => seed = value()?.parse().map_err(|e| format!("--seed: {e}"))?,
+            // Which build of the dynamics runs here (tests/python/test_cpu_dispatch.py).
+            "--cpu-path" => {
+                println!("{}", robofmu::dynamics::cpu_path());
+                return Ok(());
+            }
             "-h" | "--help" => {
-                println!("usage: dynamics_dump [--arm rr|scara|ur10] [--count N] [--seed S]");
+                println!("usage: dynamics_dump [--arm rr|scara|ur10] [--count N] [--seed S] | --cpu-path");
                 return Ok(());
             }
             other => return Err(format!("unknown argument {other:?}")),

@@ -2,7 +2,8 @@
 # The project's test command: `bash scripts/test.sh` (what .ci/run runs).
 #
 #  1. System and Python environment: libclang-dev (the `fmi` crate of importer-tests runs
-#     bindgen), .venv with requirements.txt (scripts/venv.sh).
+#     bindgen), qemu-user (emulated CPUs for the dispatch test), .venv with
+#     requirements.txt (scripts/venv.sh).
 #  2. Rust: rustfmt check, clippy with warnings as errors.
 #  3. Every FMU into fmus/ (and their no-op variants into fmus/noop/): the importer tests
 #     (Rust and Python) load them.
@@ -19,12 +20,17 @@ step() { printf '\n==> %s\n' "$*"; }
 # --- 1. System packages and Python environment ------------------------------------------
 # importer-tests depends on the `fmi` crate, whose fmi-sys generates its bindings with
 # bindgen at build time: that needs libclang (clippy --workspace builds it too).
-if ! dpkg -s libclang-dev >/dev/null 2>&1; then
-    step "apt-get install libclang-dev"
+# qemu-user runs the dynamics on emulated CPUs with and without AVX2, so that both builds
+# of the dispatched hot calls are tested (tests/python/test_cpu_dispatch.py).
+missing=()
+dpkg -s libclang-dev >/dev/null 2>&1 || missing+=(libclang-dev)
+dpkg -s qemu-user >/dev/null 2>&1 || missing+=(qemu-user)
+if [ "${#missing[@]}" -gt 0 ]; then
+    step "apt-get install ${missing[*]}"
     sudo=""
     if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
     $sudo apt-get update
-    $sudo env DEBIAN_FRONTEND=noninteractive apt-get install -y libclang-dev
+    $sudo env DEBIAN_FRONTEND=noninteractive apt-get install -y "${missing[@]}"
 fi
 
 source scripts/venv.sh

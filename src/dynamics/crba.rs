@@ -31,6 +31,7 @@ impl<const N: usize> Arm<N> {
     }
 
     /// The symmetric D(q) from kinematics already in `ws`.
+    #[inline(always)]
     pub(crate) fn crba_pass(&self, ws: &Workspace<N>) -> JointMatrix<N> {
         let columns = self.crba_upper_columns(ws);
         JointMatrix::<N>::from_fn(|i, j| if i <= j { columns[j][i] } else { columns[i][j] })
@@ -38,7 +39,14 @@ impl<const N: usize> Arm<N> {
 
     /// The joint-space inertia ("mass") matrix D(q), symmetric positive definite.
     pub fn mass_matrix(&self, q: &JointVector<N>, ws: &mut Workspace<N>) -> JointMatrix<N> {
-        self.update_kinematics::<false>(q, ws);
-        self.crba_pass(ws)
+        mass_matrix_for_cpu(self, q, ws)
     }
+}
+
+/// Compiled for baseline x86-64 and for AVX2, chosen at run time (see the module docs of
+/// [`crate::dynamics`]).
+#[multiversion::multiversion(targets("x86_64+avx+avx2"))]
+fn mass_matrix_for_cpu<const N: usize>(arm: &Arm<N>, q: &JointVector<N>, ws: &mut Workspace<N>) -> JointMatrix<N> {
+    arm.update_kinematics::<false>(q, ws);
+    arm.crba_pass(ws)
 }

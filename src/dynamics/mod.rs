@@ -18,11 +18,13 @@
 //! | RK4 | [`Arm::rk4_step`], [`Arm::integrate`] | |
 //!
 //! The hot calls (forward dynamics, hence RK4; inverse dynamics and n(q, q̇), what the
-//! controllers call) are compiled twice, for baseline x86-64 and for CPUs with AVX2, and
-//! the `multiversion` crate picks one at run time. The FMUs must run on any x86-64, while
-//! on a current CPU the VEX-encoded code does the same work in about a fifth fewer
-//! instructions. Both run the same IEEE operations in the same order (Rust forms no fused
-//! multiply-add unless asked), so their results are bit-identical.
+//! controllers call; D(q) and the pair D, n) are compiled twice, for baseline x86-64 and
+//! for CPUs with AVX2, and the `multiversion` crate picks one at run time. The FMUs must
+//! run on any x86-64, while on a current CPU the VEX-encoded code does the same work in
+//! about a fifth fewer instructions. Both run the same IEEE operations in the same order
+//! (Rust forms no fused multiply-add unless asked), so their results are bit-identical;
+//! `tests/python/test_cpu_dispatch.py` checks that on emulated CPUs with and without AVX2.
+//! [`cpu_path`] tells which one this process runs.
 
 pub mod arms;
 mod coriolis;
@@ -42,3 +44,13 @@ pub use forward::DynamicsError;
 pub use integrator::{ArmState, substep_count};
 pub use model::{Arm, DhRow, JointKind, JointMatrix, JointVector, LinkInertia, STANDARD_GRAVITY};
 pub use workspace::Workspace;
+
+/// Which build of the hot calls this process runs: `"avx2"` on a CPU with AVX and AVX2
+/// (the condition the `multiversion` dispatch checks), otherwise `"baseline"`.
+pub fn cpu_path() -> &'static str {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx") && std::arch::is_x86_feature_detected!("avx2") {
+        return "avx2";
+    }
+    "baseline"
+}

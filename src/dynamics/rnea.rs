@@ -3,7 +3,7 @@
 
 use nalgebra::Vector3;
 
-use super::model::{Arm, JointVector};
+use super::model::{Arm, JointMatrix, JointVector};
 use super::spatial::{Force, Motion, SymmetricInertia, symmetric_times};
 use super::workspace::Workspace;
 
@@ -115,15 +115,13 @@ impl<const N: usize> Arm<N> {
         q: &JointVector<N>,
         qd: &JointVector<N>,
         ws: &mut Workspace<N>,
-    ) -> (super::JointMatrix<N>, JointVector<N>) {
-        self.update_kinematics::<false>(q, ws);
-        let bias = self.nonlinear_effects_pass(qd, ws);
-        (self.crba_pass(ws), bias)
+    ) -> (JointMatrix<N>, JointVector<N>) {
+        mass_matrix_and_nonlinear_effects_for_cpu(self, q, qd, ws)
     }
 }
 
-// The controllers' hot calls, compiled for baseline x86-64 and for AVX2, chosen at run
-// time (see the module docs of `crate::dynamics`).
+// Compiled for baseline x86-64 and for AVX2, chosen at run time (see the module docs of
+// `crate::dynamics`).
 
 #[multiversion::multiversion(targets("x86_64+avx+avx2"))]
 fn inverse_dynamics_for_cpu<const N: usize>(
@@ -146,4 +144,16 @@ fn nonlinear_effects_for_cpu<const N: usize>(
 ) -> JointVector<N> {
     arm.update_kinematics::<false>(q, ws);
     arm.nonlinear_effects_pass(qd, ws)
+}
+
+#[multiversion::multiversion(targets("x86_64+avx+avx2"))]
+fn mass_matrix_and_nonlinear_effects_for_cpu<const N: usize>(
+    arm: &Arm<N>,
+    q: &JointVector<N>,
+    qd: &JointVector<N>,
+    ws: &mut Workspace<N>,
+) -> (JointMatrix<N>, JointVector<N>) {
+    arm.update_kinematics::<false>(q, ws);
+    let bias = arm.nonlinear_effects_pass(qd, ws);
+    (arm.crba_pass(ws), bias)
 }
