@@ -2,11 +2,24 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
 import sys
 from pathlib import Path
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+
+def cargo(*args: str, timeout: float = 1800) -> str:
+    """stdout of `cargo ARGS` run in the repository; fails the test, with cargo's stderr,
+    if it exits non-zero. `$CARGO` overrides the cargo binary."""
+    command = [os.environ.get("CARGO", "cargo"), *args]
+    proc = subprocess.run(command, cwd=REPO_ROOT, capture_output=True, text=True, timeout=timeout)
+    assert proc.returncode == 0, (
+        f"{' '.join(command)} exited {proc.returncode}\n--- stderr ---\n{proc.stderr[-4000:]}"
+    )
+    return proc.stdout
 
 # Filled by test modules: {section: {(row, column): text}}; printed after the run so CI
 # logs show the measured agreement, not only pass/fail.

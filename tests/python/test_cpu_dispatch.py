@@ -21,7 +21,7 @@ from functools import cache
 
 import pytest
 
-from conftest import REPO_ROOT
+from conftest import REPO_ROOT, cargo
 
 pytestmark = pytest.mark.skipif(
     platform.machine() not in ("x86_64", "AMD64"), reason="the dispatch exists on x86-64 only"
@@ -34,14 +34,7 @@ EMULATED = {"Westmere": "baseline", "Haswell": "avx2"}
 
 @cache
 def examples() -> None:
-    build = subprocess.run(
-        ["cargo", "build", "--quiet", "--release", "--example", "dynamics_dump", "--example", "closed_loop_dump"],
-        cwd=REPO_ROOT,
-        capture_output=True,
-        text=True,
-        timeout=1800,
-    )
-    assert build.returncode == 0, f"cargo build of the dump examples failed:\n{build.stderr}"
+    cargo("build", "--quiet", "--release", "--example", "dynamics_dump", "--example", "closed_loop_dump")
 
 
 def run(args: list[str], cpu: str | None) -> str:

@@ -12,8 +12,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import subprocess
 from functools import cache
 
 import numpy as np
@@ -21,7 +19,7 @@ import pinocchio as pin
 import pytest
 
 import pinocchio_arms as P
-from conftest import REPO_ROOT, SUMMARIES
+from conftest import SUMMARIES, cargo
 
 ARMS = ("rr", "scara", "ur10")
 COUNT = 50
@@ -140,17 +138,11 @@ def test_pinocchio_kinematics_match_plain_dh_product(name):
 
 @cache
 def rust_dump(name: str) -> tuple[dict, ...]:
-    cmd = [
-        os.environ.get("CARGO", "cargo"), "run", "--quiet", "--release", "--example", "dynamics_dump",
+    dump = cargo(
+        "run", "--quiet", "--release", "--example", "dynamics_dump",
         "--", "--arm", name, "--count", str(COUNT), "--seed", str(SEED),
-    ]
-    proc = subprocess.run(cmd, cwd=REPO_ROOT, capture_output=True, text=True, timeout=1800)
-    if proc.returncode != 0:
-        pytest.fail(
-            f"{' '.join(cmd)} exited {proc.returncode}\n--- stderr ---\n{proc.stderr[-4000:]}",
-            pytrace=False,
-        )
-    samples = tuple(json.loads(line) for line in proc.stdout.splitlines() if line.strip())
+    )
+    samples = tuple(json.loads(line) for line in dump.splitlines() if line.strip())
     assert len(samples) == COUNT, f"dump printed {len(samples)} samples, expected {COUNT}"
     return samples
 

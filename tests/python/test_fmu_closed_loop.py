@@ -23,7 +23,7 @@ from functools import cache
 import numpy as np
 import pytest
 
-from conftest import SUMMARIES
+from conftest import SUMMARIES, cargo
 from fmu_master import ARMS, LAWS, REPO_ROOT, ClosedLoop, Unit, fmu_path, plant_params, run_closed_loop
 
 TOL = 1e-9
@@ -31,14 +31,7 @@ DUMP = REPO_ROOT / "target/release/examples/closed_loop_dump"
 
 @cache
 def dump_binary() -> str:
-    build = subprocess.run(
-        ["cargo", "build", "--quiet", "--release", "--example", "closed_loop_dump"],
-        cwd=REPO_ROOT,
-        capture_output=True,
-        text=True,
-        timeout=1800,
-    )
-    assert build.returncode == 0, f"cargo build --example closed_loop_dump failed:\n{build.stderr}"
+    cargo("build", "--quiet", "--release", "--example", "closed_loop_dump")
     return str(DUMP)
 
 

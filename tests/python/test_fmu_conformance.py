@@ -14,7 +14,6 @@ SPEC.md §4 once it is complete; an empty fmus/ fails with the build command to 
 from __future__ import annotations
 
 import re
-import subprocess
 import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
@@ -24,6 +23,7 @@ import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
+from conftest import cargo
 from fmu_master import ARMS, BUILD_HINT, FMU_DIR, LAWS, REPO_ROOT
 
 CATALOGUE = sorted(
@@ -81,16 +81,9 @@ def catalogue_listing() -> list[tuple[str, bool]]:
     """(modelIdentifier, implemented) from `robofmu list`."""
     if not (REPO_ROOT / "src/bin/robofmu.rs").is_file():
         pytest.fail("src/bin/robofmu.rs does not exist: there is no catalogue to compare fmus/ with")
-    out = subprocess.run(
-        ["cargo", "run", "--quiet", "--release", "--bin", "robofmu", "--", "list"],
-        cwd=REPO_ROOT,
-        capture_output=True,
-        text=True,
-        timeout=1200,
-    )
-    assert out.returncode == 0, f"robofmu list failed:\n{out.stderr}"
+    listing = cargo("run", "--quiet", "--release", "--bin", "robofmu", "--", "list", timeout=1200)
     rows = []
-    for line in out.stdout.splitlines():
+    for line in listing.splitlines():
         if line.strip():
             name = line.split()[0]
             rows.append((name, "not implemented" not in line))
