@@ -43,10 +43,9 @@ impl<const N: usize> Arm<N> {
     }
 }
 
-/// Compiled for baseline x86-64 and for AVX2, chosen at run time (see the module docs of
-/// [`crate::dynamics`]).
-#[multiversion::multiversion(targets("x86_64+avx+avx2"))]
-fn mass_matrix_for_cpu<const N: usize>(arm: &Arm<N>, q: &JointVector<N>, ws: &mut Workspace<N>) -> JointMatrix<N> {
-    arm.update_kinematics::<false>(q, ws);
-    arm.crba_pass(ws)
+compiled_for_each_cpu! {
+    fn mass_matrix_for_cpu<const N: usize>(arm: &Arm<N>, q: &JointVector<N>, ws: &mut Workspace<N>) -> JointMatrix<N> {
+        arm.update_kinematics::<false>(q, ws);
+        arm.crba_pass(ws)
+    }
 }

@@ -37,26 +37,25 @@ impl<const N: usize> Arm<N> {
     }
 }
 
-/// Compiled for baseline x86-64 and for AVX2, chosen at run time (see the module docs of
-/// [`crate::dynamics`]).
-// Not inlined: RK4 calls it four times, and four inlined copies of the solve only
-// enlarge the code that the four stages run through.
-#[inline(never)]
-#[multiversion::multiversion(targets("x86_64+avx+avx2"))]
-fn forward_dynamics_for_cpu<const N: usize>(
-    arm: &Arm<N>,
-    q: &JointVector<N>,
-    qd: &JointVector<N>,
-    tau: &JointVector<N>,
-    ws: &mut Workspace<N>,
-) -> Result<JointVector<N>, DynamicsError> {
-    arm.update_kinematics::<false>(q, ws);
-    let bias = arm.nonlinear_effects_pass(qd, ws);
-    let mass_matrix = arm.crba_upper_columns(ws);
-    let qdd = super::ldlt::solve_symmetric_positive_definite(&mass_matrix, &(tau - bias))?;
-    if qdd.iter().all(|v| v.is_finite()) {
-        Ok(qdd)
-    } else {
-        Err(DynamicsError::NonFinite)
+compiled_for_each_cpu! {
+    // Not inlined: RK4 calls it four times, and four inlined copies of the solve only
+    // enlarge the code that the four stages run through.
+    #[inline(never)]
+    fn forward_dynamics_for_cpu<const N: usize>(
+        arm: &Arm<N>,
+        q: &JointVector<N>,
+        qd: &JointVector<N>,
+        tau: &JointVector<N>,
+        ws: &mut Workspace<N>,
+    ) -> Result<JointVector<N>, DynamicsError> {
+        arm.update_kinematics::<false>(q, ws);
+        let bias = arm.nonlinear_effects_pass(qd, ws);
+        let mass_matrix = arm.crba_upper_columns(ws);
+        let qdd = super::ldlt::solve_symmetric_positive_definite(&mass_matrix, &(tau - bias))?;
+        if qdd.iter().all(|v| v.is_finite()) {
+            Ok(qdd)
+        } else {
+            Err(DynamicsError::NonFinite)
+        }
     }
 }

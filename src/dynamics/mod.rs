@@ -26,6 +26,18 @@
 //! `tests/python/test_cpu_dispatch.py` checks that on emulated CPUs with and without AVX2.
 //! [`cpu_path`] tells which one this process runs.
 
+/// Compiles the function it wraps for baseline x86-64 and for AVX2, and picks one at run
+/// time (the module docs say why). Attributes written before `fn` apply to the dispatching
+/// function, not to the two builds. The target list lives only here, beside [`cpu_path`],
+/// which reports the same condition.
+macro_rules! compiled_for_each_cpu {
+    ($(#[$outer:meta])* fn $($function:tt)*) => {
+        $(#[$outer])*
+        #[multiversion::multiversion(targets("x86_64+avx+avx2"))]
+        fn $($function)*
+    };
+}
+
 pub mod arms;
 mod coriolis;
 mod crba;

@@ -120,40 +120,40 @@ impl<const N: usize> Arm<N> {
     }
 }
 
-// Compiled for baseline x86-64 and for AVX2, chosen at run time (see the module docs of
-// `crate::dynamics`).
-
-#[multiversion::multiversion(targets("x86_64+avx+avx2"))]
-fn inverse_dynamics_for_cpu<const N: usize>(
-    arm: &Arm<N>,
-    q: &JointVector<N>,
-    qd: &JointVector<N>,
-    qdd: &JointVector<N>,
-    ws: &mut Workspace<N>,
-) -> JointVector<N> {
-    arm.update_kinematics::<false>(q, ws);
-    arm.rnea_pass(qd, Some(qdd), true, ws) + arm.friction.component_mul(qd)
+compiled_for_each_cpu! {
+    fn inverse_dynamics_for_cpu<const N: usize>(
+        arm: &Arm<N>,
+        q: &JointVector<N>,
+        qd: &JointVector<N>,
+        qdd: &JointVector<N>,
+        ws: &mut Workspace<N>,
+    ) -> JointVector<N> {
+        arm.update_kinematics::<false>(q, ws);
+        arm.rnea_pass(qd, Some(qdd), true, ws) + arm.friction.component_mul(qd)
+    }
 }
 
-#[multiversion::multiversion(targets("x86_64+avx+avx2"))]
-fn nonlinear_effects_for_cpu<const N: usize>(
-    arm: &Arm<N>,
-    q: &JointVector<N>,
-    qd: &JointVector<N>,
-    ws: &mut Workspace<N>,
-) -> JointVector<N> {
-    arm.update_kinematics::<false>(q, ws);
-    arm.nonlinear_effects_pass(qd, ws)
+compiled_for_each_cpu! {
+    fn nonlinear_effects_for_cpu<const N: usize>(
+        arm: &Arm<N>,
+        q: &JointVector<N>,
+        qd: &JointVector<N>,
+        ws: &mut Workspace<N>,
+    ) -> JointVector<N> {
+        arm.update_kinematics::<false>(q, ws);
+        arm.nonlinear_effects_pass(qd, ws)
+    }
 }
 
-#[multiversion::multiversion(targets("x86_64+avx+avx2"))]
-fn mass_matrix_and_nonlinear_effects_for_cpu<const N: usize>(
-    arm: &Arm<N>,
-    q: &JointVector<N>,
-    qd: &JointVector<N>,
-    ws: &mut Workspace<N>,
-) -> (JointMatrix<N>, JointVector<N>) {
-    arm.update_kinematics::<false>(q, ws);
-    let bias = arm.nonlinear_effects_pass(qd, ws);
-    (arm.crba_pass(ws), bias)
+compiled_for_each_cpu! {
+    fn mass_matrix_and_nonlinear_effects_for_cpu<const N: usize>(
+        arm: &Arm<N>,
+        q: &JointVector<N>,
+        qd: &JointVector<N>,
+        ws: &mut Workspace<N>,
+    ) -> (JointMatrix<N>, JointVector<N>) {
+        arm.update_kinematics::<false>(q, ws);
+        let bias = arm.nonlinear_effects_pass(qd, ws);
+        (arm.crba_pass(ws), bias)
+    }
 }
