@@ -157,3 +157,47 @@ compiled_for_each_cpu! {
         (arm.crba_pass(ws), bias)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use rand::{RngExt, SeedableRng};
+    use rand_pcg::Pcg64;
+
+    use super::*;
+    use crate::dynamics::spatial::SpatialInertia;
+
+    /// The centre-of-mass Newton–Euler form equals the spatial form `I_O a + v ×f I_O v`
+    /// it replaced in the RNEA, on random bodies and motions.
+    #[test]
+    fn newton_euler_equals_the_spatial_form() {
+        let mut rng = Pcg64::seed_from_u64(3);
+        let mut vector = |scale: f64| Vector3::from_fn(|_, _| rng.random_range(-scale..scale));
+        let mut worst: f64 = 0.0;
+        for _ in 0..1000 {
+            let mass = vector(1.0).x.abs() * 20.0 + 0.1;
+            let center = vector(2.0);
+            // A symmetric inertia about the centre: principal moments along random axes.
+            let (diagonal, off_diagonal) = (vector(1.0).abs() + Vector3::repeat(0.01), vector(0.005));
+            let central: SymmetricInertia = [
+                diagonal.x,
+                diagonal.y,
+                diagonal.z,
+                off_diagonal.x,
+                off_diagonal.y,
+                off_diagonal.z,
+            ];
+            let velocity = Motion::new(vector(5.0), vector(5.0));
+            let acceleration = Motion::new(vector(50.0), vector(50.0));
+            let ours = newton_euler(mass, &center, &central, &velocity, &acceleration);
+            let inertia = SpatialInertia::from_central(mass, &center, &central);
+            let spatial = inertia.apply(&acceleration) + velocity.cross_force(&inertia.apply(&velocity));
+            let scale = spatial.angular.amax().max(spatial.linear.amax());
+            let difference = (ours.angular - spatial.angular)
+                .amax()
+                .max((ours.linear - spatial.linear).amax());
+            worst = worst.max(difference / scale);
+        }
+        println!("largest relative difference to the spatial form: {worst:.1e}");
+        assert!(worst < 1e-12, "{worst:e}");
+    }
+}
