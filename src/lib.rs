@@ -19,6 +19,7 @@ pub mod fmi2;
 pub mod fmu;
 pub mod scenarios;
 pub mod simulate;
+pub mod ssp;
 pub mod trajectory;
 pub mod uncertainty;
 

@@ -4,7 +4,12 @@
 //! cargo run --release --bin robofmu -- build [--library PATH] [--out DIR] [--noop]
 //! cargo run --release --bin robofmu -- list
 //! cargo run --release --bin robofmu -- info <modelIdentifier> [--xml]
+//! cargo run --release --bin robofmu -- check-ssp <file.ssp> [--ssd NAME.ssd]
 //! ```
+//!
+//! `build` (real FMUs only) also writes one SSP 1.0 package per closed loop into
+//! `DIR/ssp/` (`robofmu::ssp`); `check-ssp` reads a package back and refuses a missing
+//! FMU, a connection to an undeclared variable or a mistyped parameter, naming it.
 //!
 //! `build` packages the library this executable was built with: cargo builds the crate's
 //! `cdylib` (`librobofmu.so`) next to the executable (e.g. `target/release/`) whenever it
@@ -26,7 +31,8 @@ const USAGE: &str = "usage:
                                                write every implemented FMU into DIR (default fmus/);
                                                --noop: their no-op variants (default DIR fmus/noop/)
   robofmu list                                 the 33 FMUs of the catalogue and their GUIDs
-  robofmu info <modelIdentifier> [--xml]       variables of one FMU (or its modelDescription.xml)";
+  robofmu info <modelIdentifier> [--xml]       variables of one FMU (or its modelDescription.xml)
+  robofmu check-ssp <file.ssp> [--ssd NAME]    check an SSP package (default SystemStructure.ssd)";
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -34,6 +40,7 @@ fn main() -> ExitCode {
         Some("build") => build(&args[1..]),
         Some("list") => list(),
         Some("info") => info(&args[1..]),
+        Some("check-ssp") => check_ssp(&args[1..]),
         Some("-h" | "--help" | "help") => {
             println!("{USAGE}");
             Ok(())
@@ -133,6 +140,14 @@ fn build(args: &[String]) -> Result<(), String> {
         println!("{}", path.display());
         written += 1;
     }
+    if variant == ModelVariant::Real {
+        let packages = robofmu::ssp::write_closed_loops(&out_dir).map_err(|e| format!("SSP packages: {e}"))?;
+        println!(
+            "{} SSP packages written to {}",
+            packages.len(),
+            out_dir.join(robofmu::ssp::SSP_DIR).display()
+        );
+    }
     let planned = FmuKind::all().len() - written;
     let what = match variant {
         ModelVariant::Real => "FMUs",
@@ -200,5 +215,22 @@ fn info(args: &[String]) -> Result<(), String> {
             package::unit_of(&description, variable),
         );
     }
+    Ok(())
+}
+
+fn check_ssp(args: &[String]) -> Result<(), String> {
+    let path = args
+        .first()
+        .filter(|arg| !arg.starts_with("--"))
+        .ok_or(format!("check-ssp needs an .ssp file\n{USAGE}"))?;
+    let ssd = option_value(args, "--ssd")?;
+    let system = robofmu::ssp::check_ssp(std::path::Path::new(path), ssd).map_err(|e| e.to_string())?;
+    let parameters: usize = system.components.iter().map(|c| c.parameters.len()).sum();
+    println!(
+        "{path} ({}): {} components, {} connections, {parameters} parameters: valid",
+        system.ssd,
+        system.components.len(),
+        system.connections.len()
+    );
     Ok(())
 }
