@@ -18,6 +18,9 @@ use quick_xml::reader::Reader;
 use super::xml::ParameterValue;
 use super::{SspError, invalid};
 
+/// A connection: (start element, start connector, end element, end connector).
+pub type ConnectionNames = (String, String, String, String);
+
 /// A component as checked: its FMU and every parameter bound to it, in binding order.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CheckedComponent {
@@ -32,8 +35,7 @@ pub struct CheckedComponent {
 pub struct CheckedSystem {
     pub ssd: String,
     pub components: Vec<CheckedComponent>,
-    /// (start element, start connector, end element, end connector).
-    pub connections: Vec<(String, String, String, String)>,
+    pub connections: Vec<ConnectionNames>,
 }
 
 /// One variable of an FMU's `modelDescription.xml`.
@@ -117,7 +119,8 @@ fn text(bytes: Vec<u8>, file: &str) -> Result<String, SspError> {
 
 /// The variables of the FMU whose bytes are `fmu` (`file` names it in messages).
 fn fmu_variables(fmu: Vec<u8>, file: &str) -> Result<HashMap<String, FmuVariable>, SspError> {
-    let mut archive = zip::ZipArchive::new(Cursor::new(fmu)).map_err(|e| invalid(format!("{file} is not a zip archive: {e}")))?;
+    let mut archive =
+        zip::ZipArchive::new(Cursor::new(fmu)).map_err(|e| invalid(format!("{file} is not a zip archive: {e}")))?;
     let xml = read_entry(&mut archive, "modelDescription.xml")
         .ok_or_else(|| invalid(format!("{file} has no modelDescription.xml")))?;
     let xml = text(xml, &format!("{file}/modelDescription.xml"))?;
@@ -131,8 +134,8 @@ fn fmu_variables(fmu: Vec<u8>, file: &str) -> Result<HashMap<String, FmuVariable
                 current = Some((depth, name, causality));
             }
             type_name @ ("Real" | "Integer" | "Boolean" | "String" | "Enumeration") => {
-                if let Some((variable_depth, name, causality)) = current.take_if(|(d, ..)| *d + 1 == depth) {
-                    let _ = variable_depth;
+                // The type element right under the ScalarVariable (not one of its annotations).
+                if let Some((_, name, causality)) = current.take_if(|(d, ..)| *d + 1 == depth) {
                     variables.insert(
                         name,
                         FmuVariable {
@@ -148,7 +151,7 @@ fn fmu_variables(fmu: Vec<u8>, file: &str) -> Result<HashMap<String, FmuVariable
     Ok(variables)
 }
 
-fn parse_ssd(xml: &str, file: &str) -> Result<(Vec<SsdComponent>, Vec<(String, String, String, String)>), SspError> {
+fn parse_ssd(xml: &str, file: &str) -> Result<(Vec<SsdComponent>, Vec<ConnectionNames>), SspError> {
     let mut components: Vec<SsdComponent> = Vec::new();
     let mut connections = Vec::new();
     let mut stack: Vec<String> = Vec::new();
@@ -227,7 +230,12 @@ fn parse_ssv(xml: &str, file: &str) -> Result<Vec<(String, String, String)>, Ssp
 
 fn parameter_value(type_name: &str, value: &str) -> Option<ParameterValue> {
     match type_name {
-        "Real" => value.trim().parse::<f64>().ok().filter(|v| v.is_finite()).map(|v| ParameterValue::Real(v, None)),
+        "Real" => value
+            .trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .map(|v| ParameterValue::Real(v, None)),
         "Integer" => value.trim().parse::<i32>().ok().map(ParameterValue::Integer),
         "Boolean" => match value.trim() {
             "true" | "1" => Some(ParameterValue::Boolean(true)),
@@ -246,8 +254,8 @@ pub fn check_ssp(path: &Path, ssd: Option<&str>) -> Result<CheckedSystem, SspErr
     File::open(path)
         .map_err(|e| invalid(format!("{package}: {e}")))?
         .read_to_end(&mut bytes)?;
-    let mut archive =
-        zip::ZipArchive::new(Cursor::new(bytes)).map_err(|e| invalid(format!("{package} is not a zip archive: {e}")))?;
+    let mut archive = zip::ZipArchive::new(Cursor::new(bytes))
+        .map_err(|e| invalid(format!("{package} is not a zip archive: {e}")))?;
     let ssd_file = ssd.unwrap_or("SystemStructure.ssd").to_owned();
     let ssd_xml = read_entry(&mut archive, &ssd_file).ok_or_else(|| invalid(format!("{package} has no {ssd_file}")))?;
     let ssd_xml = text(ssd_xml, &ssd_file)?;
@@ -327,16 +335,21 @@ pub fn check_ssp(path: &Path, ssd: Option<&str>) -> Result<CheckedSystem, SspErr
     for (start_element, start_connector, end_element, end_connector) in &connections {
         let what = format!("{ssd_file}, connection {start_element}.{start_connector} → {end_element}.{end_connector}");
         let mut end_type = None;
-        for (element, connector, direction) in [(start_element, start_connector, "output"), (end_element, end_connector, "input")] {
+        for (element, connector, direction) in [
+            (start_element, start_connector, "output"),
+            (end_element, end_connector, "input"),
+        ] {
             let component = components
                 .iter()
                 .find(|c| c.name == *element)
                 .ok_or_else(|| invalid(format!("{what}: there is no component {element}")))?;
-            let variable = fmus[element.as_str()].get(connector.as_str()).ok_or_else(|| {
-                invalid(format!("{what}: {} declares no variable {connector}", component.source))
-            })?;
+            let variable = fmus[element.as_str()]
+                .get(connector.as_str())
+                .ok_or_else(|| invalid(format!("{what}: {} declares no variable {connector}", component.source)))?;
             if !component.connectors.iter().any(|c| c.name == *connector) {
-                return Err(invalid(format!("{what}: component {element} has no connector {connector}")));
+                return Err(invalid(format!(
+                    "{what}: component {element} has no connector {connector}"
+                )));
             }
             if variable.causality != direction {
                 return Err(invalid(format!(
@@ -347,7 +360,10 @@ pub fn check_ssp(path: &Path, ssd: Option<&str>) -> Result<CheckedSystem, SspErr
             if let Some(other) = end_type.replace(variable.type_name.clone())
                 && other != variable.type_name
             {
-                return Err(invalid(format!("{what}: connects a {other} to a {}", variable.type_name)));
+                return Err(invalid(format!(
+                    "{what}: connects a {other} to a {}",
+                    variable.type_name
+                )));
             }
         }
     }

@@ -37,8 +37,11 @@ use modeldesc::{Causality, FmiModelDescription, Unit, VariableValue};
 use zip::CompressionMethod;
 use zip::write::{SimpleFileOptions, ZipWriter};
 
-pub use check::{CheckedComponent, CheckedSystem, check_ssp};
-use xml::{Component, Connection, Connector, ConnectorKind, Parameter, ParameterSet, ParameterValue, SystemStructure, ValueType};
+pub use check::{CheckedComponent, CheckedSystem, ConnectionNames, check_ssp};
+use xml::{
+    Component, Connection, Connector, ConnectorKind, Parameter, ParameterSet, ParameterValue, SystemStructure,
+    ValueType,
+};
 
 use crate::control::Law;
 use crate::dynamics::ArmState;
@@ -167,6 +170,16 @@ pub struct LoopValues {
     pub plant: Vec<(String, f64)>,
 }
 
+/// What one loop runs under one set: the scenario's gain overrides, plant, reference,
+/// initial state and step settings.
+struct LoopScenario<const N: usize> {
+    gains: Vec<(String, f64)>,
+    uncertainty: Uncertainty<N>,
+    trajectory: Trajectory<N>,
+    initial: ArmState<N>,
+    config: SimulationConfig,
+}
+
 /// The scenario of `law` in `table` for the disturbance row `kind`; for a law the table
 /// does not list, the table's plant and trajectory with the law's default gains.
 fn table_scenario<const N: usize>(
@@ -174,21 +187,32 @@ fn table_scenario<const N: usize>(
     uncertainty: PlantUncertainty<N>,
     law: Law,
     kind: DisturbanceKind,
-) -> Result<(Vec<(String, f64)>, Uncertainty<N>, Trajectory<N>, ArmState<N>, SimulationConfig), SspError> {
+) -> Result<LoopScenario<N>, SspError> {
     let row = DISTURBANCE_ROWS
         .iter()
         .find(|(row_kind, _)| *row_kind == kind)
         .map(|(_, label)| *label)
         .ok_or_else(|| invalid(format!("no thesis row for disturbance {kind:?}")))?;
-    let gains = |s: &Scenario<N>| s.gains.iter().map(|(n, v)| ((*n).to_owned(), *v)).collect();
     if let Some(s) = table.iter().find(|s| s.law == law && s.row == row) {
-        return Ok((gains(s), s.uncertainty, s.trajectory, s.initial, s.config.clone()));
+        return Ok(LoopScenario {
+            gains: s.gains.iter().map(|(n, v)| ((*n).to_owned(), *v)).collect(),
+            uncertainty: s.uncertainty,
+            trajectory: s.trajectory,
+            initial: s.initial,
+            config: s.config,
+        });
     }
     let any = table
         .iter()
         .find(|s| s.row == row)
         .ok_or_else(|| invalid(format!("the scenario table has no row {row:?}")))?;
-    Ok((Vec::new(), uncertainty.with_disturbance(kind), any.trajectory, any.initial, any.config.clone()))
+    Ok(LoopScenario {
+        gains: Vec::new(),
+        uncertainty: uncertainty.with_disturbance(kind),
+        trajectory: any.trajectory,
+        initial: any.initial,
+        config: any.config,
+    })
 }
 
 fn indexed(name: &str, values: impl IntoIterator<Item = f64>) -> impl Iterator<Item = (String, f64)> {
@@ -199,10 +223,16 @@ fn indexed(name: &str, values: impl IntoIterator<Item = f64>) -> impl Iterator<I
         .map(move |(i, v)| (format!("{name}[{}]", i + 1), v))
 }
 
-fn values_of<const N: usize>(
-    scenario: (Vec<(String, f64)>, Uncertainty<N>, Trajectory<N>, ArmState<N>, SimulationConfig),
-) -> LoopValues {
-    let (controller, uncertainty, trajectory, initial, config) = scenario;
+/// The FMU parameter values of a scenario: the plant's as the plant FMU reads them back
+/// into an [`Uncertainty`] (`Disturbance::from_parameters`), the trajectory's per joint.
+fn values_of<const N: usize>(scenario: LoopScenario<N>) -> LoopValues {
+    let LoopScenario {
+        gains,
+        uncertainty,
+        trajectory,
+        initial,
+        config,
+    } = scenario;
     let j = |f: fn(&crate::trajectory::Sinusoid) -> f64| trajectory.joints.iter().map(f).collect::<Vec<_>>();
     let trajectory_values = indexed("amplitude", j(|s| s.amplitude))
         .chain(indexed("omega", j(|s| s.omega)))
@@ -212,8 +242,17 @@ fn values_of<const N: usize>(
     let zeros = vec![0.0; N];
     let (kind, amplitude, omega, phase) = match uncertainty.disturbance {
         Disturbance::None => (DisturbanceKind::None, zeros.clone(), zeros.clone(), zeros),
-        Disturbance::Constant { torque } => (DisturbanceKind::Constant, torque.iter().copied().collect(), zeros.clone(), zeros),
-        Disturbance::Sinusoidal { amplitude, omega, phase } => (
+        Disturbance::Constant { torque } => (
+            DisturbanceKind::Constant,
+            torque.iter().copied().collect(),
+            zeros.clone(),
+            zeros,
+        ),
+        Disturbance::Sinusoidal {
+            amplitude,
+            omega,
+            phase,
+        } => (
             DisturbanceKind::Sinusoidal,
             amplitude.iter().copied().collect(),
             omega.iter().copied().collect(),
@@ -236,31 +275,32 @@ fn values_of<const N: usize>(
         .collect();
     LoopValues {
         trajectory: trajectory_values,
-        controller,
+        controller: gains,
         plant,
     }
 }
 
-/// The values of `set` for the `robot` × `law` loop, from [`crate::scenarios`].
+/// The values of `set` for the `robot` × `law` loop, from [`crate::scenarios`]: the
+/// nominal set is the "No Error" scenario with the plant's uncertainty taken away.
 pub fn loop_values(robot: Robot, law: Law, set: ParameterSetName) -> Result<LoopValues, SspError> {
     let kind = set.disturbance().unwrap_or(DisturbanceKind::None);
-    fn nominal_plant<const N: usize>(
-        mut s: (Vec<(String, f64)>, Uncertainty<N>, Trajectory<N>, ArmState<N>, SimulationConfig),
-        nominal: bool,
-    ) -> LoopValues {
-        if nominal {
-            s.1 = Uncertainty::nominal();
-        }
-        values_of(s)
-    }
     let nominal = set == ParameterSetName::Nominal;
+    fn finish<const N: usize>(mut scenario: LoopScenario<N>, nominal: bool) -> LoopValues {
+        if nominal {
+            scenario.uncertainty = Uncertainty::nominal();
+        }
+        values_of(scenario)
+    }
     Ok(match robot {
-        Robot::Rr => nominal_plant(table_scenario(scenarios::table_5_3(), scenarios::rr_uncertainty(), law, kind)?, nominal),
-        Robot::Scara => nominal_plant(
+        Robot::Rr => finish(
+            table_scenario(scenarios::table_5_3(), scenarios::rr_uncertainty(), law, kind)?,
+            nominal,
+        ),
+        Robot::Scara => finish(
             table_scenario(scenarios::table_5_6(), scenarios::scara_uncertainty(), law, kind)?,
             nominal,
         ),
-        Robot::Ur10 => nominal_plant(
+        Robot::Ur10 => finish(
             table_scenario(scenarios::table_5_10(), scenarios::ur10_uncertainty(), law, kind)?,
             nominal,
         ),
@@ -365,7 +405,12 @@ fn connections(members: &[Member]) -> Result<Vec<Connection>, SspError> {
                     end_connector: input.name.clone(),
                 }),
                 [] => return Err(invalid(format!("{}.{}: no component outputs it", end.name, input.name))),
-                _ => return Err(invalid(format!("{}.{}: several components output it", end.name, input.name))),
+                _ => {
+                    return Err(invalid(format!(
+                        "{}.{}: several components output it",
+                        end.name, input.name
+                    )));
+                }
             }
         }
     }
@@ -419,18 +464,27 @@ fn component_parameters(member: &Member, values: &[(String, f64)]) -> Result<Vec
         let value = match &variable.value {
             VariableValue::Real(real) => {
                 let unit = package::unit_of(&member.description, variable);
-                let value = given.or(real.start).ok_or_else(|| invalid(format!("{id}.{} has no start", variable.name)))?;
+                let value = given
+                    .or(real.start)
+                    .ok_or_else(|| invalid(format!("{id}.{} has no start", variable.name)))?;
                 ParameterValue::Real(value, (!unit.is_empty()).then(|| unit.to_owned()))
             }
             VariableValue::Integer(integer) => {
                 let value = match given {
                     Some(v) if v.fract() == 0.0 && v.abs() <= i32::MAX as f64 => v as i32,
-                    Some(v) => return Err(invalid(format!("{id}.{} is an Integer; the scenario gives {v}", variable.name))),
+                    Some(v) => {
+                        return Err(invalid(format!(
+                            "{id}.{} is an Integer; the scenario gives {v}",
+                            variable.name
+                        )));
+                    }
                     None => integer.start.unwrap_or(0),
                 };
                 ParameterValue::Integer(value)
             }
-            VariableValue::Boolean(boolean) => ParameterValue::Boolean(given.map_or(boolean.start.unwrap_or(false), |v| v != 0.0)),
+            VariableValue::Boolean(boolean) => {
+                ParameterValue::Boolean(given.map_or(boolean.start.unwrap_or(false), |v| v != 0.0))
+            }
             VariableValue::String(string) => ParameterValue::String(string.start.clone().unwrap_or_default()),
         };
         parameters.push(Parameter {
@@ -502,11 +556,17 @@ pub fn package_documents(robot: Robot, law: Law) -> Result<Vec<(String, String)>
                 parameters,
                 generation_tool: generation_tool(),
             };
-            documents.push((format!("resources/{}/{}.ssv", set.name(), member.name), parameter_set.to_xml()?));
+            documents.push((
+                format!("resources/{}/{}.ssv", set.name(), member.name),
+                parameter_set.to_xml()?,
+            ));
         }
         let system_set = ParameterSet {
             name: set.name().to_owned(),
-            description: format!("{} — whole system, names component.variable", set_description(robot, law, set)),
+            description: format!(
+                "{} — whole system, names component.variable",
+                set_description(robot, law, set)
+            ),
             units: parameter_units(&members, &system_parameters),
             parameters: system_parameters,
             generation_tool: generation_tool(),
@@ -527,10 +587,13 @@ pub fn package_documents(robot: Robot, law: Law) -> Result<Vec<(String, String)>
             .collect();
         let units = units_named(
             &members,
-            components.iter().flat_map(|c| &c.connectors).filter_map(|c| match &c.value_type {
-                ValueType::Real(Some(unit)) => Some(unit.as_str()),
-                _ => None,
-            }),
+            components
+                .iter()
+                .flat_map(|c| &c.connectors)
+                .filter_map(|c| match &c.value_type {
+                    ValueType::Real(Some(unit)) => Some(unit.as_str()),
+                    _ => None,
+                }),
         );
         let config = SimulationConfig::default();
         let ssd = SystemStructure {

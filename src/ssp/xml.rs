@@ -269,13 +269,12 @@ impl SystemStructure {
                         .with_attribute(("type", "org.openmodelica"))
                         .write_inner_content(|w| {
                             w.create_element("oms:Annotations").write_inner_content(|w| {
-                                w.create_element("oms:SimulationInformation")
-                                    .write_inner_content(|w| {
-                                        w.create_element("oms:FixedStepMaster")
-                                            .with_attributes([("description", "oms-ma"), ("stepSize", step.as_str())])
-                                            .write_empty()?;
-                                        Ok(())
-                                    })?;
+                                w.create_element("oms:SimulationInformation").write_inner_content(|w| {
+                                    w.create_element("oms:FixedStepMaster")
+                                        .with_attributes([("description", "oms-ma"), ("stepSize", step.as_str())])
+                                        .write_empty()?;
+                                    Ok(())
+                                })?;
                                 Ok(())
                             })?;
                             Ok(())
