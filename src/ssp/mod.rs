@@ -660,14 +660,21 @@ pub fn write_closed_loop(robot: Robot, law: Law, fmu_dir: &Path, out_dir: &Path)
     Ok(path)
 }
 
-/// Every closed loop of the catalogue into `<fmu_dir>/ssp/` (see the module docs).
+/// Every closed loop of the catalogue into `<fmu_dir>/ssp/` (see the module docs). Each
+/// package is read back with [`check_ssp`] under every variant before the next is
+/// written, so a package this writes is one `robofmu check-ssp` accepts.
 pub fn write_closed_loops(fmu_dir: &Path) -> Result<Vec<PathBuf>, SspError> {
     let out_dir = fmu_dir.join(SSP_DIR);
     std::fs::create_dir_all(&out_dir)?;
     let mut written = Vec::new();
     for robot in Robot::ALL {
         for law in Law::ALL {
-            written.push(write_closed_loop(robot, law, fmu_dir, &out_dir)?);
+            let path = write_closed_loop(robot, law, fmu_dir, &out_dir)?;
+            for set in ParameterSetName::ALL {
+                check_ssp(&path, Some(&set.ssd_file()))
+                    .map_err(|e| invalid(format!("{} fails its own check: {e}", path.display())))?;
+            }
+            written.push(path);
         }
     }
     Ok(written)

@@ -306,10 +306,16 @@ def test_omsimulator_reproduces_the_spec_run(tmp_path):
     k = k[keep]
     q = np.column_stack([column(f"plant.q[{i}]")[keep] for i in (1, 2)])
     q_ref = np.column_stack([column(f"trajectory.q_ref[{i}]")[keep] for i in (1, 2)])
-    relative("q", q, spec.q[k])
-    relative("q_ref", q_ref, spec.q_ref[k])
+    # Equal to 1e-9, or to the precision the CSV was written with if that is coarser.
+    digits = max(len(cell.lower().split("e")[0].replace("-", "").replace(".", "").lstrip("0")) for row in rows[1:] for cell in row)
+    tol = max(TOL, 10.0 ** (1 - digits))
+    for name, got, want in (("q", q, spec.q[k]), ("q_ref", q_ref, spec.q_ref[k])):
+        worst = float(np.max(np.abs(got - want))) / float(np.max(np.abs(want)))
+        assert worst <= tol, f"OMSimulator {name}: worst relative difference {worst:.2e} > {tol:.0e} (CSV digits {digits})"
     if len(np.unique(k)) == len(spec.time):
-        assert abs(rmse(q_ref, q) - spec.metrics["rmse"]) <= TOL * spec.metrics["rmse"]
+        r = rmse(q_ref, q)
+        assert abs(r - spec.metrics["rmse"]) <= tol * spec.metrics["rmse"], f"RMSE {r!r} vs SPEC {spec.metrics['rmse']!r}"
+        SUMMARIES.setdefault("OMSimulator vs SPEC schedule, RMSE over 2 s", {})[(arm, law)] = f"{r:.9g} vs {spec.metrics['rmse']:.9g}"
 
 
 # --- another exporter's plant ------------------------------------------------------------------
