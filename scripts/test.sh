@@ -6,7 +6,7 @@
 #     requirements.txt (scripts/venv.sh).
 #  2. Rust: rustfmt check, clippy with warnings as errors.
 #  3. Every FMU into fmus/ (and their no-op variants into fmus/noop/): the importer tests
-#     (Rust and Python) load them.
+#     (Rust and Python) load them. The first build also writes the SSP packages, fmus/ssp/.
 #  4. nextest (or cargo test) over the workspace, importer-tests included; doctests; the
 #     shipped library under valgrind memcheck (scripts/memcheck.sh).
 #  5. Artefacts the Python tests use: the dynamics and closed-loop dumps.
