@@ -106,10 +106,19 @@ def test_documents_validate_against_the_ssp_schemas(arm, law):
 
 @pytest.mark.parametrize("arm,law", LOOPS)
 def test_fmus_inside_are_the_ones_in_fmus(arm, law):
+    """Byte-identical, and each component's source and robofmu:Fmu annotation name that
+    FMU's modelIdentifier and GUID."""
+    ns = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription", "robofmu": "https://github.com/robofmu/robofmu/ssp"}
     with zipfile.ZipFile(ssp_path(arm, law)) as archive:
-        for model in (f"{arm}_trajectory", f"{arm}_{law}", f"{arm}_plant"):
+        ssd = etree.fromstring(archive.read("SystemStructure.ssd"))
+        for role, model in zip(COMPONENTS, (f"{arm}_trajectory", f"{arm}_{law}", f"{arm}_plant")):
             inside = archive.read(f"resources/{model}.fmu")
             assert inside == (FMU_DIR / f"{model}.fmu").read_bytes(), f"{model}.fmu differs"
+            component = ssd.find(f"ssd:System/ssd:Elements/ssd:Component[@name='{role}']", ns)
+            assert component.get("source") == f"resources/{model}.fmu"
+            tag = component.find("ssd:Annotations/*/robofmu:Fmu", ns)
+            guid = fmpy.read_model_description(str(FMU_DIR / f"{model}.fmu")).guid
+            assert (tag.get("modelIdentifier"), tag.get("guid")) == (model, guid)
 
 
 def test_ssd_content():
