@@ -59,6 +59,10 @@ fn replace_in(entry: &'static str, from: &'static str, to: &'static str) -> impl
     }
 }
 
+/// (name, the edit that breaks the package, the SSD to check, what the message must say).
+type BrokenCase = (&'static str, Edit, Option<&'static str>, &'static [&'static str]);
+type Edit = Box<dyn Fn(&str, Vec<u8>) -> Option<Vec<u8>>>;
+
 fn refusal(path: &Path, ssd: Option<&str>) -> String {
     check_ssp(path, ssd)
         .expect_err("a broken package was accepted")
@@ -83,12 +87,7 @@ fn accepts_every_variant_of_a_written_package() {
 fn refuses_broken_packages_naming_the_element() {
     let dir = scratch("refuses");
     let ssp = package_in(&dir);
-    let cases: Vec<(
-        &str,
-        Box<dyn Fn(&str, Vec<u8>) -> Option<Vec<u8>>>,
-        Option<&str>,
-        &[&str],
-    )> = vec![
+    let cases: Vec<BrokenCase> = vec![
         (
             "missing_fmu",
             Box::new(|name: &str, bytes| (name != "resources/rr_arfbl.fmu").then_some(bytes)),
