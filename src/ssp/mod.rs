@@ -52,7 +52,7 @@ use crate::trajectory::Trajectory;
 use crate::uncertainty::{Disturbance, DisturbanceKind, Uncertainty};
 
 /// Namespace of robofmu's own annotation (`robofmu:Fmu modelIdentifier= guid=`).
-pub const NS_ROBOFMU: &str = "https://github.com/robofmu/robofmu/ssp";
+pub const NS_ROBOFMU: &str = "urn:robofmu:ssp-annotation:1";
 
 /// The folder of `fmus/` (or `--out`) the packages go to.
 pub const SSP_DIR: &str = "ssp";

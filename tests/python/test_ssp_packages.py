@@ -108,7 +108,7 @@ def test_documents_validate_against_the_ssp_schemas(arm, law):
 def test_fmus_inside_are_the_ones_in_fmus(arm, law):
     """Byte-identical, and each component's source and robofmu:Fmu annotation name that
     FMU's modelIdentifier and GUID."""
-    ns = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription", "robofmu": "https://github.com/robofmu/robofmu/ssp"}
+    ns = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription", "robofmu": "urn:robofmu:ssp-annotation:1"}
     with zipfile.ZipFile(ssp_path(arm, law)) as archive:
         ssd = etree.fromstring(archive.read("SystemStructure.ssd"))
         for role, model in zip(COMPONENTS, (f"{arm}_trajectory", f"{arm}_{law}", f"{arm}_plant")):
