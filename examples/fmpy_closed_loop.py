@@ -4,7 +4,7 @@
     .venv/bin/python examples/fmpy_closed_loop.py --arm rr --law rfbl --uncertain
 
 Couples <arm>_trajectory → <arm>_<law> → <arm>_plant from fmus/ with the SPEC.md §4 master
-of tests/python/fmu_master.py and saves docs/img/<arm>_<law>[_uncertain].png: joint
+of robofmu.master (python/robofmu/master.py) and saves docs/img/<arm>_<law>[_uncertain].png: joint
 tracking (q and q_ref), tracking error, torque τ and the robust gain ρ (or, for a law
 without ρ, its Lyapunov function V). Build the FMUs first:
 `cargo run --release --bin robofmu -- build`.
@@ -23,8 +23,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO / "tests/python"))
-from fmu_master import ARMS, LAWS, plant_params, run_closed_loop  # noqa: E402
+from robofmu.master import ARMS, LAWS, plant_params, run_closed_loop  # noqa: E402
 
 
 def main() -> int:

@@ -1,5 +1,5 @@
 """Time the UR10 closed loop (10 s at 1 kHz, 10 001 communication points) under the fmpy
-master of tests/python/fmu_master.py, over our FMUs and over no-op FMUs with the same
+master of robofmu.master (python/robofmu/master.py), over our FMUs and over no-op FMUs with the same
 modelDescriptions: the importer's own floor (issue 4 item 8, goal ours ≤ 1.3× floor).
 
     .venv/bin/python scripts/bench_fmpy_master.py [--law smc_erl] [--runs 5] \
@@ -25,8 +25,7 @@ import zipfile
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO / "tests/python"))
-from fmu_master import LAWS, ClosedLoop  # noqa: E402
+from robofmu.master import LAWS, ClosedLoop  # noqa: E402
 
 
 def time_one_run(fmu_dir: Path, law: str, duration: float) -> tuple[float, float]:

@@ -19,3 +19,10 @@ if [ "$(cat "$STAMP" 2>/dev/null || true)" != "$want" ]; then
 else
     printf '\n==> %s is up to date with requirements.txt\n' "$VENV"
 fi
+# The repository's Python package (python/: robofmu.master, robofmu.study), editable so
+# that the checkout's sources are what runs; its dependencies are the pins above.
+if ! "$VENV/bin/python" -c 'import robofmu.study' >/dev/null 2>&1 \
+    || [ "$("$VENV/bin/python" -c 'import robofmu, pathlib; print(pathlib.Path(robofmu.__file__).resolve().parents[1])')" != "$(pwd)/python" ]; then
+    printf '\n==> installing python/ (robofmu) into %s\n' "$VENV"
+    "$VENV/bin/python" -m pip install --disable-pip-version-check --no-input -q --no-deps --no-build-isolation -e python
+fi

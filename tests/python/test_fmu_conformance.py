@@ -24,7 +24,7 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
 from conftest import cargo
-from fmu_master import ARMS, BUILD_HINT, FMU_DIR, LAWS, REPO_ROOT
+from robofmu.master import ARMS, BUILD_HINT, FMU_DIR, LAWS, REPO_ROOT
 
 CATALOGUE = sorted(
     [f"{a}_plant" for a in ARMS] + [f"{a}_trajectory" for a in ARMS] + [f"{a}_{law}" for a in ARMS for law in LAWS]

@@ -20,7 +20,7 @@ outputs at t_k−1 (a one-step measurement delay; zero delay for the first step 
 initialization iterations). Times are integer nanoseconds: t_k = k·h_ns/1e9 and the step
 passed to fmi2DoStep is t_k+1 − t_k in double, which can differ from h by an ulp.
 
-Like with like: `fmu_master.ClosedLoop(..., schedule="libcosim")` reproduces that call
+Like with like: `robofmu.master.ClosedLoop(..., schedule="libcosim")` reproduces that call
 sequence with fmpy, and the libcosim run must agree with it to ≤ 1e-9 relative (τ, q, RMSE).
 The fmpy SPEC.md §4 schedule is tied to the native simulator in test_fmu_closed_loop.py.
 We also check that libcosim's result differs measurably from the SPEC.md §4 schedule,
@@ -44,7 +44,7 @@ from libcosimpy.CosimObserver import CosimObserver
 from libcosimpy.CosimSlave import CosimLocalSlave
 
 from conftest import SUMMARIES
-from fmu_master import ARMS, LAWS, ClosedLoop, metrics, plant_params, run_closed_loop
+from robofmu.master import ARMS, LAWS, ClosedLoop, metrics, plant_params, run_closed_loop
 from test_fmu_closed_loop import assert_close
 
 TOL = 1e-9

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from fmpy import read_model_description, simulate_fmu
 
-from fmu_master import ARMS, FMU_DIR, LAWS, ClosedLoop
+from robofmu.master import ARMS, FMU_DIR, LAWS, ClosedLoop
 
 NOOP_DIR = FMU_DIR / "noop"
 NOOP_HINT = "run `cargo run --release --bin robofmu -- build --noop` to build the no-op FMUs into fmus/noop/"

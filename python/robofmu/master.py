@@ -1,12 +1,13 @@
-"""A small FMI 2.0 co-simulation master over fmpy's ``FMU2Slave`` (SPEC.md §3, §4).
+"""A small FMI 2.0 co-simulation master over fmpy's ``FMU2Slave``.
 
 ``run_closed_loop`` couples ``<arm>_trajectory`` → ``<arm>_<law>`` → ``<arm>_plant`` by
 variable *name* (value references are read from each modelDescription, never assumed)
 and records every communication point t_k = k·h, k = 0 … n, t = 0 and t = T included.
+``System`` does the same for any set of FMUs that connect by name (ours or others').
 
 Two schedules:
 
-``"spec"`` (SPEC.md §4, what the native simulator does), at each t_k:
+``"spec"`` (the master of README § "The FMUs", what the native simulator does), at each t_k:
     read plant q, qd and trajectory q_ref, qd_ref, qdd_ref → set the controller inputs →
     read the controller's tau (direct feedthrough) and diagnostics → record → set plant
     tau → fmi2DoStep(t_k, h) on every FMU (for k < n).
@@ -23,13 +24,19 @@ the step size (t_k+1 − t_k) in double, as its ``to_double_duration`` computes 
 
 Speed: each FMU gets one fmi2GetReal and at most one fmi2SetReal per step on preallocated
 ctypes arrays (fmpy's checked function pointers, so any status above warning raises).
+
+Where the FMUs are: ``fmu_dir`` arguments, else ``$ROBOFMU_FMU_DIR``, else ``fmus/`` of
+the repository this package sits in (what ``cargo run --release --bin robofmu -- build``
+writes).
 """
 
 from __future__ import annotations
 
+import atexit
 import ctypes
 import hashlib
 import math
+import os
 import shutil
 import tempfile
 from dataclasses import dataclass, field
@@ -40,7 +47,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
-FMU_DIR = REPO_ROOT / "fmus"
+FMU_DIR = Path(os.environ.get("ROBOFMU_FMU_DIR", REPO_ROOT / "fmus"))
 ARMS = {"rr": 2, "scara": 4, "ur10": 6}
 LAWS = (
     "inverse_dynamics",
@@ -55,8 +62,17 @@ LAWS = (
 )
 BUILD_HINT = "run `cargo run --release --bin robofmu -- build` to build the FMUs into fmus/"
 
-_EXTRACT_ROOT = Path(tempfile.mkdtemp(prefix="robofmu_fmus_"))
 _EXTRACTED: dict[tuple[str, str], tuple[Path, object]] = {}
+_EXTRACT_ROOT: Path | None = None
+
+
+def extract_root() -> Path:
+    """This process' folder of unzipped FMUs (made on first use, removed at exit)."""
+    global _EXTRACT_ROOT
+    if _EXTRACT_ROOT is None:
+        _EXTRACT_ROOT = Path(tempfile.mkdtemp(prefix="robofmu_fmus_"))
+        atexit.register(shutil.rmtree, _EXTRACT_ROOT, True)
+    return _EXTRACT_ROOT
 
 
 def fmu_path(model_identifier: str, fmu_dir: Path = FMU_DIR) -> Path:
@@ -72,7 +88,7 @@ def unpacked(path: Path) -> tuple[Path, object]:
     digest = hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]
     key = (str(path), digest)
     if key not in _EXTRACTED:
-        target = _EXTRACT_ROOT / f"{Path(path).stem}-{digest}"
+        target = extract_root() / f"{Path(path).stem}-{digest}"
         if target.exists():
             shutil.rmtree(target)
         extract(str(path), unzipdir=str(target))
@@ -198,24 +214,21 @@ class ClosedLoopResult:
 
 
 def metrics(q_ref: np.ndarray, q: np.ndarray, tau: np.ndarray) -> dict:
-    """SPEC.md §3 over all communication points, summed in increasing k like the native
-    MetricsAccumulator: per-joint and aggregate RMSE, max |tau|, chattering = mean |Δτ|."""
+    """RMSE of docs/conventions.md over all communication points, summed in increasing k
+    like the native MetricsAccumulator: per-joint and aggregate RMSE, max |tau|,
+    chattering = mean |Δτ|. ``np.cumsum`` adds strictly in order (unlike ``np.sum``'s
+    pairwise sums), so these are the native accumulator's bits."""
     e = q_ref - q
     samples = len(e)
-    squared = np.zeros(e.shape[1])
-    for row in e:  # sequential sums: same order (and bits) as the native accumulator
-        squared += row * row
+    squared = np.cumsum(e * e, axis=0)[-1]
     rmse_joint = np.sqrt(squared / samples)
-    mean_square = 0.0
-    for s in squared:
-        mean_square += s / samples
-    change = np.zeros(e.shape[1])
-    for k in range(1, len(tau)):
-        change += np.abs(tau[k] - tau[k - 1])
+    mean_square = float(np.cumsum(squared / samples)[-1])
+    if len(tau) > 1:
+        change = np.cumsum(np.abs(np.diff(tau, axis=0)), axis=0)[-1]
+    else:
+        change = np.zeros(e.shape[1])
     chattering_joint = change / max(samples - 1, 1)
-    chattering = 0.0
-    for c in chattering_joint:
-        chattering += c
+    chattering = float(np.cumsum(chattering_joint)[-1])
     return {
         "rmse": math.sqrt(mean_square / e.shape[1]),
         "rmse_joint": rmse_joint,
@@ -408,3 +421,134 @@ def run_closed_loop(
         return loop.run(duration, step, plant_params, controller_params, trajectory_params, schedule)
     finally:
         loop.close()
+
+
+class System:
+    """Any FMUs that connect by name, run under the ``"spec"`` schedule.
+
+    An output connects to every input of another FMU that has the same name (``tau[1]``
+    of a controller to ``tau[1]`` of a plant); an input nobody feeds keeps its start value.
+    At each t_k the FMUs are visited in an order where every FMU whose outputs depend on
+    its inputs (direct feedthrough, from ``<ModelStructure>``) comes after the FMUs that
+    feed it: each one gets its connected inputs set, then its outputs read. FMUs without
+    feedthrough get their inputs after that pass, then every FMU steps from t_k to t_k+1.
+    For trajectory → controller → plant this is exactly ``ClosedLoop``'s ``"spec"``
+    schedule (same calls, same order, same bits). An algebraic loop (a cycle through
+    direct-feedthrough FMUs) is refused.
+
+    ``units`` maps an instance name to a ``.fmu`` path; ``run`` takes start values per
+    instance name and returns every output of every FMU at every communication point.
+    """
+
+    def __init__(self, units: dict[str, Path]):
+        if not units:
+            raise ValueError("System needs at least one FMU")
+        self.units = {name: Unit(path, name) for name, path in units.items()}
+        producers: dict[str, str] = {}
+        for name, unit in self.units.items():
+            for out in unit.outputs():
+                if unit.variables[out].type != "Real":
+                    continue
+                if out in producers:
+                    raise ValueError(f"output {out!r} is declared by both {producers[out]} and {name}: connect by name is ambiguous")
+                producers[out] = name
+        self.output_ports = {
+            name: RealPort(unit, [o for o in unit.outputs() if unit.variables[o].type == "Real"]) for name, unit in self.units.items()
+        }
+        # Connections: (consumer, [input names], [(producer, output index)]).
+        self.input_ports: dict[str, RealPort] = {}
+        self.sources: dict[str, list[tuple[str, int]]] = {}
+        for name, unit in self.units.items():
+            inputs = [
+                v.name
+                for v in unit.md.modelVariables
+                if v.causality == "input" and v.type == "Real" and producers.get(v.name, name) != name
+            ]
+            if inputs:
+                self.input_ports[name] = RealPort(unit, inputs)
+                self.sources[name] = [
+                    (producers[i], self.output_ports[producers[i]].names.index(i)) for i in inputs
+                ]
+        self.feedthrough = {name: self._has_feedthrough(unit) for name, unit in self.units.items()}
+        self.order = self._evaluation_order()
+
+    @staticmethod
+    def _has_feedthrough(unit: Unit) -> bool:
+        inputs = {v.name for v in unit.md.modelVariables if v.causality == "input"}
+        if not inputs:
+            return False
+        for out in unit.md.outputs:
+            if out.dependencies is None:  # not declared: depends on everything
+                return True
+            if any(dep.name in inputs for dep in out.dependencies):
+                return True
+        return False
+
+    def _evaluation_order(self) -> list[str]:
+        order, visiting, done = [], set(), set()
+
+        def visit(name: str):
+            if name in done:
+                return
+            if name in visiting:
+                raise ValueError(f"algebraic loop through {name}: direct-feedthrough FMUs feed each other")
+            visiting.add(name)
+            if self.feedthrough[name]:
+                for producer, _ in self.sources.get(name, []):
+                    visit(producer)
+            visiting.discard(name)
+            done.add(name)
+            order.append(name)
+
+        # Without feedthrough first, in declaration order, so that a loop of
+        # plant, trajectory, controller visits them as ClosedLoop does.
+        for name in sorted(self.units, key=lambda n: self.feedthrough[n]):
+            visit(name)
+        return order
+
+    def close(self):
+        for unit in self.units.values():
+            unit.close()
+
+    def _set_inputs(self, name: str, values: dict[str, np.ndarray]):
+        port = self.input_ports.get(name)
+        if port is not None:
+            port.set([values[p][j] for p, j in self.sources[name]])
+
+    def run(self, duration: float, step: float = 1e-3, start_values: dict[str, dict] | None = None) -> dict:
+        """``{"time": t, instance: {output: array over t}}`` for every Real output."""
+        steps = round(duration / step)
+        if steps < 1 or abs(steps * step - duration) > 1e-9 * duration:
+            raise ValueError("duration must be a positive integer multiple of step")
+        start_values = start_values or {}
+        unknown = set(start_values) - set(self.units)
+        if unknown:
+            raise KeyError(f"start values for unknown FMU instance(s) {sorted(unknown)}")
+        for name, unit in self.units.items():
+            unit.instantiate(start_values.get(name), stop_time=None)
+        for unit in self.units.values():
+            unit.slave.enterInitializationMode()
+        for unit in self.units.values():
+            unit.slave.exitInitializationMode()
+        records = {name: np.empty((steps + 1, port.n)) for name, port in self.output_ports.items()}
+        time = np.empty(steps + 1)
+        values: dict[str, np.ndarray] = {}
+        passive = [name for name in self.units if not self.feedthrough[name]]
+        slaves = [unit.slave for unit in self.units.values()]
+        for k in range(steps + 1):
+            t = k * step
+            time[k] = t
+            for name in self.order:
+                if self.feedthrough[name]:
+                    self._set_inputs(name, values)
+                values[name] = self.output_ports[name].get()
+                records[name][k] = values[name]
+            if k < steps:
+                for name in passive:
+                    self._set_inputs(name, values)
+                for slave in slaves:
+                    slave.doStep(t, step)
+        result: dict = {"time": time}
+        for name, port in self.output_ports.items():
+            result[name] = {out: records[name][:, j].copy() for j, out in enumerate(port.names)}
+        return result
