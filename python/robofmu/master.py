@@ -43,8 +43,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
+from fmpy import calloc, extract, free, read_model_description
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 FMU_DIR = Path(os.environ.get("ROBOFMU_FMU_DIR", REPO_ROOT / "fmus"))
@@ -96,10 +102,31 @@ def unpacked(path: Path) -> tuple[Path, object]:
     return _EXTRACTED[key]
 
 
-class Unit:
-    """One FMU instance with name-based access to its variables."""
+LOG_LABELS = ("OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING")
 
-    def __init__(self, path: Path, instance_name: str):
+
+def collecting_callbacks(log: list[str]) -> fmi2CallbackFunctions:
+    """FMI callbacks whose logger appends "[STATUS] instance: message" to ``log`` instead
+    of printing (fmpy's default), so that a batch run can report what the FMU said."""
+
+    def logger(_component, instance_name, status, _category, message):
+        label = LOG_LABELS[status] if 0 <= status < len(LOG_LABELS) else str(status)
+        log.append(f"[{label}] {instance_name.decode('utf-8', 'replace')}: {message.decode('utf-8', 'replace')}")
+
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(logger)
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    return callbacks
+
+
+class Unit:
+    """One FMU instance with name-based access to its variables. With ``log``, the FMU's
+    logger messages go into that list (see ``collecting_callbacks``); otherwise fmpy
+    prints them."""
+
+    def __init__(self, path: Path, instance_name: str, log: list[str] | None = None):
+        self.callbacks = None if log is None else collecting_callbacks(log)
         self.path = Path(path)
         self.unzipdir, self.md = unpacked(self.path)
         self.variables = {v.name: v for v in self.md.modelVariables}
@@ -126,7 +153,7 @@ class Unit:
     def instantiate(self, start_values: dict[str, float] | None = None, stop_time: float | None = None):
         """Instantiate, set start values (by declared type), setupExperiment; the caller
         then enters and exits initialization mode."""
-        self.slave.instantiate()
+        self.slave.instantiate(callbacks=self.callbacks)
         self.instantiated = True
         for name, value in (start_values or {}).items():
             var = self.vr_var(name)
@@ -242,12 +269,27 @@ def metrics(q_ref: np.ndarray, q: np.ndarray, tau: np.ndarray) -> dict:
 class ClosedLoop:
     """Trajectory, controller and plant FMUs of one arm × law, wired by name."""
 
-    def __init__(self, arm: str, law: str, fmu_dir: Path = FMU_DIR, suffix: str = ""):
+    def __init__(
+        self,
+        arm: str,
+        law: str,
+        fmu_dir: Path = FMU_DIR,
+        suffix: str = "",
+        paths: dict[str, Path] | None = None,
+        log: list[str] | None = None,
+    ):
+        """``paths`` ({"trajectory": …, "controller": …, "plant": …}) overrides
+        ``fmu_dir``/<model identifier>.fmu; ``log`` collects the FMUs' logger messages."""
         self.arm, self.law, self.n = arm, law, ARMS[arm]
         n = self.n
-        self.trajectory = Unit(fmu_path(f"{arm}_trajectory", fmu_dir), f"trajectory{suffix}")
-        self.controller = Unit(fmu_path(f"{arm}_{law}", fmu_dir), f"controller{suffix}")
-        self.plant = Unit(fmu_path(f"{arm}_plant", fmu_dir), f"plant{suffix}")
+        paths = paths or {
+            "trajectory": fmu_path(f"{arm}_trajectory", fmu_dir),
+            "controller": fmu_path(f"{arm}_{law}", fmu_dir),
+            "plant": fmu_path(f"{arm}_plant", fmu_dir),
+        }
+        self.trajectory = Unit(paths["trajectory"], f"trajectory{suffix}", log)
+        self.controller = Unit(paths["controller"], f"controller{suffix}", log)
+        self.plant = Unit(paths["plant"], f"plant{suffix}", log)
         names = lambda base: [f"{base}[{i}]" for i in range(1, n + 1)]  # noqa: E731
         self.plant_out = RealPort(self.plant, names("q") + names("qd"))
         self.plant_in = RealPort(self.plant, names("tau"))

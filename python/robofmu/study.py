@@ -1,0 +1,792 @@
+"""Batch studies of robofmu closed loops: Monte Carlo over plant seeds and sweeps of start
+values, serial in-process or on a Dask cluster, resumable, one Parquet row per run.
+
+    python -m robofmu.study run STUDY.toml --out DIR [--scheduler ADDRESS] [--workers N]
+    python -m robofmu.study report DIR
+    python -m robofmu.study check STUDY.toml          # validate and count the runs only
+
+A study file (TOML)::
+
+    robot = "rr"            # <robot>_trajectory, <robot>_<law>, <robot>_plant from `fmus`
+    law = "fbl"             # or a list of laws: one run set per law
+    fmus = "fmus"           # folder of the .fmu files (relative to the study file)
+    stop_time = 2.0
+    step = 0.001
+    schedule = "spec"       # optional: "spec" (default) or "libcosim"
+    max_error = 10.0        # optional: a run with max |q_ref - q| above this is "failed"
+    [plant]                 # start values for every run; keys are variable names
+    uncertainty = 0.2
+    [controller]
+    kd = 15.0
+    [trajectory]
+    [sweep]                 # one run per combination: "plant." / "controller." /
+    "controller.kp" = [60.0, 120.0, 240.0]   # "trajectory." + name, or "law"
+    [monte_carlo]           # `samples` runs per sweep point, plant seed = seed0, seed0 + 1, ...
+    samples = 5
+    seed0 = 100
+
+A key that is the base name of a vector parameter (``kd`` for ``kd[1]`` … ``kd[n]``)
+sets every element to the value. Everything is checked against the FMUs'
+modelDescriptions before anything runs: a key that names no parameter, a value of the wrong type, an empty sweep or an unknown key is a
+``StudyError`` naming the culprit.
+
+Results: ``DIR/results.parquet``, rewritten atomically (temporary file + rename) with the
+new rows every ``FLUSH_SECONDS`` and at the end, so it is always a valid file; a run is
+one row, its ``run`` column a hash of everything that defines the run (robot, law, times,
+schedule, every start value). A run that fails (FMI error, discarded step, divergence,
+a worker that died under it ``allowed-failures`` times) is a row with status "failed" and
+its message. Started again with the same ``--out``, a study runs only the runs whose id is
+not in the file yet. ``DIR`` also holds ``study.json`` (the resolved study) and
+``fmus/`` (copies of the FMUs used, what ``report`` reruns the worst run with); a DIR made
+with other FMUs is refused.
+
+On Dask, the FMUs travel to the workers through a worker plugin (no shared file
+system); every worker needs this package and fmpy installed. A run on a worker executes
+``execute_run`` exactly as the serial path does, so rows are bit-identical whatever the
+number of workers.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import itertools
+import json
+import math
+import os
+import shutil
+import signal
+import socket
+import sys
+import time
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from distributed import WorkerPlugin
+
+from .master import ARMS, BUILD_HINT, ClosedLoop, read_model_description
+
+SECTIONS = ("plant", "controller", "trajectory")
+TOP_KEYS = {
+    "robot",
+    "law",
+    "fmus",
+    "stop_time",
+    "step",
+    "schedule",
+    "max_error",
+    "plant",
+    "controller",
+    "trajectory",
+    "sweep",
+    "monte_carlo",
+    "name",
+    "description",
+}
+SCHEDULES = ("spec", "libcosim")
+RESULTS = "results.parquet"
+FLUSH_SECONDS = 1.0
+
+
+class StudyError(ValueError):
+    """A study file that cannot run; the message names the file and the culprit."""
+
+
+# --- Study files ----------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Run:
+    """One closed loop of a study: what ``execute_run`` needs, as plain data."""
+
+    run: str
+    law: str
+    seed: int | None
+    point: tuple[tuple[str, object], ...]
+    start: dict = field(hash=False, compare=False)
+
+    def spec(self, study: "Study") -> dict:
+        return {
+            "run": self.run,
+            "robot": study.robot,
+            "law": self.law,
+            "stop_time": study.stop_time,
+            "step": study.step,
+            "schedule": study.schedule,
+            "max_error": study.max_error,
+            "start": self.start,
+            "seed": self.seed,
+            "point": dict(self.point),
+            "fmus": {role: study.digests[model] for role, model in study.models(self.law).items()},
+        }
+
+
+def _type_name(value) -> str:
+    return type(value).__name__
+
+
+def coerce(where: str, variable, value):
+    """``value`` as the declared type of ``variable``, or a StudyError."""
+    kind = variable.type
+    if kind == "Real":
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise StudyError(f"{where}: {variable.name} is Real, got {_type_name(value)} {value!r}")
+        if not math.isfinite(value):
+            raise StudyError(f"{where}: {variable.name} must be finite, got {value!r}")
+        return float(value)
+    if kind in ("Integer", "Enumeration"):
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise StudyError(f"{where}: {variable.name} is {kind}, got {_type_name(value)} {value!r}")
+        if not -(2**31) <= value < 2**31:
+            raise StudyError(f"{where}: {variable.name} = {value} does not fit a 32-bit Integer")
+        return int(value)
+    if kind == "Boolean":
+        if not isinstance(value, bool):
+            raise StudyError(f"{where}: {variable.name} is Boolean, got {_type_name(value)} {value!r}")
+        return value
+    if not isinstance(value, str):
+        raise StudyError(f"{where}: {variable.name} is String, got {_type_name(value)} {value!r}")
+    return value
+
+
+def _settable(md) -> dict:
+    """Variables a study may give start values: parameters (fixed or tunable)."""
+    return {v.name: v for v in md.modelVariables if v.causality == "parameter" and v.variability in ("fixed", "tunable")}
+
+
+@dataclass
+class Study:
+    path: Path
+    robot: str
+    laws: list[str]
+    fmu_dir: Path
+    stop_time: float
+    step: float
+    schedule: str
+    max_error: float | None
+    base: dict[str, dict]
+    sweep: dict[str, list]
+    samples: int | None
+    seed0: int | None
+    digests: dict[str, str]
+    targets: dict[str, list[str]]
+    name: str = ""
+
+    def models(self, law: str) -> dict[str, str]:
+        return {"trajectory": f"{self.robot}_trajectory", "controller": f"{self.robot}_{law}", "plant": f"{self.robot}_plant"}
+
+    def fmu_file(self, model: str) -> Path:
+        return self.fmu_dir / f"{model}.fmu"
+
+    @property
+    def swept_keys(self) -> list[str]:
+        return list(self.sweep)
+
+    @property
+    def joints(self) -> int:
+        return ARMS[self.robot]
+
+    def runs(self) -> list[Run]:
+        """Every run, in a fixed order: sweep points (the sweep's key order, last key
+        fastest), then seeds."""
+        runs, seen = [], set()
+        keys = self.swept_keys
+        seeds = [self.seed0 + i for i in range(self.samples)] if self.samples else [None]
+        for values in itertools.product(*(self.sweep[k] for k in keys)):
+            point = tuple(zip(keys, values))
+            law = dict(point).get("law", self.laws[0])
+            for seed in seeds:
+                start = {section: dict(self.base[section]) for section in SECTIONS}
+                for key, value in point:
+                    if key != "law":
+                        for name in self.targets[key]:
+                            start[key.split(".", 1)[0]][name] = value
+                if seed is not None:
+                    start["plant"]["seed"] = seed
+                run_id = run_identifier(self, law, start)
+                if run_id in seen:
+                    raise StudyError(f"{self.path}: two runs with the same parameters ({dict(point)}, seed {seed}): a sweep list repeats a value")
+                seen.add(run_id)
+                effective_seed = seed if seed is not None else start["plant"].get("seed")
+                runs.append(Run(run_id, law, effective_seed, point, start))
+        return runs
+
+    def to_json(self) -> dict:
+        return {
+            "name": self.name,
+            "path": str(self.path),
+            "robot": self.robot,
+            "laws": self.laws,
+            "stop_time": self.stop_time,
+            "step": self.step,
+            "schedule": self.schedule,
+            "max_error": self.max_error,
+            "base": self.base,
+            "sweep": self.sweep,
+            "samples": self.samples,
+            "seed0": self.seed0,
+            "digests": self.digests,
+            "targets": self.targets,
+        }
+
+
+def run_identifier(study: Study, law: str, start: dict) -> str:
+    """A stable id from what defines a run (not from the FMU files' bytes: DIR pins
+    those, see ``prepare_out``)."""
+    canonical = json.dumps(
+        {
+            "robot": study.robot,
+            "law": law,
+            "stop_time": study.stop_time,
+            "step": study.step,
+            "schedule": study.schedule,
+            "max_error": study.max_error,
+            "start": {s: sorted(start[s].items()) for s in SECTIONS},
+        },
+        sort_keys=True,
+    )
+    return hashlib.sha256(canonical.encode()).hexdigest()[:16]
+
+
+def _digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _number(where: str, value, *, positive: bool = True) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise StudyError(f"{where} must be a finite number, got {value!r}")
+    if positive and value <= 0:
+        raise StudyError(f"{where} must be > 0, got {value!r}")
+    return float(value)
+
+
+def load_study(path: Path | str, fmu_dir: Path | None = None) -> Study:
+    """Parse and check a study file against the FMUs' modelDescriptions."""
+    path = Path(path)
+    try:
+        raw = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise StudyError(f"{path}: no such study file") from None
+    except tomllib.TOMLDecodeError as e:
+        raise StudyError(f"{path}: not valid TOML: {e}") from None
+    return study_from_dict(raw, path, fmu_dir)
+
+
+def study_from_dict(raw: dict, path: Path, fmu_dir: Path | None = None) -> Study:
+    where = str(path)
+    unknown = sorted(set(raw) - TOP_KEYS)
+    if unknown:
+        raise StudyError(f"{where}: unknown key(s) {unknown} (known: {sorted(TOP_KEYS)})")
+    for key in ("robot", "law", "stop_time", "step"):
+        if key not in raw:
+            raise StudyError(f"{where}: missing key {key!r}")
+    robot = raw["robot"]
+    if robot not in ARMS:
+        raise StudyError(f"{where}: robot = {robot!r} is not one of {sorted(ARMS)}")
+    laws = raw["law"] if isinstance(raw["law"], list) else [raw["law"]]
+    if not laws or not all(isinstance(law, str) for law in laws):
+        raise StudyError(f"{where}: law must be a law name or a non-empty list of names, got {raw['law']!r}")
+    if len(set(laws)) != len(laws):
+        raise StudyError(f"{where}: law lists {laws} with a repeat")
+    stop_time = _number(f"{where}: stop_time", raw["stop_time"])
+    step = _number(f"{where}: step", raw["step"])
+    steps = round(stop_time / step)
+    if steps < 1 or abs(steps * step - stop_time) > 1e-9 * stop_time:
+        raise StudyError(f"{where}: stop_time = {stop_time} is not a whole number of steps of {step}")
+    schedule = raw.get("schedule", "spec")
+    if schedule not in SCHEDULES:
+        raise StudyError(f"{where}: schedule = {schedule!r} is not one of {SCHEDULES}")
+    max_error = raw.get("max_error")
+    if max_error is not None:
+        max_error = _number(f"{where}: max_error", max_error)
+    if fmu_dir is None:
+        fmus = raw.get("fmus", "fmus")
+        if not isinstance(fmus, str):
+            raise StudyError(f"{where}: fmus must be a folder name, got {fmus!r}")
+        fmu_dir = (path.parent / fmus).resolve()
+    fmu_dir = Path(fmu_dir)
+
+    # The FMUs: every law's controller, the trajectory and the plant.
+    descriptions, digests = {}, {}
+    models = {f"{robot}_trajectory", f"{robot}_plant", *(f"{robot}_{law}" for law in laws)}
+    for model in sorted(models):
+        file = fmu_dir / f"{model}.fmu"
+        if not file.is_file():
+            raise StudyError(f"{where}: {file} does not exist (robot {robot!r}, laws {laws}); {BUILD_HINT}")
+        descriptions[model] = _settable(read_model_description(str(file)))
+        digests[model] = _digest(file)
+
+    def variables(section: str, law: str) -> dict:
+        model = {"plant": f"{robot}_plant", "trajectory": f"{robot}_trajectory", "controller": f"{robot}_{law}"}[section]
+        return descriptions[model]
+
+    def elements(section: str, name: str) -> list[str]:
+        """``name`` itself, or, for the base name of a vector (``kd`` of ``kd[1]``,
+        ``kd[2]``), every element: one value for all joints."""
+        table = variables(section, laws[0])
+        if name not in table and f"{name}[1]" in table:
+            return [v for v in table if v.startswith(f"{name}[") and v.endswith("]")]
+        return [name]
+
+    def check(section: str, name: str, value, context: str):
+        """The value coerced to the variable's type for every law of the study."""
+        coerced = None
+        for element in elements(section, name):
+            coerced = check_one(section, element, value, context)
+        return coerced
+
+    def check_one(section: str, name: str, value, context: str):
+        coerced = None
+        for law in laws if section == "controller" else laws[:1]:
+            table = variables(section, law)
+            if name not in table:
+                model = f"{robot}_{law}" if section == "controller" else f"{robot}_{section}"
+                close = [v for v in table if v.split("[")[0] == name.split("[")[0]][:6]
+                hint = f" (did you mean {close}?)" if close else f" (its parameters: {sorted(table)[:12]}{' …' if len(table) > 12 else ''})"
+                raise StudyError(f"{context}: {model} declares no parameter {name!r}{hint}")
+            coerced = coerce(context, table[name], value)
+        return coerced
+
+    base = {}
+    for section in SECTIONS:
+        values = raw.get(section, {})
+        if not isinstance(values, dict):
+            raise StudyError(f"{where}: [{section}] must be a table of start values")
+        base[section] = {}
+        for name, value in values.items():
+            coerced = check(section, name, value, f"{where}: [{section}] {name}")
+            for element in elements(section, name):
+                if element in base[section]:
+                    raise StudyError(f"{where}: [{section}] sets {element} twice ({name} and {element})")
+                base[section][element] = coerced
+
+    sweep_raw = raw.get("sweep", {})
+    if not isinstance(sweep_raw, dict):
+        raise StudyError(f"{where}: [sweep] must be a table of lists")
+    sweep: dict[str, list] = {}
+    targets: dict[str, list[str]] = {}  # swept key → the variables it sets
+    if len(laws) > 1:
+        sweep["law"] = list(laws)
+    for key, values in sweep_raw.items():
+        context = f"{where}: [sweep] {key!r}"
+        if not isinstance(values, list):
+            raise StudyError(f"{context} must be a list of values, got {values!r}")
+        if not values:
+            raise StudyError(f"{context} is an empty list: nothing to run")
+        if key == "law":
+            if len(laws) > 1:
+                raise StudyError(f"{context}: the laws are already listed in `law`")
+            raise StudyError(f"{context}: list the laws in `law = [...]` (their FMUs are checked from there)")
+        section, _, name = key.partition(".")
+        if section not in SECTIONS or not name:
+            raise StudyError(f"{context}: a swept key is plant.NAME, controller.NAME or trajectory.NAME")
+        targets[key] = elements(section, name)
+        if set(targets[key]) & set(base[section]) or any(
+            set(targets[key]) & set(t) for k, t in targets.items() if k != key and k.startswith(f"{section}.")
+        ):
+            raise StudyError(f"{context}: {name} is also set in [{section}] or another swept key; set it in one place")
+        coerced = [check(section, name, v, f"{context}[{i}]") for i, v in enumerate(values)]
+        if len(set(coerced)) != len(coerced):
+            raise StudyError(f"{context}: the list {values} repeats a value")
+        sweep[key] = coerced
+
+    samples = seed0 = None
+    if "monte_carlo" in raw:
+        mc = raw["monte_carlo"]
+        if not isinstance(mc, dict) or set(mc) - {"samples", "seed0"}:
+            raise StudyError(f"{where}: [monte_carlo] takes samples and seed0 only, got {mc!r}")
+        samples, seed0 = mc.get("samples"), mc.get("seed0", 0)
+        if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
+            raise StudyError(f"{where}: [monte_carlo] samples must be an integer ≥ 1, got {samples!r}")
+        if isinstance(seed0, bool) or not isinstance(seed0, int) or seed0 < 0:
+            raise StudyError(f"{where}: [monte_carlo] seed0 must be an integer ≥ 0, got {seed0!r}")
+        seed_var = descriptions[f"{robot}_plant"].get("seed")
+        if seed_var is None:
+            raise StudyError(f"{where}: [monte_carlo] needs a plant parameter `seed`, which {robot}_plant does not declare")
+        coerce(f"{where}: [monte_carlo] seed0 + samples - 1", seed_var, seed0 + samples - 1)
+        if "seed" in base["plant"] or "plant.seed" in sweep:
+            raise StudyError(f"{where}: plant seed is set by [monte_carlo]; remove it from [plant] / [sweep]")
+
+    study = Study(
+        path=path,
+        robot=robot,
+        laws=laws,
+        fmu_dir=fmu_dir,
+        stop_time=stop_time,
+        step=step,
+        schedule=schedule,
+        max_error=max_error,
+        base=base,
+        sweep=sweep,
+        samples=samples,
+        seed0=seed0,
+        digests=digests,
+        targets=targets,
+        name=str(raw.get("name", path.stem)),
+    )
+    return study
+
+
+# --- One run --------------------------------------------------------------------------
+
+
+def result_columns(joints: int, swept: list[str]) -> list[str]:
+    return [
+        "run",
+        "law",
+        *[k for k in swept if k != "law"],
+        "seed",
+        "status",
+        "message",
+        "rmse",
+        *[f"rmse_{i}" for i in range(1, joints + 1)],
+        "max_abs_tau",
+        "chattering",
+        "max_abs_error",
+        "wall_s",
+        "worker",
+    ]
+
+
+def execute_run(spec: dict, paths: dict[str, Path]) -> dict:
+    """Run one closed loop (fresh instances) and reduce it to its row. Never raises for
+    a failing run: the exception and the FMUs' log become the row's message."""
+    n = ARMS[spec["robot"]]
+    row = {"run": spec["run"], "law": spec["law"], **{k: v for k, v in spec["point"].items() if k != "law"}}
+    row["seed"] = spec["seed"]
+    nan = float("nan")
+    row.update({"rmse": nan, **{f"rmse_{i}": nan for i in range(1, n + 1)}, "max_abs_tau": nan, "chattering": nan, "max_abs_error": nan})
+    row["worker"] = f"{socket.gethostname()}:{os.getpid()}"
+    log: list[str] = []
+    started = time.perf_counter()
+    try:
+        loop = ClosedLoop(spec["robot"], spec["law"], paths=paths, log=log)
+        try:
+            result = loop.run(
+                spec["stop_time"],
+                spec["step"],
+                spec["start"]["plant"],
+                spec["start"]["controller"],
+                spec["start"]["trajectory"],
+                spec["schedule"],
+            )
+        finally:
+            loop.close()
+        m = result.metrics
+        row["rmse"] = m["rmse"]
+        for i in range(n):
+            row[f"rmse_{i + 1}"] = float(m["rmse_joint"][i])
+        row["max_abs_tau"] = m["max_abs_tau"]
+        row["chattering"] = m["chattering"]
+        row["max_abs_error"] = float(np.max(np.abs(result.q_ref - result.q)))
+        values = [row["rmse"], row["max_abs_tau"], row["chattering"], row["max_abs_error"]]
+        if not all(math.isfinite(v) for v in values):
+            row["status"], row["message"] = "failed", "diverged: a metric is not finite"
+        elif spec["max_error"] is not None and row["max_abs_error"] > spec["max_error"]:
+            row["status"] = "failed"
+            row["message"] = f"diverged: max |q_ref - q| = {row['max_abs_error']:.6g} > max_error = {spec['max_error']:g}"
+        else:
+            row["status"], row["message"] = "ok", ""
+    except Exception as e:  # an FMI error or a discarded step: a row, not a stop
+        row["status"] = "failed"
+        row["message"] = f"{type(e).__name__}: {e}"
+    if row["status"] == "failed" and log:
+        row["message"] += " | FMU log: " + " ".join(log[-5:])
+    row["wall_s"] = time.perf_counter() - started
+    return row
+
+
+def failed_row(spec: dict, message: str) -> dict:
+    n = ARMS[spec["robot"]]
+    nan = float("nan")
+    row = {"run": spec["run"], "law": spec["law"], **{k: v for k, v in spec["point"].items() if k != "law"}, "seed": spec["seed"]}
+    row.update({"status": "failed", "message": message, "rmse": nan, **{f"rmse_{i}": nan for i in range(1, n + 1)}})
+    row.update({"max_abs_tau": nan, "chattering": nan, "max_abs_error": nan, "wall_s": nan, "worker": ""})
+    return row
+
+
+def run_serial(study: Study, runs: list[Run] | None = None) -> list[dict]:
+    """Every run of ``study`` one by one in this process (the reference of the tests)."""
+    rows = []
+    for run in study.runs() if runs is None else runs:
+        spec = run.spec(study)
+        paths = {role: study.fmu_file(model) for role, model in study.models(run.law).items()}
+        rows.append(execute_run(spec, paths))
+    return rows
+
+
+# --- On Dask workers ------------------------------------------------------------------
+
+_WORKER_FMUS: dict[str, Path] = {}
+
+
+class FmuPlugin(WorkerPlugin):
+    """A Dask worker plugin carrying the study's FMU files: each worker (also one that
+    joins later or replaces a killed one) writes them into its own local directory."""
+
+    name = "robofmu-fmus"
+
+    def __init__(self, files: dict[str, bytes]):
+        self.files = files  # sha256 → bytes
+
+    def setup(self, worker):
+        folder = Path(worker.local_directory) / "robofmu-fmus"
+        for digest, data in self.files.items():
+            target = folder / digest
+            if not (target / "done").exists():
+                target.mkdir(parents=True, exist_ok=True)
+                (target / "model.fmu").write_bytes(data)
+                (target / "done").touch()
+            _WORKER_FMUS[digest] = target / "model.fmu"
+
+    def teardown(self, worker):  # noqa: ARG002
+        pass
+
+
+def execute_on_worker(spec: dict) -> dict:
+    missing = [d for d in spec["fmus"].values() if d not in _WORKER_FMUS]
+    if missing:
+        raise RuntimeError(f"worker {socket.gethostname()}:{os.getpid()} has no FMU {missing[0][:12]}… (plugin not set up)")
+    return execute_run(spec, {role: _WORKER_FMUS[d] for role, d in spec["fmus"].items()})
+
+
+# --- Output folder --------------------------------------------------------------------
+
+
+def read_results(out: Path):
+    """The rows of ``out/results.parquet`` as a pyarrow Table (None if absent)."""
+    import pyarrow.parquet as pq
+
+    file = Path(out) / RESULTS
+    if not file.exists():
+        return None
+    return pq.read_table(file)
+
+
+class ResultsFile:
+    """``DIR/results.parquet``, appended by atomic rewrites (temporary file + rename):
+    always a complete Parquet file, whatever kills the process."""
+
+    def __init__(self, out: Path, columns: list[str]):
+        import pyarrow as pa
+
+        self.file = Path(out) / RESULTS
+        self.columns = columns
+        self.pa = pa
+        existing = read_results(out)
+        self.rows: list[dict] = existing.to_pylist() if existing is not None else []
+        self.done = {r["run"] for r in self.rows}
+        self.pending = 0
+        self.last_flush = time.monotonic()
+
+    def add(self, row: dict) -> bool:
+        if row["run"] in self.done:
+            return False
+        self.done.add(row["run"])
+        self.rows.append({c: row.get(c) for c in self.columns})
+        self.pending += 1
+        if time.monotonic() - self.last_flush >= FLUSH_SECONDS:
+            self.flush()
+        return True
+
+    def flush(self):
+        import pyarrow.parquet as pq
+
+        if not self.pending and self.file.exists():
+            return
+        table = self.pa.Table.from_pylist([{c: r.get(c) for c in self.columns} for r in self.rows], schema=self._schema())
+        tmp = self.file.with_suffix(f".tmp{os.getpid()}")
+        pq.write_table(table, tmp)
+        os.replace(tmp, self.file)
+        self.pending = 0
+        self.last_flush = time.monotonic()
+
+    def _schema(self):
+        pa = self.pa
+        fields = []
+        for c in self.columns:
+            if c in ("run", "law", "status", "message", "worker"):
+                fields.append(pa.field(c, pa.string()))
+            elif c == "seed":
+                fields.append(pa.field(c, pa.int64()))
+            else:
+                sample = next((r[c] for r in self.rows if r.get(c) is not None), 0.0)
+                if isinstance(sample, bool):
+                    fields.append(pa.field(c, pa.bool_()))
+                elif isinstance(sample, int):
+                    fields.append(pa.field(c, pa.int64()))
+                elif isinstance(sample, str):
+                    fields.append(pa.field(c, pa.string()))
+                else:
+                    fields.append(pa.field(c, pa.float64()))
+        return pa.schema(fields)
+
+
+def prepare_out(study: Study, out: Path):
+    """Make ``out`` (study.json, fmus/) or check that it belongs to this study."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    manifest = out / "study.json"
+    current = study.to_json()
+    if manifest.exists():
+        previous = json.loads(manifest.read_text())
+        changed = [k for k in ("robot", "laws", "stop_time", "step", "schedule", "max_error", "digests") if previous.get(k) != current.get(k)]
+        if changed:
+            raise StudyError(
+                f"{out} holds a study made with other {', '.join(changed)} than {study.path}: use a new --out (or delete {out})"
+            )
+        # Sweeps and samples may grow: the runs already made keep their ids.
+    fmus = out / "fmus"
+    fmus.mkdir(exist_ok=True)
+    for model, digest in study.digests.items():
+        target = fmus / f"{model}.fmu"
+        if not target.exists() or _digest(target) != digest:
+            shutil.copyfile(study.fmu_file(model), target)
+    tmp = manifest.with_suffix(".tmp")
+    tmp.write_text(json.dumps(current, indent=1, sort_keys=True))
+    os.replace(tmp, manifest)
+
+
+# --- The runner -----------------------------------------------------------------------
+
+
+def progress(total: int, initial: int, enabled: bool):
+    from tqdm import tqdm
+
+    return tqdm(total=total, initial=initial, unit="run", disable=not enabled, dynamic_ncols=True, file=sys.stderr)
+
+
+def run_study(
+    study: Study,
+    out: Path,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    show_progress: bool = True,
+    client=None,
+) -> dict:
+    """Run every missing run of ``study`` into ``out``; returns a tally. ``workers = 0``
+    runs them serially in this process (no Dask)."""
+    out = Path(out)
+    prepare_out(study, out)
+    runs = study.runs()
+    results = ResultsFile(out, result_columns(study.joints, study.swept_keys))
+    todo = [r for r in runs if r.run not in results.done]
+    tally = {"runs": len(runs), "already": len(runs) - len(todo), "ok": 0, "failed": 0}
+    bar = progress(len(runs), tally["already"], show_progress)
+
+    def record(row):
+        if results.add(row):
+            tally["ok" if row["status"] == "ok" else "failed"] += 1
+            bar.update(1)
+            bar.set_postfix(failed=tally["failed"], refresh=False)
+
+    try:
+        if not todo:
+            pass
+        elif workers == 0 and scheduler is None and client is None:
+            for run in todo:
+                spec = run.spec(study)
+                paths = {role: study.fmu_file(model) for role, model in study.models(run.law).items()}
+                record(execute_run(spec, paths))
+        else:
+            _run_dask(study, todo, record, scheduler, workers, client)
+    finally:
+        results.flush()
+        bar.close()
+    return tally
+
+
+def _run_dask(study: Study, todo: list[Run], record, scheduler, workers, client):
+    from distributed import Client, LocalCluster, as_completed
+    from distributed.scheduler import KilledWorker
+
+    own_cluster = own_client = None
+    if client is None:
+        if scheduler is None:
+            n = workers or os.cpu_count() or 1
+            own_cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
+            client = own_client = Client(own_cluster)
+        else:
+            client = own_client = Client(scheduler, timeout="30s")
+    try:
+        files = {study.digests[m]: study.fmu_file(m).read_bytes() for m in study.digests}
+        client.register_plugin(FmuPlugin(files), name=f"robofmu-fmus-{hashlib.sha256(''.join(sorted(files)).encode()).hexdigest()[:12]}")
+        specs = {run.run: run.spec(study) for run in todo}
+        futures = [client.submit(execute_on_worker, spec, key=f"robofmu-run-{rid}", pure=False, retries=0) for rid, spec in specs.items()]
+        for future in as_completed(futures):
+            rid = future.key.removeprefix("robofmu-run-")
+            try:
+                row = future.result()
+            except KilledWorker as e:
+                row = failed_row(specs[rid], f"KilledWorker: every worker that ran it died ({e})")
+            except Exception as e:  # noqa: BLE001 — the task itself raised: a row, not a stop
+                row = failed_row(specs[rid], f"{type(e).__name__}: {e}")
+            record(row)
+            future.release()
+    finally:
+        if own_client is not None:
+            own_client.close()
+        if own_cluster is not None:
+            own_cluster.close()
+
+
+# --- Command line ---------------------------------------------------------------------
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m robofmu.study", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="command", required=True)
+    run_p = sub.add_parser("run", help="run the missing runs of a study into DIR")
+    run_p.add_argument("study", type=Path)
+    run_p.add_argument("--out", type=Path, required=True, help="output folder (resumed if it exists)")
+    run_p.add_argument("--scheduler", help="address of a running `dask scheduler` (default: a local cluster)")
+    run_p.add_argument("--workers", type=int, help="local worker processes (default: CPU count; 0: serial in this process)")
+    run_p.add_argument("--fmus", type=Path, help="FMU folder (overrides the study's `fmus`)")
+    run_p.add_argument("--no-progress", action="store_true")
+    check_p = sub.add_parser("check", help="validate a study file and list its runs' count")
+    check_p.add_argument("study", type=Path)
+    check_p.add_argument("--fmus", type=Path)
+    report_p = sub.add_parser("report", help="summary (Markdown, CSV) and PNG plots of DIR")
+    report_p.add_argument("dir", type=Path)
+    report_p.add_argument("--no-replay", action="store_true", help="skip rerunning the worst run for its tracking plot")
+    args = parser.parse_args(argv)
+
+    def stop(signum, _frame):
+        raise KeyboardInterrupt(signal.Signals(signum).name)
+
+    signal.signal(signal.SIGTERM, stop)  # like Ctrl-C: flush the finished rows, then exit
+    try:
+        if args.command == "report":
+            from .report import report
+
+            for line in report(args.dir, replay=not args.no_replay):
+                print(line)
+            return 0
+        study = load_study(args.study, args.fmus)
+        runs = study.runs()
+        if args.command == "check":
+            print(f"{args.study}: {len(runs)} runs of {study.robot} × {study.laws}, swept {study.swept_keys or 'nothing'}, seeds {study.samples or 1}")
+            return 0
+        if args.workers is not None and args.workers < 0:
+            raise StudyError("--workers must be ≥ 0")
+        if args.scheduler and args.workers:
+            raise StudyError("--workers starts a local cluster; with --scheduler the cluster's workers run the study")
+        t0 = time.perf_counter()
+        tally = run_study(study, args.out, args.scheduler, args.workers, show_progress=not args.no_progress)
+        print(
+            f"{args.out / RESULTS}: {tally['runs']} runs, {tally['already']} already there, "
+            f"{tally['ok']} ok and {tally['failed']} failed now, {time.perf_counter() - t0:.1f} s"
+        )
+        return 0
+    except StudyError as e:
+        print(f"robofmu.study: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("robofmu.study: interrupted; the finished runs are in the results, run again to continue", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

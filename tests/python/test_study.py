@@ -1,0 +1,386 @@
+"""Batch studies (python/robofmu/study.py): study files, the serial runner, a local Dask
+cluster of 2 worker processes, a real `dask scheduler` with two `dask worker` processes
+(one SIGKILLed mid-study), a client stopped mid-study and restarted, failing runs, bad
+study files, the report. Every time the rows must equal the serial in-process runs bit
+for bit (every metric column; `wall_s` and `worker` excepted).
+
+Budget: about a minute and a half on 2 cores (short RR loops; the cluster start-ups
+dominate).
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from robofmu.master import FMU_DIR, REPO_ROOT, metrics, run_closed_loop
+from robofmu.study import RESULTS, StudyError, load_study, run_serial, run_study
+
+VENV_BIN = Path(sys.executable).parent
+# The study of the issue, verbatim but for the FMU folder.
+ISSUE_STUDY = """\
+robot = "rr"            # <robot>_trajectory, <robot>_<law>, <robot>_plant from `fmus`
+law = "fbl"
+fmus = "{fmus}"         # folder of the .fmu files (relative to the study file)
+stop_time = 2.0
+step = 0.001
+[plant]                 # start values for every run; keys are variable names
+uncertainty = 0.2
+payload_mass = 0.3
+[controller]
+kd = 15.0
+[trajectory]
+[sweep]                 # one run per combination of these lists ("plant." /
+"controller.kp" = [60.0, 120.0, 240.0]   # "controller." / "trajectory." + name)
+[monte_carlo]           # `samples` runs per sweep point, plant seed = seed0, seed0 + 1, ...
+samples = 5
+seed0 = 100
+"""
+# Longer: so that a worker or the client can be stopped while runs are still pending.
+LONG_STUDY = """\
+robot = "rr"
+law = ["fbl", "smc"]
+fmus = "{fmus}"
+stop_time = 4.0
+step = 0.001
+[plant]
+uncertainty = 0.2
+disturbance_kind = 2
+"disturbance_amplitude[1]" = -3.0
+"disturbance_omega[1]" = 5.0
+[monte_carlo]
+samples = 14
+seed0 = 7
+"""
+COMPARED = ("status", "message", "rmse", "rmse_1", "rmse_2", "max_abs_tau", "chattering", "max_abs_error", "seed", "law")
+
+
+def write_study(tmp_path: Path, text: str, name: str = "study.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(text.format(fmus=FMU_DIR))
+    return path
+
+
+def rows_by_run(rows: list[dict]) -> dict[str, dict]:
+    by_run = {r["run"]: r for r in rows}
+    assert len(by_run) == len(rows), "a run appears twice"
+    return by_run
+
+
+def assert_rows_equal(got: list[dict], expected: list[dict]):
+    """Same runs, none missing, none twice, every compared column equal (floats by bits)."""
+    got, expected = rows_by_run(got), rows_by_run(expected)
+    assert set(got) == set(expected), f"missing {set(expected) - set(got)}, extra {set(got) - set(expected)}"
+    for run, want in expected.items():
+        have = got[run]
+        for column in [*COMPARED, *(k for k in want if "." in k)]:
+            a, b = have[column], want[column]
+            if isinstance(b, float):
+                assert np.float64(a).tobytes() == np.float64(b).tobytes(), f"run {run} {column}: {a!r} vs serial {b!r}"
+            else:
+                assert a == b, f"run {run} {column}: {a!r} vs serial {b!r}"
+
+
+def results(out: Path) -> list[dict]:
+    return pq.read_table(out / RESULTS).to_pylist()
+
+
+@pytest.fixture(scope="module")
+def issue_study(tmp_path_factory):
+    path = write_study(tmp_path_factory.mktemp("issue"), ISSUE_STUDY)
+    study = load_study(path)
+    return study, run_serial(study)
+
+
+@pytest.fixture(scope="module")
+def long_study(tmp_path_factory):
+    path = write_study(tmp_path_factory.mktemp("long"), LONG_STUDY)
+    study = load_study(path)
+    return path, study, run_serial(study)
+
+
+def test_issue_study_file(issue_study):
+    study, serial = issue_study
+    runs = study.runs()
+    assert len(runs) == 15 and len({r.run for r in runs}) == 15
+    assert [r["controller.kp"] for r in serial] == [60.0] * 5 + [120.0] * 5 + [240.0] * 5
+    assert [r["seed"] for r in serial] == [100, 101, 102, 103, 104] * 3
+    assert all(r["status"] == "ok" for r in serial), [r["message"] for r in serial]
+    # A row is the bare closed loop's metrics, same bits.
+    first = serial[0]
+    bare = run_closed_loop(
+        "rr",
+        "fbl",
+        2.0,
+        plant_params={"uncertainty": 0.2, "payload_mass": 0.3, "seed": 100},
+        controller_params={"kd[1]": 15.0, "kd[2]": 15.0, "kp[1]": 60.0, "kp[2]": 60.0},
+    ).metrics
+    assert first["rmse"] == bare["rmse"] and first["chattering"] == bare["chattering"]
+    assert [first["rmse_1"], first["rmse_2"]] == list(bare["rmse_joint"])
+    # Higher K_P tracks better on every seed.
+    for seed in range(100, 105):
+        by_kp = [r["rmse"] for r in serial if r["seed"] == seed]
+        assert by_kp[0] > by_kp[1] > by_kp[2], by_kp
+    # Ids come from the parameters only: stable across loads.
+    assert [r.run for r in load_study(study.path).runs()] == [r.run for r in runs]
+
+
+def test_metrics_sum_in_order_like_the_native_accumulator():
+    """master.metrics (cumsum) equals the element-by-element loop it replaced, bit for bit."""
+    rng = np.random.default_rng(5)
+    q_ref, q, tau = rng.normal(size=(1001, 3)), rng.normal(size=(1001, 3)), rng.normal(size=(1001, 3)) * 50
+    e = q_ref - q
+    squared = np.zeros(3)
+    for row in e:
+        squared += row * row
+    mean_square = 0.0
+    for s in squared:
+        mean_square += s / len(e)
+    change = np.zeros(3)
+    for k in range(1, len(tau)):
+        change += np.abs(tau[k] - tau[k - 1])
+    chattering = 0.0
+    for c in change / (len(e) - 1):
+        chattering += c
+    m = metrics(q_ref, q, tau)
+    assert m["rmse"] == np.sqrt(mean_square / 3)
+    assert m["rmse_joint"].tobytes() == np.sqrt(squared / len(e)).tobytes()
+    assert m["chattering"] == chattering / 3
+
+
+def test_local_cluster_of_two_workers(issue_study, tmp_path):
+    study, serial = issue_study
+    tally = run_study(study, tmp_path / "out", workers=2, show_progress=False)
+    assert tally == {"runs": 15, "already": 0, "ok": 15, "failed": 0}
+    rows = results(tmp_path / "out")
+    assert_rows_equal(rows, serial)
+    assert len({r["worker"] for r in rows}) == 2, "both workers ran"
+    # Started again: nothing to do.
+    assert run_study(study, tmp_path / "out", workers=0, show_progress=False)["already"] == 15
+
+
+def test_failing_runs_are_rows(tmp_path):
+    """An fmi2Error at initialization, a discarded step and a divergence each give a
+    failed row with its message; the other runs go on."""
+    path = write_study(
+        tmp_path,
+        """\
+robot = "rr"
+law = "fbl"
+fmus = "{fmus}"
+stop_time = 0.5
+step = 0.001
+max_error = 1.0
+[plant]
+disturbance_kind = 1
+[sweep]
+"plant.internal_step" = [1e-3, 1e-12]
+"plant.disturbance_amplitude[2]" = [0.0, 1e300, 400.0]
+""",
+    )
+    study = load_study(path)
+    serial = run_serial(study)
+    by_point = {(r["plant.internal_step"], r["plant.disturbance_amplitude[2]"]): r for r in serial}
+    assert by_point[(1e-3, 0.0)]["status"] == "ok"
+    refused = by_point[(1e-12, 0.0)]
+    assert refused["status"] == "failed" and "internal_step" in refused["message"], refused["message"]
+    discarded = by_point[(1e-3, 1e300)]
+    assert discarded["status"] == "failed" and "discard" in discarded["message"].lower(), discarded["message"]
+    diverged = by_point[(1e-3, 400.0)]
+    assert diverged["status"] == "failed" and diverged["message"].startswith("diverged"), diverged["message"]
+    run_study(study, tmp_path / "out", workers=0, show_progress=False)
+    assert_rows_equal(results(tmp_path / "out"), serial)
+
+
+BAD_STUDIES = [
+    ('robot = "rr"\nlaw = "fbl"\nfmus = "{fmus}"\nstop_time = 1.0\nstep = 0.001\n[plant]\nuncertainity = 0.2\n', "rr_plant declares no parameter 'uncertainity'"),
+    ('robot = "rr"\nlaw = "fbl"\nfmus = "{fmus}"\nstop_time = 1.0\nstep = 0.001\n[controller]\nkp = "high"\n', "kp[1] is Real, got str 'high'"),
+    ('robot = "rr"\nlaw = "fbl"\nfmus = "{fmus}"\nstop_time = 1.0\nstep = 0.001\n[plant]\nseed = 1.5\n', "seed is Integer, got float"),
+    ('robot = "rr"\nlaw = "fbl"\nfmus = "{fmus}"\nstop_time = 1.0\nstep = 0.001\n[sweep]\n"controller.kp" = []\n', "empty list"),
+    ('robot = "rr"\nlaw = "fbl"\nfmus = "{fmus}"\nstop_time = 1.0\nstep = 0.001\n[sweep]\nkp = [1.0]\n', "plant.NAME, controller.NAME or trajectory.NAME"),
+    ('robot = "rr"\nlaw = "fbl"\nfmus = "{fmus}"\nstop_time = 1.0\nstep = 0.001\n[sweep]\n"controller.rho" = [1.0]\n', "rr_fbl declares no parameter 'rho'"),
+    ('robot = "rr"\nlaw = ["fbl", "smc"]\nfmus = "{fmus}"\nstop_time = 1.0\nstep = 0.001\n[controller]\nkp = 100.0\n', "rr_smc declares no parameter 'kp[1]'"),
+    ('robot = "rr"\nlaw = "fbl"\nfmus = "{fmus}"\nstop_time = 1.0\nstep = 0.001\n[monte_carlo]\nsamples = 0\n', "samples must be an integer ≥ 1"),
+    ('robot = "rr"\nlaw = "fbl"\nfmus = "{fmus}"\nstop_time = 1.0\nstep = 0.001\n[plant]\nseed = 3\n[monte_carlo]\nsamples = 2\n', "plant seed is set by [monte_carlo]"),
+    ('robot = "rr"\nlaw = "fbl"\nfmus = "{fmus}"\nstop_time = 1.0\nstep = 0.003\n', "not a whole number of steps"),
+    ('robot = "rr"\nlaw = "fbl"\nfmus = "{fmus}"\nstop_time = 1.0\nstep = 0.001\nstoptime = 2.0\n', "unknown key(s) ['stoptime']"),
+    ('robot = "rr"\nlaw = "fbi"\nfmus = "{fmus}"\nstop_time = 1.0\nstep = 0.001\n', "rr_fbi.fmu does not exist"),
+    ('robot = "puma"\nlaw = "fbl"\nstop_time = 1.0\nstep = 0.001\n', "robot = 'puma' is not one of"),
+    ('robot = "rr"\nlaw = "fbl"\nfmus = "{fmus}"\nstop_time = 1.0\nstep = 0.001\n[plant]\n"q0[3]" = 0.1\n', "rr_plant declares no parameter 'q0[3]'"),
+    ('robot = "rr"\nlaw = "fbl"\nfmus = "{fmus}"\nstop_time = 1.0\nstep = 0.001\n[plant]\n"tau[1]" = 0.1\n', "declares no parameter 'tau[1]'"),
+    ('robot = "rr"\nlaw = "fbl"\nfmus = "{fmus}"\nstop_time = 1.0\nstep = 0.001\n[sweep]\n"plant.uncertainty" = [0.1, 0.1]\n', "repeats a value"),
+    ('robot = "rr"\nlaw = "fbl"\nstop_time = 1.0\nstep = \n', "not valid TOML"),
+]
+
+
+@pytest.mark.parametrize("text,culprit", BAD_STUDIES, ids=[c for _, c in BAD_STUDIES])
+def test_bad_study_files_fail_before_anything_runs(tmp_path, text, culprit):
+    path = write_study(tmp_path, text)
+    with pytest.raises(StudyError) as error:
+        load_study(path)
+    assert culprit in str(error.value)
+    assert str(path) in str(error.value)
+
+
+@pytest.mark.parametrize("index", [0, 3])
+def test_bad_study_file_on_the_command_line(tmp_path, index):
+    """The CLI: exit 2, the message on stderr, no output folder made."""
+    text, culprit = BAD_STUDIES[index]
+    path = write_study(tmp_path, text)
+    proc = subprocess.run(
+        [sys.executable, "-m", "robofmu.study", "run", str(path), "--out", str(tmp_path / "out"), "--workers", "0"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 2 and culprit in proc.stderr, proc.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def wait_for_rows(out: Path, count: int, proc: subprocess.Popen, timeout: float = 120) -> int:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        assert proc.poll() is None, f"the study ended before {count} rows: {proc.communicate()}"
+        try:
+            n = pq.read_metadata(out / RESULTS).num_rows
+        except (FileNotFoundError, OSError):
+            n = 0
+        if n >= count:
+            return n
+        time.sleep(0.05)
+    raise AssertionError(f"no {count} rows in {timeout} s")
+
+
+def study_cli(path: Path, out: Path, *extra: str) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, "-m", "robofmu.study", "run", str(path), "--out", str(out), "--no-progress", *extra],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+def test_client_stopped_mid_study_and_restarted(long_study, tmp_path):
+    """Local cluster: SIGTERM (as Ctrl-C) to the client mid-study, then the same command
+    again: it runs only what is missing, and the rows equal the serial runs."""
+    path, study, serial = long_study
+    out = tmp_path / "out"
+    proc = study_cli(path, out, "--workers", "2")
+    wait_for_rows(out, 4, proc)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    first = len(results(out))
+    assert 4 <= first < len(serial), first
+    again = study_cli(path, out, "--workers", "2")
+    stdout, err = again.communicate(timeout=300)
+    assert again.returncode == 0, err
+    assert f"{first} already there" in stdout, stdout
+    assert_rows_equal(results(out), serial)
+
+
+def test_dask_scheduler_two_workers_one_killed_client_killed(long_study, tmp_path):
+    """A real `dask scheduler` and two `dask worker` processes on 127.0.0.1, each in its
+    own working folder (the FMUs reach them through the study's worker plugin). One
+    worker is SIGKILLed mid-study and its runs are redone by the other; the client is
+    SIGKILLed too and restarted; in the end every run is there once, equal to serial."""
+    path, study, serial = long_study
+    scheduler_file = tmp_path / "scheduler.json"
+    procs = []
+    try:
+        procs.append(
+            subprocess.Popen(
+                [str(VENV_BIN / "dask"), "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard", "--scheduler-file", str(scheduler_file)],
+                cwd=tmp_path,
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+            )
+        )
+        deadline = time.monotonic() + 60
+        while not scheduler_file.exists() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        import json
+
+        address = json.loads(scheduler_file.read_text())["address"]
+        workers = []
+        for i in range(2):
+            home = tmp_path / f"worker{i}"
+            home.mkdir()
+            workers.append(
+                subprocess.Popen(
+                    [
+                        str(VENV_BIN / "dask"), "worker", address, "--nthreads", "1", "--no-nanny", "--host", "127.0.0.1",
+                        "--no-dashboard", "--local-directory", str(home / "scratch"), "--name", f"w{i}",
+                    ],
+                    cwd=home,
+                    stdout=subprocess.DEVNULL,
+                    stderr=subprocess.DEVNULL,
+                )
+            )
+        procs += workers
+        from distributed import Client
+
+        with Client(address, timeout="30s") as client:
+            client.wait_for_workers(2, timeout=60)
+
+        out = tmp_path / "out"
+        client_proc = study_cli(path, out, "--scheduler", address)
+        wait_for_rows(out, 3, client_proc)
+        victim = workers[0]
+        victim.send_signal(signal.SIGKILL)
+        victim.wait(timeout=30)
+        wait_for_rows(out, 10, client_proc)
+        client_proc.send_signal(signal.SIGKILL)
+        client_proc.wait(timeout=30)
+        partial = len(results(out))
+        assert partial < len(serial), "the client was killed after the end"
+        again = study_cli(path, out, "--scheduler", address)
+        stdout, err = again.communicate(timeout=300)
+        assert again.returncode == 0, err
+        rows = results(out)
+        assert_rows_equal(rows, serial)
+        pids = {r["worker"].rsplit(":", 1)[1] for r in rows}
+        assert str(victim.pid) in pids, "the killed worker had finished runs before it died"
+        assert str(workers[1].pid) in pids
+        # The FMUs travelled: the survivor holds them in its own scratch folder.
+        assert len(list((tmp_path / "worker1/scratch/robofmu-fmus").glob("*/model.fmu"))) == len(study.digests)
+    finally:
+        for p in reversed(procs):
+            if p.poll() is None:
+                p.terminate()
+        for p in procs:
+            try:
+                p.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                p.kill()
+
+
+def test_report(issue_study, tmp_path):
+    study, serial = issue_study
+    out = tmp_path / "out"
+    run_study(study, out, workers=0, show_progress=False)
+    proc = subprocess.run([sys.executable, "-m", "robofmu.study", "report", str(out)], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    for name in ("summary.md", "summary.csv", "rmse_box.png", "worst_run.png"):
+        assert (out / name).stat().st_size > 0, name
+    lines = (out / "summary.csv").read_text().splitlines()
+    assert len(lines) == 1 + 3  # header + one per K_P
+    kp60 = [r["rmse"] for r in serial if r["controller.kp"] == 60.0]
+    header = lines[0].split(",")
+    first = dict(zip(header, lines[1].split(",")))
+    assert float(first["rmse_mean"]) == pytest.approx(np.mean(kp60), rel=1e-12)
+    # 95 % interval with t(0.975, 4) = 2.776445.
+    half = 2.7764451051977987 * np.std(kp60, ddof=1) / np.sqrt(5)
+    assert float(first["rmse_ci95_high"]) == pytest.approx(np.mean(kp60) + half, rel=1e-9)
+    assert int(first["worst_seed"]) == 100 + int(np.argmax(kp60))
+    assert "| fbl | 60 |" in (out / "summary.md").read_text()
