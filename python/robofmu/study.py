@@ -789,4 +789,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    # Run the imported module's main, not this __main__ copy: Dask pickles functions of
+    # __main__ by value, and the workers' FMU table must be robofmu.study's.
+    from robofmu.study import main as _main
+
+    raise SystemExit(_main())

@@ -353,7 +353,8 @@ def test_dask_scheduler_two_workers_one_killed_client_killed(long_study, tmp_pat
         assert str(victim.pid) in pids, "the killed worker had finished runs before it died"
         assert str(workers[1].pid) in pids
         # The FMUs travelled: the survivor holds them in its own scratch folder.
-        assert len(list((tmp_path / "worker1/scratch/robofmu-fmus").glob("*/model.fmu"))) == len(study.digests)
+        shipped = list((tmp_path / "worker1/scratch").rglob("robofmu-fmus/*/model.fmu"))
+        assert len(shipped) == len(study.digests), shipped
     finally:
         for p in reversed(procs):
             if p.poll() is None:
