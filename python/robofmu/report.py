@@ -264,6 +264,7 @@ def report(out: Path, replay: bool = True) -> list[str]:
 def _start_values(study: dict, row: dict) -> dict:
     """The start values of the run behind ``row`` (base, its sweep point, its seed)."""
     start = {s: dict(study["base"][s]) for s in SECTIONS}
+    start["controller"].update(study["per_law"][row["law"]])
     for key in study["sweep"]:
         if key != "law":
             for name in study["targets"][key]:

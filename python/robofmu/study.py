@@ -17,7 +17,9 @@ A study file (TOML)::
     [plant]                 # start values for every run; keys are variable names
     uncertainty = 0.2
     [controller]
-    kd = 15.0
+    kd = 15.0               # kd[1] … kd[n] = 15
+    [controller.rfbl]       # optional: start values for one law of a list of laws
+    epsilon = 1e-3
     [trajectory]
     [sweep]                 # one run per combination: "plant." / "controller." /
     "controller.kp" = [60.0, 120.0, 240.0]   # "trajectory." + name, or "law"
@@ -172,6 +174,7 @@ class Study:
     seed0: int | None
     digests: dict[str, str]
     targets: dict[str, list[str]]
+    per_law: dict[str, dict]
     name: str = ""
 
     def models(self, law: str) -> dict[str, str]:
@@ -199,6 +202,7 @@ class Study:
             law = dict(point).get("law", self.laws[0])
             for seed in seeds:
                 start = {section: dict(self.base[section]) for section in SECTIONS}
+                start["controller"].update(self.per_law[law])
                 for key, value in point:
                     if key != "law":
                         for name in self.targets[key]:
@@ -229,6 +233,7 @@ class Study:
             "seed0": self.seed0,
             "digests": self.digests,
             "targets": self.targets,
+            "per_law": self.per_law,
         }
 
 
@@ -322,24 +327,25 @@ def study_from_dict(raw: dict, path: Path, fmu_dir: Path | None = None) -> Study
         model = {"plant": f"{robot}_plant", "trajectory": f"{robot}_trajectory", "controller": f"{robot}_{law}"}[section]
         return descriptions[model]
 
-    def elements(section: str, name: str) -> list[str]:
+    def elements(section: str, name: str, law: str | None = None) -> list[str]:
         """``name`` itself, or, for the base name of a vector (``kd`` of ``kd[1]``,
         ``kd[2]``), every element: one value for all joints."""
-        table = variables(section, laws[0])
+        table = variables(section, law or laws[0])
         if name not in table and f"{name}[1]" in table:
             return [v for v in table if v.startswith(f"{name}[") and v.endswith("]")]
         return [name]
 
-    def check(section: str, name: str, value, context: str):
-        """The value coerced to the variable's type for every law of the study."""
+    def check(section: str, name: str, value, context: str, only_law: str | None = None):
+        """The value coerced to the variable's type for every law of the study (or
+        ``only_law``)."""
         coerced = None
-        for element in elements(section, name):
-            coerced = check_one(section, element, value, context)
+        for element in elements(section, name, only_law):
+            coerced = check_one(section, element, value, context, only_law)
         return coerced
 
-    def check_one(section: str, name: str, value, context: str):
+    def check_one(section: str, name: str, value, context: str, only_law: str | None = None):
         coerced = None
-        for law in laws if section == "controller" else laws[:1]:
+        for law in [only_law] if only_law else laws if section == "controller" else laws[:1]:
             table = variables(section, law)
             if name not in table:
                 model = f"{robot}_{law}" if section == "controller" else f"{robot}_{section}"
@@ -350,17 +356,33 @@ def study_from_dict(raw: dict, path: Path, fmu_dir: Path | None = None) -> Study
         return coerced
 
     base = {}
+    per_law: dict[str, dict] = {law: {} for law in laws}  # [controller.<law>] tables
     for section in SECTIONS:
         values = raw.get(section, {})
         if not isinstance(values, dict):
             raise StudyError(f"{where}: [{section}] must be a table of start values")
         base[section] = {}
         for name, value in values.items():
+            if isinstance(value, dict):
+                if section != "controller" or name not in laws:
+                    raise StudyError(
+                        f"{where}: [{section}.{name}]: only [controller.<law>] tables, for a law of the study {laws}, hold start values of one law"
+                    )
+                for key, v in value.items():
+                    coerced = check(section, key, v, f"{where}: [controller.{name}] {key}", only_law=name)
+                    for element in elements(section, key, name):
+                        per_law[name][element] = coerced
+                continue
             coerced = check(section, name, value, f"{where}: [{section}] {name}")
             for element in elements(section, name):
                 if element in base[section]:
                     raise StudyError(f"{where}: [{section}] sets {element} twice ({name} and {element})")
                 base[section][element] = coerced
+
+    for law, values in per_law.items():
+        twice = sorted(set(values) & set(base["controller"]))
+        if twice:
+            raise StudyError(f"{where}: {twice} set both in [controller] and [controller.{law}]")
 
     sweep_raw = raw.get("sweep", {})
     if not isinstance(sweep_raw, dict):
@@ -383,7 +405,7 @@ def study_from_dict(raw: dict, path: Path, fmu_dir: Path | None = None) -> Study
         if section not in SECTIONS or not name:
             raise StudyError(f"{context}: a swept key is plant.NAME, controller.NAME or trajectory.NAME")
         targets[key] = elements(section, name)
-        if set(targets[key]) & set(base[section]) or any(
+        if set(targets[key]) & (set(base[section]) | (set().union(*per_law.values()) if section == "controller" else set())) or any(
             set(targets[key]) & set(t) for k, t in targets.items() if k != key and k.startswith(f"{section}.")
         ):
             raise StudyError(f"{context}: {name} is also set in [{section}] or another swept key; set it in one place")
@@ -424,6 +446,7 @@ def study_from_dict(raw: dict, path: Path, fmu_dir: Path | None = None) -> Study
         seed0=seed0,
         digests=digests,
         targets=targets,
+        per_law=per_law,
         name=str(raw.get("name", path.stem)),
     )
     return study
