@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from .master import ARMS, ClosedLoop
-from .study import RESULTS, SECTIONS, StudyError, read_results
+from .study import RESULTS, StudyError, read_results, start_values
 
 
 def _betacf(a: float, b: float, x: float) -> float:
@@ -229,7 +229,7 @@ def report(out: Path, replay: bool = True) -> list[str]:
     ok = [r for r in rows if r["status"] == "ok"]
     if replay and ok:
         worst = max(ok, key=lambda r: r["rmse"])
-        start = _start_values(study, worst)
+        start = start_values(study, worst)
         loop = ClosedLoop(study["robot"], worst["law"], fmu_dir=out / "fmus")
         try:
             res = loop.run(study["stop_time"], study["step"], start["plant"], start["controller"], start["trajectory"], study["schedule"])
@@ -259,16 +259,3 @@ def report(out: Path, replay: bool = True) -> list[str]:
         plt.close(fig)
         text.append(str(out / "worst_run.png"))
     return text
-
-
-def _start_values(study: dict, row: dict) -> dict:
-    """The start values of the run behind ``row`` (base, its sweep point, its seed)."""
-    start = {s: dict(study["base"][s]) for s in SECTIONS}
-    start["controller"].update(study["per_law"][row["law"]])
-    for key in study["sweep"]:
-        if key != "law":
-            for name in study["targets"][key]:
-                start[key.split(".", 1)[0]][name] = row[key]
-    if study["samples"]:
-        start["plant"]["seed"] = row["seed"]
-    return start

@@ -452,6 +452,21 @@ def study_from_dict(raw: dict, path: Path, fmu_dir: Path | None = None) -> Study
     return study
 
 
+def start_values(study: dict, row: dict) -> dict:
+    """The start values {plant, controller, trajectory} of the run behind a results row,
+    from ``study`` as saved in DIR/study.json (base, the law's table, the sweep point,
+    the seed)."""
+    start = {s: dict(study["base"][s]) for s in SECTIONS}
+    start["controller"].update(study["per_law"][row["law"]])
+    for key in study["sweep"]:
+        if key != "law":
+            for name in study["targets"][key]:
+                start[key.split(".", 1)[0]][name] = row[key]
+    if study["samples"]:
+        start["plant"]["seed"] = row["seed"]
+    return start
+
+
 # --- One run --------------------------------------------------------------------------
 
 

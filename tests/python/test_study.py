@@ -385,3 +385,52 @@ def test_report(issue_study, tmp_path):
     assert float(first["rmse_ci95_high"]) == pytest.approx(np.mean(kp60) + half, rel=1e-9)
     assert int(first["worst_seed"]) == 100 + int(np.argmax(kp60))
     assert "| fbl | 60 |" in (out / "summary.md").read_text()
+
+
+@pytest.mark.parametrize("table", ["table_5_3", "table_5_6", "table_5_9", "table_5_10"])
+def test_thesis_table_study_agrees_with_the_native_simulator(tmp_path, table):
+    """examples/studies/<table>.toml (as written from robofmu::scenarios), cut to one seed
+    and 1 s, run by the study runner and checked run for run against closed_loop_dump by
+    examples/studies/check_native.py: every run bit-identical."""
+    import importlib.util
+    import tomllib
+
+    from robofmu.study import study_from_dict
+
+    source = REPO_ROOT / "examples/studies" / f"{table}.toml"
+    raw = tomllib.loads(source.read_text())
+    raw["stop_time"] = 1.0
+    raw["monte_carlo"]["samples"] = 1
+    raw["fmus"] = str(FMU_DIR)
+    study = study_from_dict(raw, tmp_path / f"{table}.toml")
+    tally = run_study(study, tmp_path / "out", workers=0, show_progress=False)
+    assert tally["failed"] == 0 and tally["ok"] == len(study.runs())
+    spec = importlib.util.spec_from_file_location("check_native", REPO_ROOT / "examples/studies/check_native.py")
+    check_native = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(check_native)
+    if not check_native.DUMP.exists():
+        from conftest import cargo
+
+        cargo("build", "--quiet", "--release", "--example", "closed_loop_dump")
+    total, identical, problems = check_native.check_dir(tmp_path / "out", jobs=2)
+    assert problems == [] and identical == total == tally["ok"], (identical, total, problems)
+
+
+def test_system_of_fmus_connected_by_name_is_the_closed_loop():
+    """robofmu.master.System (any FMUs, wired by name, evaluation order from the
+    feedthrough declared in <ModelStructure>) gives ClosedLoop's bits on RR ARFBL."""
+    from robofmu.master import System, fmu_path, plant_params
+
+    plant = plant_params("rr", 2)
+    system = System({"plant": fmu_path("rr_plant"), "trajectory": fmu_path("rr_trajectory"), "controller": fmu_path("rr_arfbl")})
+    try:
+        assert system.order == ["plant", "trajectory", "controller"]
+        got = system.run(1.0, 1e-3, {"plant": plant})
+    finally:
+        system.close()
+    want = run_closed_loop("rr", "arfbl", 1.0, plant_params=plant)
+    assert got["time"].tobytes() == want.time.tobytes()
+    for i in range(2):
+        assert got["plant"][f"q[{i + 1}]"].tobytes() == want.q[:, i].tobytes()
+        assert got["controller"][f"tau[{i + 1}]"].tobytes() == want.tau[:, i].tobytes()
+    assert got["controller"]["rho"].tobytes() == want.diagnostics["rho"].tobytes()
