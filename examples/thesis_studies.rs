@@ -54,13 +54,23 @@ fn disturbance<const N: usize>(d: &Disturbance<N>) -> Option<([f64; N], [f64; N]
     match d {
         Disturbance::None => None,
         Disturbance::Constant { torque } => Some(((*torque).into(), [0.0; N], [0.0; N])),
-        Disturbance::Sinusoidal { amplitude, omega, phase } => Some(((*amplitude).into(), (*omega).into(), (*phase).into())),
+        Disturbance::Sinusoidal {
+            amplitude,
+            omega,
+            phase,
+        } => Some(((*amplitude).into(), (*omega).into(), (*phase).into())),
     }
 }
 
 /// `[plant]` and `[trajectory]` of a scenario, with the disturbance parameters given
 /// (they hold for every row; `disturbance_kind` is swept or set by the caller).
-fn plant_and_trajectory<const N: usize>(s: &Scenario<N>, amplitude: [f64; N], omega: [f64; N], phase: [f64; N], kind: Option<i32>) -> String {
+fn plant_and_trajectory<const N: usize>(
+    s: &Scenario<N>,
+    amplitude: [f64; N],
+    omega: [f64; N],
+    phase: [f64; N],
+    kind: Option<i32>,
+) -> String {
     let u = &s.uncertainty;
     let mut out = String::from("[plant]\n");
     if let Some(kind) = kind {
@@ -83,7 +93,12 @@ fn plant_and_trajectory<const N: usize>(s: &Scenario<N>, amplitude: [f64; N], om
     }
     out.push_str("\n[trajectory]\n");
     for (i, j) in s.trajectory.joints.iter().enumerate() {
-        for (name, v) in [("amplitude", j.amplitude), ("omega", j.omega), ("phase", j.phase), ("offset", j.offset)] {
+        for (name, v) in [
+            ("amplitude", j.amplitude),
+            ("omega", j.omega),
+            ("phase", j.phase),
+            ("offset", j.offset),
+        ] {
             writeln!(out, "\"{name}[{}]\" = {}", i + 1, float(v)).unwrap();
         }
     }
@@ -102,7 +117,11 @@ fn header(title: &str, robot: &str, laws: &[Law]) -> String {
 }
 
 fn config<const N: usize>(s: &Scenario<N>) -> String {
-    format!("stop_time = {}\nstep = {}\n", float(s.config.duration), float(s.config.step))
+    format!(
+        "stop_time = {}\nstep = {}\n",
+        float(s.config.duration),
+        float(s.config.step)
+    )
 }
 
 /// `[controller.<law>]` tables: each law's gain overrides except `skip` (swept).
@@ -113,7 +132,10 @@ fn per_law<const N: usize>(scenarios: &[&Scenario<N>], skip: &str) -> Result<Str
         let gains: Vec<(&str, f64)> = s.gains.iter().copied().filter(|(n, _)| *n != skip).collect();
         match seen.iter().find(|(law, _)| *law == s.law) {
             Some((_, g)) if *g != gains => {
-                return Err(format!("law {} has different gains in different rows: one study file cannot say that", s.law.name()));
+                return Err(format!(
+                    "law {} has different gains in different rows: one study file cannot say that",
+                    s.law.name()
+                ));
             }
             Some(_) => {}
             None => seen.push((s.law, gains)),
@@ -125,7 +147,11 @@ fn per_law<const N: usize>(scenarios: &[&Scenario<N>], skip: &str) -> Result<Str
         }
         writeln!(out, "\n[controller.{}]", law.name()).unwrap();
         for (name, v) in gains {
-            let key = if name.contains('[') { format!("\"{name}\"") } else { name.to_owned() };
+            let key = if name.contains('[') {
+                format!("\"{name}\"")
+            } else {
+                name.to_owned()
+            };
             writeln!(out, "{key} = {}", float(v)).unwrap();
         }
     }
@@ -155,7 +181,10 @@ fn disturbance_table<const N: usize>(
     sweep: &str,
 ) -> Result<String, String> {
     let first = scenarios.first().ok_or("no scenarios")?;
-    let amplitude = scenarios.iter().find_map(|s| disturbance(&s.uncertainty.disturbance)).map_or([0.0; N], |d| d.0);
+    let amplitude = scenarios
+        .iter()
+        .find_map(|s| disturbance(&s.uncertainty.disturbance))
+        .map_or([0.0; N], |d| d.0);
     let (omega, phase) = scenarios
         .iter()
         .find_map(|s| match &s.uncertainty.disturbance {
@@ -167,12 +196,16 @@ fn disturbance_table<const N: usize>(
         let consistent = match &s.uncertainty.disturbance {
             Disturbance::None => true,
             Disturbance::Constant { torque } => <[f64; N]>::from(*torque) == amplitude,
-            Disturbance::Sinusoidal { amplitude: a, omega: w, phase: p } => {
-                <[f64; N]>::from(*a) == amplitude && <[f64; N]>::from(*w) == omega && <[f64; N]>::from(*p) == phase
-            }
+            Disturbance::Sinusoidal {
+                amplitude: a,
+                omega: w,
+                phase: p,
+            } => <[f64; N]>::from(*a) == amplitude && <[f64; N]>::from(*w) == omega && <[f64; N]>::from(*p) == phase,
         };
         if !consistent {
-            return Err(format!("{title}: rows use different disturbance amplitudes: one study cannot sweep the kind"));
+            return Err(format!(
+                "{title}: rows use different disturbance amplitudes: one study cannot sweep the kind"
+            ));
         }
         let same = s.uncertainty.perturbation.relative_size == first.uncertainty.perturbation.relative_size
             && s.uncertainty.payload_mass == first.uncertainty.payload_mass
@@ -194,7 +227,15 @@ fn disturbance_table<const N: usize>(
     Ok(out)
 }
 
-fn epsilon_table<const N: usize>(title: &str, scenarios: &[&Scenario<N>], laws: &[Law], epsilons: &[f64], samples: u32, seed0: u64, kind: i32) -> Result<String, String> {
+fn epsilon_table<const N: usize>(
+    title: &str,
+    scenarios: &[&Scenario<N>],
+    laws: &[Law],
+    epsilons: &[f64],
+    samples: u32,
+    seed0: u64,
+    kind: i32,
+) -> Result<String, String> {
     let first = scenarios.first().ok_or("no scenarios")?;
     let (a, w, p) = disturbance(&first.uncertainty.disturbance).unwrap_or(([0.0; N], [0.0; N], [0.0; N]));
     let mut out = header(title, robot(N), laws);
@@ -214,24 +255,91 @@ fn studies() -> Result<Vec<(&'static str, String)>, String> {
     let t510 = scenarios::table_5_10();
     let t53_laws = laws_of(&t53);
     let mut files = vec![
-        ("table_5_3.toml", disturbance_table("table_5_3: thesis table 5.3 (RR) over plant seeds", &t53, &t53_laws, TABLE_SAMPLES, TABLE_SEED0, None, KINDS)?),
-        ("table_5_6.toml", disturbance_table("table_5_6: thesis table 5.6 (SCARA) over plant seeds", &t56, &laws_of(&t56), TABLE_SAMPLES, TABLE_SEED0, None, KINDS)?),
-        ("table_5_10.toml", disturbance_table("table_5_10: thesis table 5.10 (UR10) over plant seeds", &t510, &laws_of(&t510), TABLE_SAMPLES, TABLE_SEED0, None, KINDS)?),
+        (
+            "table_5_3.toml",
+            disturbance_table(
+                "table_5_3: thesis table 5.3 (RR) over plant seeds",
+                &t53,
+                &t53_laws,
+                TABLE_SAMPLES,
+                TABLE_SEED0,
+                None,
+                KINDS,
+            )?,
+        ),
+        (
+            "table_5_6.toml",
+            disturbance_table(
+                "table_5_6: thesis table 5.6 (SCARA) over plant seeds",
+                &t56,
+                &laws_of(&t56),
+                TABLE_SAMPLES,
+                TABLE_SEED0,
+                None,
+                KINDS,
+            )?,
+        ),
+        (
+            "table_5_10.toml",
+            disturbance_table(
+                "table_5_10: thesis table 5.10 (UR10) over plant seeds",
+                &t510,
+                &laws_of(&t510),
+                TABLE_SAMPLES,
+                TABLE_SEED0,
+                None,
+                KINDS,
+            )?,
+        ),
     ];
     let t59_refs: Vec<&Scenario<6>> = t59.iter().collect();
-    files.push(("table_5_9.toml", epsilon_table("table_5_9: thesis table 5.9 (UR10, no disturbance) over plant seeds", &t59_refs, &laws_of(&t59), &TABLE_5_9_EPSILONS, TABLE_SAMPLES, TABLE_SEED0, 0)?));
+    files.push((
+        "table_5_9.toml",
+        epsilon_table(
+            "table_5_9: thesis table 5.9 (UR10, no disturbance) over plant seeds",
+            &t59_refs,
+            &laws_of(&t59),
+            &TABLE_5_9_EPSILONS,
+            TABLE_SAMPLES,
+            TABLE_SEED0,
+            0,
+        )?,
+    ));
 
     // RR FBL on table 5.3's time-varying row: K_P × K_D.
-    let fbl: Vec<Scenario<2>> = t53.iter().filter(|s| s.law == Law::Fbl && s.row == "Time-varying Error").cloned().collect();
+    let fbl: Vec<Scenario<2>> = t53
+        .iter()
+        .filter(|s| s.law == Law::Fbl && s.row == "Time-varying Error")
+        .cloned()
+        .collect();
     let sweep = "\"controller.kp\" = [30.0, 60.0, 120.0, 240.0, 480.0]\n\"controller.kd\" = [5.0, 10.0, 20.0, 40.0]\n";
-    let kpkd = disturbance_table("rr_fbl_kp_kd: RR FBL, K_P × K_D on table 5.3's time-varying row", &fbl, &[Law::Fbl], SWEEP_SAMPLES, SWEEP_SEED0, Some(2), sweep)?;
+    let kpkd = disturbance_table(
+        "rr_fbl_kp_kd: RR FBL, K_P × K_D on table 5.3's time-varying row",
+        &fbl,
+        &[Law::Fbl],
+        SWEEP_SAMPLES,
+        SWEEP_SEED0,
+        Some(2),
+        sweep,
+    )?;
     files.push(("rr_fbl_kp_kd.toml", kpkd));
 
     // UR10 SMC-ERL and ASMC on table 5.10's time-varying row: ε.
-    let eps: Vec<&Scenario<6>> = t510.iter().filter(|s| matches!(s.law, Law::SmcErl | Law::Asmc) && s.row == "Time-varying Error").collect();
+    let eps: Vec<&Scenario<6>> = t510
+        .iter()
+        .filter(|s| matches!(s.law, Law::SmcErl | Law::Asmc) && s.row == "Time-varying Error")
+        .collect();
     files.push((
         "ur10_epsilon.toml",
-        epsilon_table("ur10_epsilon: UR10 SMC-ERL and ASMC, boundary layer ε on table 5.10's time-varying row", &eps, &[Law::SmcErl, Law::Asmc], &[0.1, 0.25, 0.5, 1.0, 2.0, 3.0, 5.0, 8.0], SWEEP_SAMPLES, SWEEP_SEED0, 2)?,
+        epsilon_table(
+            "ur10_epsilon: UR10 SMC-ERL and ASMC, boundary layer ε on table 5.10's time-varying row",
+            &eps,
+            &[Law::SmcErl, Law::Asmc],
+            &[0.1, 0.25, 0.5, 1.0, 2.0, 3.0, 5.0, 8.0],
+            SWEEP_SAMPLES,
+            SWEEP_SEED0,
+            2,
+        )?,
     ));
     Ok(files)
 }
@@ -260,7 +368,10 @@ fn main() -> ExitCode {
         }
     }
     if !stale.is_empty() {
-        eprintln!("thesis_studies: stale (rerun `cargo run --release --example thesis_studies`): {}", stale.join(", "));
+        eprintln!(
+            "thesis_studies: stale (rerun `cargo run --release --example thesis_studies`): {}",
+            stale.join(", ")
+        );
         return ExitCode::FAILURE;
     }
     ExitCode::SUCCESS

@@ -9,8 +9,11 @@
 #     (Rust and Python) load them.
 #  4. nextest (or cargo test) over the workspace, importer-tests included; doctests; the
 #     shipped library under valgrind memcheck (scripts/memcheck.sh).
-#  5. Artefacts the Python tests use: the dynamics and closed-loop dumps.
-#  6. pytest over tests/python; "no tests collected" (exit 5) is a failure.
+#  5. Artefacts the Python tests use: the dynamics and closed-loop dumps; the study files
+#     of examples/studies/ checked against robofmu::scenarios.
+#  6. pytest over tests/python (the robofmu Python package of python/ included: its batch
+#     studies start local and real Dask clusters on 127.0.0.1); "no tests collected"
+#     (exit 5) is a failure.
 set -euo pipefail
 
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -70,6 +73,9 @@ bash scripts/memcheck.sh
 # them here keeps compile errors in this log and compile time out of pytest's.
 step "cargo build --release --example dynamics_dump --example closed_loop_dump"
 cargo build --release --example dynamics_dump --example closed_loop_dump
+# The study files of examples/studies/ are written from robofmu::scenarios: stale ones fail.
+step "cargo run --release --example thesis_studies -- --check"
+cargo run --release --example thesis_studies -- --check
 
 # --- 6. Python tests ---------------------------------------------------------------------
 step "pytest tests/python"
