@@ -121,7 +121,7 @@ def main() -> int:
     throughput = {}
     for n in (1, 2):
         t0 = time.perf_counter()
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0")
         client = Client(cluster)
         startup = time.perf_counter() - t0
         try:

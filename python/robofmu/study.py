@@ -729,14 +729,14 @@ def run_study(
                 paths = {role: study.fmu_file(model) for role, model in study.models(run.law).items()}
                 record(execute_run(spec, paths))
         else:
-            _run_dask(study, todo, record, scheduler, workers, client)
+            _run_dask(study, todo, record, scheduler, workers, client, show_progress)
     finally:
         results.flush()
         bar.close()
     return tally
 
 
-def _run_dask(study: Study, todo: list[Run], record, scheduler, workers, client):
+def _run_dask(study: Study, todo: list[Run], record, scheduler, workers, client, show_progress=False):
     from distributed import Client, LocalCluster, as_completed
     from distributed.scheduler import KilledWorker
 
@@ -744,8 +744,11 @@ def _run_dask(study: Study, todo: list[Run], record, scheduler, workers, client)
     if client is None:
         if scheduler is None:
             n = workers or os.cpu_count() or 1
-            own_cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
+            # ":0": the dashboard on a free port (8787 may be taken), its link printed.
+            own_cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0")
             client = own_client = Client(own_cluster)
+            if show_progress:
+                print(f"robofmu.study: {n} local workers, dashboard {client.dashboard_link}", file=sys.stderr)
         else:
             client = own_client = Client(scheduler, timeout="30s")
     try:
