@@ -2,7 +2,7 @@
 //! `tests/`: robofmu's `.fmu` files in `fmus/` are imported (unzipped, their
 //! modelDescription.xml parsed, their library loaded) and instantiated by a third-party
 //! importer, and a closed loop trajectory → controller → plant runs with the semantics of
-//! SPEC.md §4, call for call as the `"spec"` schedule of `tests/python/fmu_master.py`:
+//! SPEC.md §4, call for call as the `"spec"` schedule of `python/robofmu/master.py`:
 //!
 //! - each FMU: `fmi2Instantiate`, its start values (`fmi2SetReal`, or `fmi2SetInteger` for
 //!   Integer variables), `fmi2SetupExperiment(start 0, no stop time)`; then
@@ -332,7 +332,7 @@ impl ClosedLoop {
             return Err(format!("duration {duration} is not a multiple of the step {step}"));
         }
         let n = fmus.dof;
-        // The order of fmu_master.py: plant, trajectory, controller.
+        // The order of robofmu.master (python/robofmu/master.py): plant, trajectory, controller.
         let mut plant = Unit::instantiate(&fmus.plant, &format!("plant{suffix}"))?;
         plant.set_start_values(&start.plant)?;
         plant.setup_experiment()?;

@@ -8,7 +8,7 @@ values, serial in-process or on a Dask cluster, resumable, one Parquet row per r
 A study file (TOML)::
 
     robot = "rr"            # <robot>_trajectory, <robot>_<law>, <robot>_plant from `fmus`
-    law = "fbl"             # or a list of laws: one run set per law
+    law = "fbl"             # or a list of laws, e.g. ["fbl", "rfbl"]: one run set per law
     fmus = "fmus"           # folder of the .fmu files (relative to the study file)
     stop_time = 2.0
     step = 0.001
@@ -18,7 +18,7 @@ A study file (TOML)::
     uncertainty = 0.2
     [controller]
     kd = 15.0               # kd[1] … kd[n] = 15
-    [controller.rfbl]       # optional: start values for one law of a list of laws
+    [controller.rfbl]       # with a list of laws: start values of that law only
     epsilon = 1e-3
     [trajectory]
     [sweep]                 # one run per combination: "plant." / "controller." /
