@@ -18,7 +18,7 @@ fmpy 0.3.32 `fmpy.ssp.simulate_ssp` (fmpy/ssp/simulation.py), replayed by
 * a result row holds the time at the *start* of the step and the values *after* it.
 
 libcosim's exchange (also Jacobi, with initialization iterations and integer-nanosecond
-time) is `fmu_master.ClosedLoop(..., schedule="libcosim")`, unchanged.
+time) is `robofmu.master.ClosedLoop(..., schedule="libcosim")`, unchanged.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 from lxml import etree
 
-from fmu_master import BUILD_HINT, FMU_DIR, ClosedLoop
+from robofmu.master import BUILD_HINT, FMU_DIR, ClosedLoop
 
 SSP_DIR = FMU_DIR / "ssp"
 SETS = ("nominal", "perturbed", "constant_disturbance", "time_varying_disturbance")

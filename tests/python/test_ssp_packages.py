@@ -6,7 +6,7 @@
   `fmus/<id>.fmu`.
 * Runs elsewhere: each package under `fmpy.ssp.simulate_ssp` and under libcosim
   (`CosimExecution.from_ssp_file`), with the default (nominal) and a scenario parameter set,
-  equals our master replaying that importer's exchange (ssp_replay.py, fmu_master.py) to
+  equals our master replaying that importer's exchange (ssp_replay.py, robofmu.master) to
   ≤ 1e-9 relative per signal. One 10 s loop per arm prints the RMSE of each importer
   against the SPEC (Gauss–Seidel) schedule.
 * OMSimulator, when an `OMSimulator` binary is on PATH: runs a package from its SSD alone
@@ -38,7 +38,7 @@ from libcosimpy.CosimObserver import CosimObserver
 from lxml import etree
 
 from conftest import SUMMARIES, cargo
-from fmu_master import ARMS, FMU_DIR, LAWS, REPO_ROOT, metrics, run_closed_loop
+from robofmu.master import ARMS, FMU_DIR, LAWS, REPO_ROOT, metrics, run_closed_loop
 from ssp_replay import (
     COMPONENTS,
     SETS,
