@@ -7,7 +7,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use robofmu::dynamics::{Arm, ArmState, JointVector, Workspace, rr, scara, ur10};
 
 fn bench_arm<const N: usize>(c: &mut Criterion, arm: &Arm<N>) {
-    let mut group = c.benchmark_group(arm.name);
+    let mut group = c.benchmark_group(arm.name.as_ref());
     let mut ws = Workspace::<N>::new();
     let q = JointVector::<N>::from_fn(|i, _| 0.3 + 0.2 * i as f64);
     let qd = JointVector::<N>::from_fn(|i, _| 0.5 - 0.1 * i as f64);

@@ -4,7 +4,8 @@
 //!
 //! Dependencies point one way, from the C boundary inward to the physics:
 //! `fmi2` (C ABI) → `fmu` (FMU declarations and adapters) → `control`, `trajectory`,
-//! `uncertainty`, `simulate` → `dynamics`.
+//! `uncertainty`, `simulate` → `dynamics`; `urdf` and `arm_file` load arm descriptions
+//! (`dynamics::description`) from files.
 //!
 //! Every transcendental function on the simulation path (sin, cos, exp, pow) comes from the
 //! `libm` crate, a pure-Rust port of musl's: glibc picks its implementation by CPU feature at
@@ -13,6 +14,7 @@
 //! `libm` a run gives the same bits on every x86-64, and its `sincos` also takes fewer
 //! instructions than glibc's (≈ 90 against ≈ 115 per call, callgrind).
 
+pub mod arm_file;
 pub mod control;
 pub mod dynamics;
 pub mod fmi2;
@@ -21,6 +23,7 @@ pub mod scenarios;
 pub mod simulate;
 pub mod trajectory;
 pub mod uncertainty;
+pub mod urdf;
 
 /// The README's code blocks run as doctests, so its examples cannot rot.
 #[cfg(doctest)]

@@ -4,7 +4,7 @@
 use nalgebra::{Matrix2, Matrix4, SMatrix, Vector2};
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
-use robofmu::dynamics::{Arm, ArmState, JointKind, JointMatrix, JointVector, Workspace, rr, scara, ur10};
+use robofmu::dynamics::{Arm, ArmState, Joint, JointKind, JointMatrix, JointVector, Workspace, rr, scara, ur10};
 
 const SAMPLES: usize = 200;
 
@@ -169,7 +169,10 @@ fn inverse_dynamics_of_forward_dynamics_returns_tau() {
 /// The plain product of eq. 3.1 matrices, written out independently of the library.
 fn plain_forward_kinematics<const N: usize>(arm: &Arm<N>, q: &JointVector<N>) -> Matrix4<f64> {
     let mut total = Matrix4::identity();
-    for (row, &qi) in arm.joints.iter().zip(q.iter()) {
+    for (joint, &qi) in arm.joints.iter().zip(q.iter()) {
+        let Joint::Dh(row) = joint else {
+            panic!("the thesis arms are DH arms");
+        };
         let (theta, d) = match row.kind {
             JointKind::Revolute => (row.theta + qi, row.d),
             JointKind::Prismatic => (row.theta, row.d + qi),

@@ -272,7 +272,7 @@ impl Law {
             configure: &mut dyn FnMut(&mut dyn GainsDyn<N>) -> Result<(), GainError>,
             construct: fn(Arm<N>, G) -> Result<C, GainError>,
         ) -> Result<Box<dyn Controller<N>>, GainError> {
-            let mut gains = G::for_arm(nominal.name);
+            let mut gains = G::for_arm(&nominal.name);
             configure(&mut gains)?;
             Ok(Box::new(construct(nominal, gains)?))
         }

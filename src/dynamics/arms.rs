@@ -1,9 +1,11 @@
 //! The thesis' three arms, exactly as SPEC.md §2 fixes them.
 
+use std::borrow::Cow;
 use std::f64::consts::FRAC_PI_2;
 
 use nalgebra::{Matrix3, Vector3};
 
+use super::joint::Joint;
 use super::model::{Arm, DhRow, JointVector, LinkInertia, STANDARD_GRAVITY};
 
 /// The RR planar arm of tables 5.1 and 5.2.
@@ -27,8 +29,8 @@ pub fn rr() -> Arm<2> {
         )
     };
     Arm {
-        name: "rr",
-        joints: [DhRow::revolute(0.0, 0.0, l1, 0.0), DhRow::revolute(0.0, 0.0, l2, 0.0)],
+        name: Cow::Borrowed("rr"),
+        joints: [DhRow::revolute(0.0, 0.0, l1, 0.0), DhRow::revolute(0.0, 0.0, l2, 0.0)].map(Joint::Dh),
         links: [planar_link(m1, l1, lc1, i1), planar_link(m2, l2, lc2, i2)],
         gravity: Vector3::new(0.0, -STANDARD_GRAVITY, 0.0),
         friction: JointVector::zeros(),
@@ -43,13 +45,14 @@ pub fn rr() -> Arm<2> {
 pub fn scara() -> Arm<4> {
     let cylinder = |m, px, py, pz, r, l| LinkInertia::cylinder(m, Vector3::new(px, py, pz), r, l);
     Arm {
-        name: "scara",
+        name: Cow::Borrowed("scara"),
         joints: [
             DhRow::revolute(0.0, 0.5, 0.5, 0.0),
             DhRow::revolute(0.0, -0.005, 0.4, 0.0),
             DhRow::prismatic(0.0, -0.15, 0.0, 0.0),
             DhRow::revolute(0.0, -0.005, 0.2, 0.0),
-        ],
+        ]
+        .map(Joint::Dh),
         links: [
             cylinder(20.0, -0.25, 0.0, 0.0, 0.1, 0.5),
             cylinder(15.0, -0.2, 0.0, 0.0, 0.1, 0.4),
@@ -69,7 +72,7 @@ pub fn scara() -> Arm<4> {
 pub fn ur10() -> Arm<6> {
     let cylinder = |m, px, py, pz, r, l| LinkInertia::cylinder(m, Vector3::new(px, py, pz), r, l);
     Arm {
-        name: "ur10",
+        name: Cow::Borrowed("ur10"),
         joints: [
             DhRow::revolute(0.0, 0.1273, 0.0, FRAC_PI_2),
             DhRow::revolute(0.0, 0.0, -0.612, 0.0),
@@ -77,7 +80,8 @@ pub fn ur10() -> Arm<6> {
             DhRow::revolute(0.0, 0.163941, 0.0, FRAC_PI_2),
             DhRow::revolute(0.0, 0.1157, 0.0, -FRAC_PI_2),
             DhRow::revolute(0.0, 0.0922, 0.0, 0.0),
-        ],
+        ]
+        .map(Joint::Dh),
         links: [
             cylinder(7.1, 0.021, 0.0, 0.027, 0.2, 0.1273),
             cylinder(12.7, 0.382, 0.0, 0.158, 0.15, 0.612),

@@ -1,6 +1,6 @@
 //! Serial-chain rigid-body dynamics of revolute and prismatic joints.
 //!
-//! An [`Arm`] (immutable description: DH rows, link inertias, gravity, friction) is kept
+//! An [`Arm`] (immutable description: joint geometry, link inertias, gravity, friction) is kept
 //! apart from a [`Workspace`] (preallocated scratch), as Pinocchio splits Model and Data.
 //! Sizes are compile-time constants (`Arm<2>`, `Arm<4>`, `Arm<6>`), so every vector and
 //! matrix lives on the stack and no evaluation allocates.
@@ -41,9 +41,11 @@ macro_rules! compiled_for_each_cpu {
 pub mod arms;
 mod coriolis;
 mod crba;
+pub mod description;
 mod energy;
 mod forward;
 mod integrator;
+pub mod joint;
 mod kinematics;
 mod ldlt;
 pub mod model;
@@ -54,6 +56,7 @@ mod workspace;
 pub use arms::{rr, scara, ur10};
 pub use forward::DynamicsError;
 pub use integrator::{ArmState, substep_count};
+pub use joint::{Joint, Placement, PlacedJoint};
 pub use model::{Arm, DhRow, JointKind, JointMatrix, JointVector, LinkInertia, STANDARD_GRAVITY};
 pub use workspace::Workspace;
 

@@ -1,25 +1,31 @@
-//! The description of an arm: DH rows, link inertias, gravity, friction.
+//! The description of an arm: joint geometry (DH rows or placed joints), link inertias,
+//! gravity, friction.
 //!
 //! An [`Arm`] is immutable data that a user can inspect, copy and edit; every scratch
 //! value of an evaluation lives in a [`Workspace`](super::Workspace), as Pinocchio splits
 //! `Model` from `Data`.
 
+use std::borrow::Cow;
+
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+
+use super::joint::Joint;
 
 /// A vector with one entry per joint.
 pub type JointVector<const N: usize> = SVector<f64, N>;
 /// A square matrix over the joints (mass matrix, Coriolis matrix, gains).
 pub type JointMatrix<const N: usize> = SMatrix<f64, N, N>;
 
-/// Standard gravity, SPEC.md §1.
+/// Standard gravity, docs/conventions.md.
 pub const STANDARD_GRAVITY: f64 = 9.81;
 
 /// How a joint moves.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum JointKind {
-    /// Rotates about z(i-1); the joint variable adds to θ (rad).
+    /// Rotates about its axis (z(i-1) for a DH row, whose θ the joint variable adds to),
+    /// rad. URDF's `continuous` joints are revolute joints without position limits.
     Revolute,
-    /// Slides along z(i-1); the joint variable adds to d (m).
+    /// Slides along its axis (z(i-1) for a DH row, whose d the joint variable adds to), m.
     Prismatic,
 }
 
@@ -71,7 +77,8 @@ impl DhRow {
     }
 }
 
-/// The inertial data of one link, all in the link's own DH frame i.
+/// The inertial data of one link, all in the link's own frame i (DH frame i, or the child
+/// frame of a placed joint).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LinkInertia {
     /// Mass, kg.
@@ -92,7 +99,7 @@ impl LinkInertia {
     }
 
     /// A solid cylinder of the given radius and length whose axis is z of frame i, as the
-    /// thesis prints it (tables 5.5, 5.8; SPEC.md §1):
+    /// thesis prints it (tables 5.5, 5.8; docs/conventions.md):
     /// `I = diag(m(3r²+l²)/12, m(3r²+l²)/12, m r²/2)`.
     pub fn cylinder(mass: f64, center_of_mass: Vector3<f64>, radius: f64, length: f64) -> Self {
         let transverse = mass * (3.0 * radius * radius + length * length) / 12.0;
@@ -120,14 +127,14 @@ impl LinkInertia {
 
 /// A serial chain of `N` revolute or prismatic joints with rigid links.
 ///
-/// Frame 0 is the base; link i is rigidly attached to DH frame i; the end effector is
-/// frame N. The equations of motion are `D(q) q̈ + C(q, q̇) q̇ + F q̇ + g(q) = τ`
+/// Frame 0 is the base; link i is rigidly attached to frame i, the frame that joint i
+/// moves (DH frame i for a DH row); the end effector is frame N. The equations of motion are `D(q) q̈ + C(q, q̇) q̇ + F q̇ + g(q) = τ`
 /// (eq. 4.1), with `F = diag(friction)`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Arm<const N: usize> {
-    /// A short name ("rr", "scara", "ur10").
-    pub name: &'static str,
-    pub joints: [DhRow; N],
+    /// A short name ("rr", "scara", "ur10", or a loaded arm's name).
+    pub name: Cow<'static, str>,
+    pub joints: [Joint; N],
     pub links: [LinkInertia; N],
     /// Gravitational acceleration in the base frame, m/s².
     pub gravity: Vector3<f64>,
@@ -142,9 +149,12 @@ impl<const N: usize> Arm<N> {
     /// True when every parameter is finite and every mass and inertia is physically
     /// meaningful (mass ≥ 0, inertia symmetric with non-negative principal moments).
     pub fn check(&self) -> Result<(), String> {
-        for (i, row) in self.joints.iter().enumerate() {
-            if ![row.theta, row.d, row.a, row.alpha].iter().all(|v| v.is_finite()) {
-                return Err(format!("DH row {} is not finite", i + 1));
+        for (i, joint) in self.joints.iter().enumerate() {
+            if !joint.is_valid() {
+                return Err(format!(
+                    "joint {} geometry is not finite (or its placement not rigid, its axis not of unit length)",
+                    i + 1
+                ));
             }
         }
         for (i, link) in self.links.iter().enumerate() {

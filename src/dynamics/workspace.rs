@@ -13,7 +13,10 @@ pub struct Workspace<const N: usize> {
     pub(crate) frame_rotations: [Matrix3<f64>; N],
     /// Origins of frames 1..=N in the base frame.
     pub(crate) frame_origins: [Vector3<f64>; N],
-    /// Joint i's motion subspace S_i (axis z(i-1) through o(i-1)), in base coordinates.
+    /// A point on joint i's axis in the base frame (o(i-1) for a DH row), stored with
+    /// the frames (the Jacobian reads it).
+    pub(crate) joint_origins: [Vector3<f64>; N],
+    /// Joint i's motion subspace S_i (for a DH row: axis z(i-1) through o(i-1)), in base coordinates.
     pub(crate) joint_motions: [Motion; N],
     /// Link i's centre of mass in the base frame.
     pub(crate) link_centers: [Vector3<f64>; N],
@@ -32,6 +35,7 @@ impl<const N: usize> Workspace<N> {
         Self {
             frame_rotations: [Matrix3::identity(); N],
             frame_origins: [Vector3::zeros(); N],
+            joint_origins: [Vector3::zeros(); N],
             joint_motions: [Motion::zero(); N],
             link_centers: [Vector3::zeros(); N],
             central_inertias: [[0.0; 6]; N],

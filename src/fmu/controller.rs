@@ -256,7 +256,7 @@ impl<const N: usize> ControllerModel<N> {
     /// scalar (`rho_max = …`) or a whole vector (`kp must be positive definite`); for a
     /// vector, the entry that is not finite and positive, or else the first one changed.
     fn culprit(&self, message: &str) -> usize {
-        let parameters = self.law.parameters::<N>(self.nominal.name);
+        let parameters = self.law.parameters::<N>(&self.nominal.name);
         let base = |name: &str| name.split('[').next().unwrap_or(name).to_owned();
         let named: Vec<usize> = (0..parameters.len())
             .filter(|&k| {

@@ -1,0 +1,126 @@
+"""Arms loaded from URDF files that we did not write, against Pinocchio on the same files.
+
+``examples/urdf_dump.rs`` loads a URDF of the ``example-robot-data`` package with our
+loader (``src/urdf.rs``: the chain from the root to a tip, fixed joints merged, everything
+beyond the chain locked at 0) and prints our mass matrix, bias forces n(q, q̇), gravity,
+inverse and forward dynamics at random states. Pinocchio parses the same file with its own
+URDF parser; ``buildReducedModel`` locks, at the neutral configuration (0), every joint
+that is not on our chain. Each quantity must agree to 1e-9 relative:
+max |ours − Pinocchio| / max |Pinocchio| per sample.
+
+Nothing is skipped: if the dump cannot be built or run, the tests fail.
+"""
+
+from __future__ import annotations
+
+import json
+from functools import cache
+from importlib.metadata import distribution
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from conftest import SUMMARIES, cargo
+
+COUNT = 20
+SEED = 3
+TOL = 1e-9
+
+# The package ships no Python module, only the files, under its cmeel prefix.
+ROBOTS_DIR = Path(distribution("example-robot-data").locate_file("cmeel.prefix/share/example-robot-data/robots"))
+# (label, URDF under example-robot-data's robots/, tip link or None for the longest chain)
+ARMS = (
+    ("ur5", "ur_description/urdf/ur5_robot.urdf", None),
+    ("ur3", "ur_description/urdf/ur3_robot.urdf", None),
+    # The arm chain: the hand and both fingers (one a mimic joint) are locked and lumped.
+    ("panda", "panda_description/urdf/panda.urdf", "panda_link8"),
+    ("pendulum", "double_pendulum_description/urdf/double_pendulum.urdf", None),
+    # Continuous joints (Pinocchio: cos/sin coordinates); fingers locked.
+    ("kinova", "kinova_description/robots/kinova.urdf", "j2s6s200_end_effector"),
+    ("z1", "z1_description/urdf/z1.urdf", None),
+)
+
+SUMMARY = SUMMARIES.setdefault(f"URDF arms: max relative error vs Pinocchio ({COUNT} states)", {})
+
+
+def urdf_path(relative: str) -> Path:
+    return ROBOTS_DIR / relative
+
+
+def test_robots_dir_found():
+    assert urdf_path(ARMS[0][1]).is_file(), f"example-robot-data's UR5 not under {ROBOTS_DIR}"
+
+
+@cache
+def rust_dump(relative: str, tip: str | None) -> tuple[dict, tuple[dict, ...]]:
+    args = ["--arm", str(urdf_path(relative)), "--count", str(COUNT), "--seed", str(SEED)]
+    if tip is not None:
+        args += ["--tip", tip]
+    out = cargo("run", "--quiet", "--release", "--example", "urdf_dump", "--", *args)
+    lines = [json.loads(line) for line in out.splitlines() if line.strip()]
+    assert len(lines) == COUNT + 1, f"dump printed {len(lines)} lines, expected {COUNT + 1}"
+    return lines[0], tuple(lines[1:])
+
+
+@cache
+def reduced_model(relative: str, joints: tuple[str, ...]) -> pin.Model:
+    full = pin.buildModelFromUrdf(str(urdf_path(relative)))
+    locked = [full.getJointId(name) for name in full.names[1:] if name not in joints]
+    model = pin.buildReducedModel(full, locked, pin.neutral(full))
+    assert tuple(model.names[1:]) == joints, f"Pinocchio's chain {list(model.names[1:])} is not ours {joints}"
+    return model
+
+
+def pin_configuration(model: pin.Model, q: np.ndarray) -> np.ndarray:
+    """Our joint angles as Pinocchio's configuration: (cos, sin) for continuous joints."""
+    config = pin.neutral(model)
+    for k, joint in enumerate(model.joints[1:]):
+        if joint.nq == 2:
+            config[joint.idx_q : joint.idx_q + 2] = [np.cos(q[k]), np.sin(q[k])]
+        else:
+            config[joint.idx_q] = q[k]
+    return config
+
+
+def relative_error(ours, reference) -> float:
+    ours, reference = np.asarray(ours, dtype=float), np.asarray(reference, dtype=float)
+    return float(np.max(np.abs(ours - reference)) / np.max(np.abs(reference)))
+
+
+@pytest.mark.parametrize(("label", "relative", "tip"), ARMS, ids=[a[0] for a in ARMS])
+def test_urdf_dynamics_match_pinocchio(label, relative, tip):
+    header, samples = rust_dump(relative, tip)
+    joints = tuple(header["joints"])
+    model = reduced_model(relative, joints)
+    data = model.createData()
+    assert model.nv == len(joints)
+    np.testing.assert_array_equal(model.gravity.linear, [0.0, 0.0, -9.81])
+    friction = np.array(header["friction"])
+    worst = dict.fromkeys(("mass_matrix", "nonlinear_effects", "gravity", "tau", "qdd_forward"), 0.0)
+    for s in samples:
+        q, qd, qdd = (np.array(s[k]) for k in ("q", "qd", "qdd"))
+        config = pin_configuration(model, q)
+        mass = pin.crba(model, data, config)
+        mass = np.triu(mass) + np.triu(mass, 1).T
+        expected = {
+            "mass_matrix": mass,
+            "nonlinear_effects": pin.nonLinearEffects(model, data, config, qd) + friction * qd,
+            "gravity": pin.computeGeneralizedGravity(model, data, config),
+            "tau": pin.rnea(model, data, config, qd, qdd) + friction * qd,
+            "qdd_forward": pin.aba(model, data, config, qd, np.array(s["tau"]) - friction * qd),
+        }
+        for quantity, reference in expected.items():
+            worst[quantity] = max(worst[quantity], relative_error(s[quantity], reference))
+    for quantity, error in worst.items():
+        SUMMARY[(label, quantity)] = f"{error:.1e}"
+    assert max(worst.values()) <= TOL, f"{label}: {worst}"
+
+
+def test_panda_chain_is_the_arm_with_the_hand_lumped():
+    header, _ = rust_dump("panda_description/urdf/panda.urdf", "panda_link8")
+    assert header["joints"] == [f"panda_joint{i}" for i in range(1, 8)]
+    # The default (longest) chain runs into a finger.
+    default, _ = rust_dump("panda_description/urdf/panda.urdf", None)
+    assert len(default["joints"]) == 8 and default["joints"][-1].startswith("panda_finger_joint")
