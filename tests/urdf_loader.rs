@@ -61,11 +61,13 @@ fn a_chain_with_a_fixed_tool_has_the_closed_form_dynamics() {
     assert!((body.center_of_mass - Vector3::new(0.5 / 1.5, 0.0, 0.0)).norm() < 1e-15);
     let arm = description.to_arm::<2>().unwrap();
     let mut ws = Workspace::new();
-    // At q = 0 both links lie along x, gravity −z, axes +y: τ_i = g Σ m_k x_k (about joint i).
+    // At q = 0 both links lie along x, gravity −z, axes +y. The weight m g at x turns the
+    // links about +y by +x m g, so the effort that holds them is g_i(0) = −g Σ m_k x_k
+    // (x_k from joint i).
     let g = 9.81;
     let gravity = arm.gravity_torque(&JointVector::zeros(), &mut ws);
-    let shoulder = g * (2.0 * 0.5 + 1.0 * 1.25 + 0.5 * 1.5);
-    let elbow = g * (1.0 * 0.25 + 0.5 * 0.5);
+    let shoulder = -g * (2.0 * 0.5 + 1.0 * 1.25 + 0.5 * 1.5);
+    let elbow = -g * (1.0 * 0.25 + 0.5 * 0.5);
     assert!((gravity - JointVector::<2>::new(shoulder, elbow)).amax() < 1e-12, "{gravity}");
     // D22 about y: link2's and the tool's iyy plus their m r² about the elbow.
     let mass = arm.mass_matrix(&JointVector::zeros(), &mut ws);
