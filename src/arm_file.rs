@@ -30,7 +30,7 @@ use serde::Deserialize;
 use crate::dynamics::description::{
     ArmDescription, ArmError, ArmErrorKind, JointDescription, JointLimits, MAX_JOINTS, check_inertia,
 };
-use crate::dynamics::{DhRow, Joint, JointKind, LinkInertia, Placement, PlacedJoint};
+use crate::dynamics::{DhRow, Joint, JointKind, LinkInertia, PlacedJoint, Placement};
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -141,8 +141,9 @@ pub fn arm_from_text(text: &str, format: ArmFormat) -> Result<ArmDescription, Ar
             ArmError::new(ArmErrorKind::Syntax, "arm file", error.message().to_owned())
                 .at(error.span().map(|span| line_at(text, span.start)))
         })?,
-        ArmFormat::Json => serde_json::from_str(text)
-            .map_err(|error| ArmError::new(ArmErrorKind::Syntax, "arm file", error.to_string()).at(Some(error.line())))?,
+        ArmFormat::Json => serde_json::from_str(text).map_err(|error| {
+            ArmError::new(ArmErrorKind::Syntax, "arm file", error.to_string()).at(Some(error.line()))
+        })?,
     };
     if file.joints.len() > MAX_JOINTS {
         return Err(ArmError::new(
@@ -152,7 +153,11 @@ pub fn arm_from_text(text: &str, format: ArmFormat) -> Result<ArmDescription, Ar
         ));
     }
     if file.joints.is_empty() {
-        return Err(ArmError::new(ArmErrorKind::Invalid, format!("arm {:?}", file.name), "has no joints"));
+        return Err(ArmError::new(
+            ArmErrorKind::Invalid,
+            format!("arm {:?}", file.name),
+            "has no joints",
+        ));
     }
     let gravity = Vector3::from(file.gravity);
     if !gravity.iter().all(|v| v.is_finite()) {
@@ -201,11 +206,17 @@ fn joint_from_entry(index: usize, entry: &JointEntry) -> Result<JointDescription
                 translation: Vector3::from(placement.xyz),
             };
             if !placement.is_rigid() {
-                return Err(invalid("the placement's rotation is not a rotation (orthonormal, determinant 1)"));
+                return Err(invalid(
+                    "the placement's rotation is not a rotation (orthonormal, determinant 1)",
+                ));
             }
             let axis = Vector3::from(entry.axis.unwrap_or([0.0, 0.0, 1.0]));
             Joint::Placed(PlacedJoint::new(kind, placement, axis).ok_or_else(|| {
-                ArmError::new(ArmErrorKind::ZeroAxis, element.clone(), format!("axis {:?} has no direction", axis.as_slice()))
+                ArmError::new(
+                    ArmErrorKind::ZeroAxis,
+                    element.clone(),
+                    format!("axis {:?} has no direction", axis.as_slice()),
+                )
             })?)
         }
         _ => return Err(invalid("needs exactly one of `dh` and `placement`")),
@@ -257,7 +268,11 @@ fn joint_from_entry(index: usize, entry: &JointEntry) -> Result<JointDescription
 pub fn load_arm(path: &Path, tip: Option<&str>) -> Result<ArmDescription, ArmError> {
     let text = std::fs::read_to_string(path)
         .map_err(|error| ArmError::new(ArmErrorKind::Io, path.display().to_string(), error.to_string()))?;
-    let extension = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    let extension = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
     let format = match extension.as_str() {
         "urdf" | "xml" => return crate::urdf::arm_from_urdf(&text, tip),
         "toml" => ArmFormat::Toml,

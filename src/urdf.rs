@@ -12,6 +12,9 @@
 //! - Everything hanging beyond the chain (the tip's descendants, side branches of chain
 //!   links) is locked at q = 0 and lumped into the chain body it hangs from; what hangs from
 //!   the fixed base does not move and is left out.
+//! - An all-zero `<inertial>` (mass 0, inertia 0: a massless frame such as UR's `tool0`)
+//!   counts as none; any other mass ≤ 0, or an inertia that is not positive definite, is
+//!   refused.
 //! - Refused, naming the element: mimic, floating, planar and spherical joints on the chain,
 //!   a link that is the child of two joints (a closed loop), more than one root, more
 //!   moving joints than [`MAX_JOINTS`].
@@ -26,10 +29,18 @@ use nalgebra::{Matrix3, Vector3};
 use crate::dynamics::description::{
     ArmDescription, ArmError, ArmErrorKind, JointDescription, JointLimits, MAX_JOINTS, check_inertia,
 };
-use crate::dynamics::{Joint, JointKind, LinkInertia, Placement, PlacedJoint, STANDARD_GRAVITY};
+use crate::dynamics::{Joint, JointKind, LinkInertia, PlacedJoint, Placement, STANDARD_GRAVITY};
 
 /// The joint types URDF defines.
-const JOINT_TYPES: [&str; 7] = ["revolute", "continuous", "prismatic", "fixed", "floating", "planar", "spherical"];
+const JOINT_TYPES: [&str; 7] = [
+    "revolute",
+    "continuous",
+    "prismatic",
+    "fixed",
+    "floating",
+    "planar",
+    "spherical",
+];
 
 /// Where each named element starts, and which links have an `<inertial>`.
 struct SourceMap {
@@ -70,7 +81,12 @@ fn scan(xml: &str) -> Result<SourceMap, ArmError> {
         let line = line_of(node);
         let name = || {
             node.attribute("name").map(str::to_owned).ok_or_else(|| {
-                ArmError::new(ArmErrorKind::Invalid, format!("<{}>", node.tag_name().name()), "has no name").at(Some(line))
+                ArmError::new(
+                    ArmErrorKind::Invalid,
+                    format!("<{}>", node.tag_name().name()),
+                    "has no name",
+                )
+                .at(Some(line))
             })
         };
         match node.tag_name().name() {
@@ -80,7 +96,9 @@ fn scan(xml: &str) -> Result<SourceMap, ArmError> {
                     map.links_with_inertial.push(name.clone());
                 }
                 if map.link_lines.insert(name.clone(), line).is_some() {
-                    return Err(ArmError::new(ArmErrorKind::Invalid, link_element(&name), "is defined twice").at(Some(line)));
+                    return Err(
+                        ArmError::new(ArmErrorKind::Invalid, link_element(&name), "is defined twice").at(Some(line)),
+                    );
                 }
             }
             "joint" => {
@@ -95,7 +113,9 @@ fn scan(xml: &str) -> Result<SourceMap, ArmError> {
                     .at(Some(line)));
                 }
                 if map.joint_lines.insert(name.clone(), line).is_some() {
-                    return Err(ArmError::new(ArmErrorKind::Invalid, joint_element(&name), "is defined twice").at(Some(line)));
+                    return Err(
+                        ArmError::new(ArmErrorKind::Invalid, joint_element(&name), "is defined twice").at(Some(line)),
+                    );
                 }
             }
             _ => {}
@@ -132,7 +152,8 @@ impl Lump {
                 let shift = |m: f64, r: &Vector3<f64>| m * (Matrix3::identity() * r.dot(r) - r * r.transpose());
                 let mass: f64 = parts.iter().map(|p| p.mass).sum();
                 let first_moment: Vector3<f64> = parts.iter().map(|p| p.center_of_mass * p.mass).sum();
-                let about_origin: Matrix3<f64> = parts.iter().map(|p| p.inertia + shift(p.mass, &p.center_of_mass)).sum();
+                let about_origin: Matrix3<f64> =
+                    parts.iter().map(|p| p.inertia + shift(p.mass, &p.center_of_mass)).sum();
                 let center = first_moment / mass;
                 let central = about_origin - shift(mass, &center);
                 Some(LinkInertia::new(mass, center, (central + central.transpose()) * 0.5))
@@ -149,7 +170,8 @@ pub fn arm_from_urdf(xml: &str, tip: Option<&str>) -> Result<ArmDescription, Arm
         .map_err(|error| ArmError::new(ArmErrorKind::Syntax, "URDF", format!("urdf-rs: {error}")))?;
     let link_line = |name: &str| source.link_lines.get(name).copied();
     let joint_line = |name: &str| source.joint_lines.get(name).copied();
-    let link_error = |kind, name: &str, problem: String| ArmError::new(kind, link_element(name), problem).at(link_line(name));
+    let link_error =
+        |kind, name: &str, problem: String| ArmError::new(kind, link_element(name), problem).at(link_line(name));
     let joint_error =
         |kind, name: &str, problem: String| ArmError::new(kind, joint_element(name), problem).at(joint_line(name));
 
@@ -160,7 +182,11 @@ pub fn arm_from_urdf(xml: &str, tip: Option<&str>) -> Result<ArmDescription, Arm
     for joint in &robot.joints {
         for link in [&joint.parent.link, &joint.child.link] {
             if !links.contains_key(link.as_str()) {
-                return Err(joint_error(ArmErrorKind::Invalid, &joint.name, format!("names the unknown link {link:?}")));
+                return Err(joint_error(
+                    ArmErrorKind::Invalid,
+                    &joint.name,
+                    format!("names the unknown link {link:?}"),
+                ));
             }
         }
         if let Some(first) = parent_joint.insert(joint.child.link.as_str(), joint) {
@@ -183,7 +209,13 @@ pub fn arm_from_urdf(xml: &str, tip: Option<&str>) -> Result<ArmDescription, Arm
         .collect();
     let root = match roots.as_slice() {
         [root] => *root,
-        [] => return Err(ArmError::new(ArmErrorKind::Unsupported, "<robot>", "has no root link (a closed loop)")),
+        [] => {
+            return Err(ArmError::new(
+                ArmErrorKind::Unsupported,
+                "<robot>",
+                "has no root link (a closed loop)",
+            ));
+        }
         [first, second, ..] => {
             return Err(link_error(
                 ArmErrorKind::Unsupported,
@@ -239,7 +271,12 @@ pub fn arm_from_urdf(xml: &str, tip: Option<&str>) -> Result<ArmDescription, Arm
     chain.reverse();
     let moving_count = chain.iter().filter(|j| moves(j)).count();
     if moving_count > MAX_JOINTS {
-        let thirteenth = chain.iter().filter(|j| moves(j)).nth(MAX_JOINTS).map(|j| j.name.as_str()).unwrap_or("");
+        let thirteenth = chain
+            .iter()
+            .filter(|j| moves(j))
+            .nth(MAX_JOINTS)
+            .map(|j| j.name.as_str())
+            .unwrap_or("");
         return Err(joint_error(
             ArmErrorKind::TooManyJoints,
             thirteenth,
@@ -247,7 +284,11 @@ pub fn arm_from_urdf(xml: &str, tip: Option<&str>) -> Result<ArmDescription, Arm
         ));
     }
     if moving_count == 0 {
-        return Err(link_error(ArmErrorKind::Invalid, tip, "no moving joint lies between the root and this tip".into()));
+        return Err(link_error(
+            ArmErrorKind::Invalid,
+            tip,
+            "no moving joint lies between the root and this tip".into(),
+        ));
     }
     let on_chain: Vec<&str> = chain.iter().map(|j| j.name.as_str()).collect();
 
@@ -260,12 +301,21 @@ pub fn arm_from_urdf(xml: &str, tip: Option<&str>) -> Result<ArmDescription, Arm
         let i = &inertial.inertia;
         let inertia = Matrix3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
         let center = Vector3::from(inertial.origin.xyz.0);
+        // An all-zero <inertial> marks a massless frame (UR's tool0, for one), which urdfdom
+        // and Pinocchio load as nothing: so do we. Any other mass <= 0 is refused below.
+        if inertial.mass.value == 0.0 && inertia == Matrix3::zeros() {
+            return Ok(None);
+        }
         check_inertia(inertial.mass.value, &center, &inertia, true)
             .map_err(|(kind, problem)| link_error(kind, name, format!("<inertial>: {problem}")))?;
         // The inertia is given in the frame of <inertial><origin>: turn it into the link's axes.
         let rotation = Placement::from_xyz_rpy([0.0; 3], inertial.origin.rpy.0).rotation;
         let rotated = rotation * inertia * rotation.transpose();
-        Ok(Some(LinkInertia::new(inertial.mass.value, center, (rotated + rotated.transpose()) * 0.5)))
+        Ok(Some(LinkInertia::new(
+            inertial.mass.value,
+            center,
+            (rotated + rotated.transpose()) * 0.5,
+        )))
     };
     // `link` and everything below it that is not on the chain, locked at 0, into `lump`
     // (whose frame `link` sits at `placement` in).
@@ -285,7 +335,14 @@ pub fn arm_from_urdf(xml: &str, tip: Option<&str>) -> Result<ArmDescription, Arm
                 continue;
             }
             let child_placement = placement.then(&Placement::from_xyz_rpy(joint.origin.xyz.0, joint.origin.rpy.0));
-            lump_subtree(joint.child.link.as_str(), &child_placement, lump, child_joints, on_chain, part_of)?;
+            lump_subtree(
+                joint.child.link.as_str(),
+                &child_placement,
+                lump,
+                child_joints,
+                on_chain,
+                part_of,
+            )?;
         }
         Ok(())
     }
@@ -305,7 +362,9 @@ pub fn arm_from_urdf(xml: &str, tip: Option<&str>) -> Result<ArmDescription, Arm
                 return Err(joint_error(
                     ArmErrorKind::Unsupported,
                     &joint.name,
-                    format!("is {other:?} on the chain to {tip:?}: only revolute, continuous, prismatic and fixed joints can be"),
+                    format!(
+                        "is {other:?} on the chain to {tip:?}: only revolute, continuous, prismatic and fixed joints can be"
+                    ),
                 ));
             }
         };
@@ -324,13 +383,14 @@ pub fn arm_from_urdf(xml: &str, tip: Option<&str>) -> Result<ArmDescription, Arm
                 format!("is a mimic joint on the chain to {tip:?}: its motion is not free"),
             ));
         }
-        let placed = PlacedJoint::new(kind, offset.then(&origin), Vector3::from(joint.axis.xyz.0)).ok_or_else(|| {
-            joint_error(
-                ArmErrorKind::ZeroAxis,
-                &joint.name,
-                format!("<axis xyz=\"{:?}\"> has no direction", joint.axis.xyz.0),
-            )
-        })?;
+        let placed =
+            PlacedJoint::new(kind, offset.then(&origin), Vector3::from(joint.axis.xyz.0)).ok_or_else(|| {
+                joint_error(
+                    ArmErrorKind::ZeroAxis,
+                    &joint.name,
+                    format!("<axis xyz=\"{:?}\"> has no direction", joint.axis.xyz.0),
+                )
+            })?;
         let limit = &joint.limit;
         let given = |v: f64| if v > 0.0 { v } else { f64::INFINITY };
         let limits = match joint.joint_type {
@@ -348,7 +408,11 @@ pub fn arm_from_urdf(xml: &str, tip: Option<&str>) -> Result<ArmDescription, Arm
         };
         let friction = joint.dynamics.as_ref().map_or(0.0, |d| d.damping);
         if !(friction.is_finite() && friction >= 0.0) {
-            return Err(joint_error(ArmErrorKind::Invalid, &joint.name, format!("damping {friction} must be >= 0")));
+            return Err(joint_error(
+                ArmErrorKind::Invalid,
+                &joint.name,
+                format!("damping {friction} must be >= 0"),
+            ));
         }
         joints.push(JointDescription {
             name: joint.name.clone(),

@@ -69,7 +69,15 @@ link = { mass = 1.0, center_of_mass = [0.5, 0, 0], inertia = { ixx = 0.01, iyy =
     assert_eq!(from_json, from_toml);
     let joint = &from_json.joints[0];
     assert_eq!(joint.name, "joint1");
-    assert_eq!((joint.limits.lower, joint.limits.upper, joint.limits.velocity, joint.limits.effort), (-1.0, 1.0, 2.0, 3.0));
+    assert_eq!(
+        (
+            joint.limits.lower,
+            joint.limits.upper,
+            joint.limits.velocity,
+            joint.limits.effort
+        ),
+        (-1.0, 1.0, 2.0, 3.0)
+    );
     assert_eq!(joint.friction, 0.5);
 }
 
@@ -132,7 +140,8 @@ fn a_description_converts_only_to_its_own_joint_count() {
     assert!(error.to_string().contains("has 6 joints, 5 were asked for"), "{error}");
 }
 
-const GOOD_LINK: &str = r#"link = { mass = 1.0, center_of_mass = [0, 0, 0], inertia = { ixx = 0.1, iyy = 0.1, izz = 0.1 } }"#;
+const GOOD_LINK: &str =
+    r#"link = { mass = 1.0, center_of_mass = [0, 0, 0], inertia = { ixx = 0.1, iyy = 0.1, izz = 0.1 } }"#;
 
 fn toml_error(text: &str) -> robofmu::dynamics::description::ArmError {
     arm_from_text(text, ArmFormat::Toml).expect_err("must be refused")
@@ -142,32 +151,47 @@ fn toml_error(text: &str) -> robofmu::dynamics::description::ArmError {
 fn bad_arm_files_are_refused_naming_what_is_wrong() {
     let header = "name = \"bad\"\ngravity = [0, 0, -9.81]\n";
     // Malformed TOML: the line is known.
-    let error = toml_error(&format!("{header}[[joints]]\ntype = \"revolute\"\ndh = {{ theta = 0.0,, }}\n"));
+    let error = toml_error(&format!(
+        "{header}[[joints]]\ntype = \"revolute\"\ndh = {{ theta = 0.0,, }}\n"
+    ));
     assert_eq!((error.kind, error.line), (ArmErrorKind::Syntax, Some(5)), "{error}");
     // Malformed JSON.
     let error = arm_from_text("{\"name\": \"bad\",\n \"gravity\": [0, 0,", ArmFormat::Json).unwrap_err();
     assert_eq!((error.kind, error.line), (ArmErrorKind::Syntax, Some(2)), "{error}");
     // Unknown joint type.
-    let error = toml_error(&format!("{header}[[joints]]\ntype = \"helical\"\ndh = {{ theta = 0.0, d = 0.0, a = 1.0, alpha = 0.0 }}\n{GOOD_LINK}\n"));
+    let error = toml_error(&format!(
+        "{header}[[joints]]\ntype = \"helical\"\ndh = {{ theta = 0.0, d = 0.0, a = 1.0, alpha = 0.0 }}\n{GOOD_LINK}\n"
+    ));
     assert_eq!((error.kind, error.line), (ArmErrorKind::Syntax, Some(4)), "{error}");
     assert!(error.problem.contains("helical"), "{error}");
     // Non-positive mass.
-    let error = toml_error(&format!("{header}[[joints]]\nname = \"elbow\"\ntype = \"revolute\"\ndh = {{ theta = 0.0, d = 0.0, a = 1.0, alpha = 0.0 }}\nlink = {{ mass = -1.0, center_of_mass = [0, 0, 0], inertia = {{ ixx = 0.1, iyy = 0.1, izz = 0.1 }} }}\n"));
+    let error = toml_error(&format!(
+        "{header}[[joints]]\nname = \"elbow\"\ntype = \"revolute\"\ndh = {{ theta = 0.0, d = 0.0, a = 1.0, alpha = 0.0 }}\nlink = {{ mass = -1.0, center_of_mass = [0, 0, 0], inertia = {{ ixx = 0.1, iyy = 0.1, izz = 0.1 }} }}\n"
+    ));
     assert_eq!(error.kind, ArmErrorKind::NonPositiveMass, "{error}");
     assert!(error.element.contains("elbow"), "{error}");
     // An inertia with a negative principal moment.
-    let error = toml_error(&format!("{header}[[joints]]\ntype = \"revolute\"\ndh = {{ theta = 0.0, d = 0.0, a = 1.0, alpha = 0.0 }}\nlink = {{ mass = 1.0, center_of_mass = [0, 0, 0], inertia = {{ ixx = 0.1, iyy = 0.1, izz = 0.1, ixy = 0.5 }} }}\n"));
+    let error = toml_error(&format!(
+        "{header}[[joints]]\ntype = \"revolute\"\ndh = {{ theta = 0.0, d = 0.0, a = 1.0, alpha = 0.0 }}\nlink = {{ mass = 1.0, center_of_mass = [0, 0, 0], inertia = {{ ixx = 0.1, iyy = 0.1, izz = 0.1, ixy = 0.5 }} }}\n"
+    ));
     assert_eq!(error.kind, ArmErrorKind::InertiaNotPositiveDefinite, "{error}");
     // A zero axis.
-    let error = toml_error(&format!("{header}[[joints]]\nname = \"wrist\"\ntype = \"prismatic\"\nplacement = {{ xyz = [0, 0, 0] }}\naxis = [0, 0, 0]\n{GOOD_LINK}\n"));
+    let error = toml_error(&format!(
+        "{header}[[joints]]\nname = \"wrist\"\ntype = \"prismatic\"\nplacement = {{ xyz = [0, 0, 0] }}\naxis = [0, 0, 0]\n{GOOD_LINK}\n"
+    ));
     assert_eq!(error.kind, ArmErrorKind::ZeroAxis, "{error}");
     assert!(error.element.contains("wrist"), "{error}");
     // More joints than the maximum.
-    let joint = format!("[[joints]]\ntype = \"revolute\"\ndh = {{ theta = 0.0, d = 0.0, a = 1.0, alpha = 0.0 }}\n{GOOD_LINK}\n");
+    let joint = format!(
+        "[[joints]]\ntype = \"revolute\"\ndh = {{ theta = 0.0, d = 0.0, a = 1.0, alpha = 0.0 }}\n{GOOD_LINK}\n"
+    );
     let error = toml_error(&format!("{header}{}", joint.repeat(MAX_JOINTS + 1)));
     assert_eq!(error.kind, ArmErrorKind::TooManyJoints, "{error}");
     assert!(error.to_string().contains("13 joints, at most 12"), "{error}");
     // A tip for an arm file.
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("arms/rr.toml");
-    assert_eq!(load_arm(&path, Some("link2")).unwrap_err().kind, ArmErrorKind::UnknownTip);
+    assert_eq!(
+        load_arm(&path, Some("link2")).unwrap_err().kind,
+        ArmErrorKind::UnknownTip
+    );
 }

@@ -52,6 +52,11 @@ fn no_dynamics_call_allocates() {
     check_arm(&rr());
     check_arm(&scara());
     check_arm(&ur10());
+    // Placed joints (the URDF form), and an arm loaded from a file (its name on the heap).
+    check_arm(&scara().to_placed());
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("arms/ur10.toml");
+    let loaded = robofmu::arm_file::load_arm(&path, None).unwrap().to_arm::<6>().unwrap();
+    check_arm(&loaded.to_placed());
     // The counter works: a Vec allocates.
     assert!(allocations_during(|| drop(std::hint::black_box(vec![1u8; 16]))) > 0);
 }

@@ -25,15 +25,17 @@ fn robot(body: &str) -> String {
 
 /// base → link1 (revolute about y) → link2 (revolute about y) → tool (fixed, with mass).
 fn two_link() -> String {
-    robot(&[
-        link("link1", 2.0, "0.5 0 0"),
-        link("link2", 1.0, "0.25 0 0"),
-        link("tool", 0.5, "0 0 0"),
-        joint("shoulder", "revolute", "base", "link1", "0 0 0.1", "0 1 0"),
-        joint("elbow", "revolute", "link1", "link2", "1 0 0", "0 1 0"),
-        joint("tool_mount", "fixed", "link2", "tool", "0.5 0 0", "1 0 0"),
-    ]
-    .concat())
+    robot(
+        &[
+            link("link1", 2.0, "0.5 0 0"),
+            link("link2", 1.0, "0.25 0 0"),
+            link("tool", 0.5, "0 0 0"),
+            joint("shoulder", "revolute", "base", "link1", "0 0 0.1", "0 1 0"),
+            joint("elbow", "revolute", "link1", "link2", "1 0 0", "0 1 0"),
+            joint("tool_mount", "fixed", "link2", "tool", "0.5 0 0", "1 0 0"),
+        ]
+        .concat(),
+    )
 }
 
 fn refused(xml: &str, tip: Option<&str>) -> ArmError {
@@ -54,7 +56,10 @@ fn a_chain_with_a_fixed_tool_has_the_closed_form_dynamics() {
     let names: Vec<&str> = description.joints.iter().map(|j| j.name.as_str()).collect();
     assert_eq!(names, ["shoulder", "elbow"]);
     let limits = description.joints[1].limits;
-    assert_eq!((limits.lower, limits.upper, limits.effort, limits.velocity), (-2.0, 2.0, 10.0, 3.0));
+    assert_eq!(
+        (limits.lower, limits.upper, limits.effort, limits.velocity),
+        (-2.0, 2.0, 10.0, 3.0)
+    );
     // The tool is merged into link2: 1.5 kg, centre at (1·0.25 + 0.5·0.5) / 1.5.
     let body = &description.joints[1].link;
     assert_eq!(body.mass, 1.5);
@@ -68,7 +73,10 @@ fn a_chain_with_a_fixed_tool_has_the_closed_form_dynamics() {
     let gravity = arm.gravity_torque(&JointVector::zeros(), &mut ws);
     let shoulder = -g * (2.0 * 0.5 + 1.0 * 1.25 + 0.5 * 1.5);
     let elbow = -g * (1.0 * 0.25 + 0.5 * 0.5);
-    assert!((gravity - JointVector::<2>::new(shoulder, elbow)).amax() < 1e-12, "{gravity}");
+    assert!(
+        (gravity - JointVector::<2>::new(shoulder, elbow)).amax() < 1e-12,
+        "{gravity}"
+    );
     // D22 about y: link2's and the tool's iyy plus their m r² about the elbow.
     let mass = arm.mass_matrix(&JointVector::zeros(), &mut ws);
     let d22 = 0.02 + 1.0 * 0.25f64.powi(2) + 0.02 + 0.5 * 0.5f64.powi(2);
@@ -77,17 +85,19 @@ fn a_chain_with_a_fixed_tool_has_the_closed_form_dynamics() {
 
 #[test]
 fn the_default_tip_is_the_longest_chain_and_branches_beyond_the_chain_are_lumped() {
-    let xml = robot(&[
-        link("link1", 2.0, "0 0 0.2"),
-        link("short", 1.0, "0 0 0.1"),
-        link("long1", 1.0, "0 0 0.1"),
-        link("long2", 1.0, "0 0 0.1"),
-        joint("j1", "continuous", "base", "link1", "0 0 0", "0 0 1"),
-        joint("j_short", "revolute", "link1", "short", "0 0 0.4", "1 0 0"),
-        joint("j_long1", "revolute", "link1", "long1", "0 0 0.4", "0 1 0"),
-        joint("j_long2", "prismatic", "long1", "long2", "0 0 0.2", "0 0 1"),
-    ]
-    .concat());
+    let xml = robot(
+        &[
+            link("link1", 2.0, "0 0 0.2"),
+            link("short", 1.0, "0 0 0.1"),
+            link("long1", 1.0, "0 0 0.1"),
+            link("long2", 1.0, "0 0 0.1"),
+            joint("j1", "continuous", "base", "link1", "0 0 0", "0 0 1"),
+            joint("j_short", "revolute", "link1", "short", "0 0 0.4", "1 0 0"),
+            joint("j_long1", "revolute", "link1", "long1", "0 0 0.4", "0 1 0"),
+            joint("j_long2", "prismatic", "long1", "long2", "0 0 0.2", "0 0 1"),
+        ]
+        .concat(),
+    );
     let longest = arm_from_urdf(&xml, None).unwrap();
     let names: Vec<&str> = longest.joints.iter().map(|j| j.name.as_str()).collect();
     assert_eq!(names, ["j1", "j_long1", "j_long2"]);
@@ -132,6 +142,14 @@ fn a_non_positive_mass_is_refused() {
         assert_eq!(error.element, "link \"link2\"");
         assert_eq!(error.line, line_of(&xml, "<link name=\"link2\""));
     }
+}
+
+#[test]
+fn an_all_zero_inertial_is_a_massless_frame() {
+    let massless = "  <link name=\"tool\">\n    <inertial>\n      <mass value=\"0\"/>\n      <inertia ixx=\"0\" ixy=\"0\" ixz=\"0\" iyy=\"0\" iyz=\"0\" izz=\"0\"/>\n    </inertial>\n  </link>\n";
+    let xml = two_link().replace(&link("tool", 0.5, "0 0 0"), massless);
+    assert_ne!(xml, two_link());
+    assert_eq!(arm_from_urdf(&xml, None).unwrap().joints[1].link.mass, 1.0);
 }
 
 #[test]
@@ -183,16 +201,31 @@ fn more_joints_than_the_maximum_are_refused() {
     let mut parent = "base".to_owned();
     for i in 1..=count {
         body += &link(&format!("l{i}"), 1.0, "0 0 0.1");
-        body += &joint(&format!("j{i}"), "revolute", &parent, &format!("l{i}"), "0 0 0.2", "0 1 0");
+        body += &joint(
+            &format!("j{i}"),
+            "revolute",
+            &parent,
+            &format!("l{i}"),
+            "0 0 0.2",
+            "0 1 0",
+        );
         parent = format!("l{i}");
     }
     let xml = robot(&body);
     let error = refused(&xml, None);
     assert_eq!(error.kind, ArmErrorKind::TooManyJoints);
     assert_eq!(error.element, format!("joint \"j{count}\""));
-    assert!(error.problem.contains(&format!("{count} moving joints, at most {MAX_JOINTS}")), "{error}");
+    assert!(
+        error
+            .problem
+            .contains(&format!("{count} moving joints, at most {MAX_JOINTS}")),
+        "{error}"
+    );
     // Twelve load.
-    assert_eq!(arm_from_urdf(&xml, Some(&format!("l{MAX_JOINTS}"))).unwrap().dof(), MAX_JOINTS);
+    assert_eq!(
+        arm_from_urdf(&xml, Some(&format!("l{MAX_JOINTS}"))).unwrap().dof(),
+        MAX_JOINTS
+    );
 }
 
 #[test]
@@ -203,21 +236,42 @@ fn mimic_floating_planar_joints_on_the_chain_and_closed_loops_are_refused() {
     );
     assert_ne!(mimic, two_link());
     let error = refused(&mimic, None);
-    assert_eq!((error.kind, error.element.as_str()), (ArmErrorKind::Unsupported, "joint \"elbow\""));
+    assert_eq!(
+        (error.kind, error.element.as_str()),
+        (ArmErrorKind::Unsupported, "joint \"elbow\"")
+    );
     assert!(error.problem.contains("mimic"), "{error}");
     // Beyond the chain a mimic joint is merely locked.
     assert_eq!(arm_from_urdf(&mimic, Some("link1")).unwrap().dof(), 1);
 
     for kind in ["floating", "planar"] {
-        let xml = two_link().replace("name=\"shoulder\" type=\"revolute\"", &format!("name=\"shoulder\" type=\"{kind}\""));
+        let xml = two_link().replace(
+            "name=\"shoulder\" type=\"revolute\"",
+            &format!("name=\"shoulder\" type=\"{kind}\""),
+        );
         let error = refused(&xml, None);
-        assert_eq!((error.kind, error.element.as_str()), (ArmErrorKind::Unsupported, "joint \"shoulder\""));
+        assert_eq!(
+            (error.kind, error.element.as_str()),
+            (ArmErrorKind::Unsupported, "joint \"shoulder\"")
+        );
         assert_eq!(error.line, line_of(&xml, "<joint name=\"shoulder\""));
     }
 
-    let looped = robot(&[two_link().split("<link name=\"base\"/>\n").nth(1).unwrap().replace("</robot>\n", ""),
-        joint("closing", "revolute", "base", "link2", "0 0 0", "0 1 0")].concat());
+    let looped = robot(
+        &[
+            two_link()
+                .split("<link name=\"base\"/>\n")
+                .nth(1)
+                .unwrap()
+                .replace("</robot>\n", ""),
+            joint("closing", "revolute", "base", "link2", "0 0 0", "0 1 0"),
+        ]
+        .concat(),
+    );
     let error = refused(&looped, None);
-    assert_eq!((error.kind, error.element.as_str()), (ArmErrorKind::Unsupported, "joint \"closing\""));
+    assert_eq!(
+        (error.kind, error.element.as_str()),
+        (ArmErrorKind::Unsupported, "joint \"closing\"")
+    );
     assert!(error.problem.contains("loop"), "{error}");
 }

@@ -190,27 +190,39 @@ pub(crate) fn check_inertia(
     definite: bool,
 ) -> Result<(), (ArmErrorKind, String)> {
     if !(mass.is_finite() && mass > 0.0) {
-        return Err((ArmErrorKind::NonPositiveMass, format!("mass {mass} must be finite and > 0")));
+        return Err((
+            ArmErrorKind::NonPositiveMass,
+            format!("mass {mass} must be finite and > 0"),
+        ));
     }
     if !center.iter().chain(inertia.iter()).all(|v| v.is_finite()) {
         return Err((ArmErrorKind::Invalid, "centre of mass or inertia is not finite".into()));
     }
     let scale = inertia.abs().max();
     if (inertia - inertia.transpose()).abs().max() > 1e-12 * (1.0 + scale) {
-        return Err((ArmErrorKind::InertiaNotPositiveDefinite, "inertia is not symmetric".into()));
+        return Err((
+            ArmErrorKind::InertiaNotPositiveDefinite,
+            "inertia is not symmetric".into(),
+        ));
     }
     let eigen = inertia.symmetric_eigenvalues();
     let smallest = eigen.min();
     if definite && smallest <= 0.0 {
         return Err((
             ArmErrorKind::InertiaNotPositiveDefinite,
-            format!("inertia is not positive definite (principal moments {eigen:?})", eigen = eigen.as_slice()),
+            format!(
+                "inertia is not positive definite (principal moments {eigen:?})",
+                eigen = eigen.as_slice()
+            ),
         ));
     }
     if !definite && smallest < -1e-12 * (1.0 + scale) {
         return Err((
             ArmErrorKind::InertiaNotPositiveDefinite,
-            format!("inertia is not positive semi-definite (principal moments {:?})", eigen.as_slice()),
+            format!(
+                "inertia is not positive semi-definite (principal moments {:?})",
+                eigen.as_slice()
+            ),
         ));
     }
     Ok(())

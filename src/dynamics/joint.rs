@@ -42,9 +42,16 @@ impl Placement {
     /// True when the rotation is orthonormal with determinant +1 (to 1e-9) and every
     /// entry is finite.
     pub fn is_rigid(&self) -> bool {
-        let finite = self.rotation.iter().chain(self.translation.iter()).all(|v| v.is_finite());
+        let finite = self
+            .rotation
+            .iter()
+            .chain(self.translation.iter())
+            .all(|v| v.is_finite());
         finite
-            && (self.rotation.transpose() * self.rotation - Matrix3::identity()).abs().max() < 1e-9
+            && (self.rotation.transpose() * self.rotation - Matrix3::identity())
+                .abs()
+                .max()
+                < 1e-9
             && (self.rotation.determinant() - 1.0).abs() < 1e-9
     }
 }

@@ -56,7 +56,7 @@ mod workspace;
 pub use arms::{rr, scara, ur10};
 pub use forward::DynamicsError;
 pub use integrator::{ArmState, substep_count};
-pub use joint::{Joint, Placement, PlacedJoint};
+pub use joint::{Joint, PlacedJoint, Placement};
 pub use model::{Arm, DhRow, JointKind, JointMatrix, JointVector, LinkInertia, STANDARD_GRAVITY};
 pub use workspace::Workspace;
 
