@@ -68,7 +68,9 @@ def rust_dump(relative: str, tip: str | None) -> tuple[dict, tuple[dict, ...]]:
 def reduced_model(relative: str, joints: tuple[str, ...]) -> pin.Model:
     full = pin.buildModelFromUrdf(str(urdf_path(relative)))
     locked = [full.getJointId(name) for name in full.names[1:] if name not in joints]
-    model = pin.buildReducedModel(full, locked, pin.neutral(full))
+    # Nothing to lock: the full model (buildReducedModel with an empty list trips over the
+    # Z1's fixed joint and link that share the name "gripperStator").
+    model = pin.buildReducedModel(full, locked, pin.neutral(full)) if locked else full
     assert tuple(model.names[1:]) == joints, f"Pinocchio's chain {list(model.names[1:])} is not ours {joints}"
     return model
 
