@@ -2,7 +2,7 @@
 //! object per line, for the Pinocchio oracle in `tests/python/test_urdf_pinocchio.py`.
 //!
 //! ```text
-//! cargo run --release --example urdf_dump -- --arm FILE [--tip LINK] [--count N] [--seed S]
+//! cargo run --example urdf_dump -- --arm FILE [--tip LINK] [--count N] [--seed S]
 //! ```
 //!
 //! The first line describes the loaded chain: `{"name", "joints": [names], "kinds",

@@ -68,8 +68,10 @@ bash scripts/memcheck.sh
 # --- 5. Artefacts for the Python tests ---------------------------------------------------
 # The Pinocchio oracle and the FMU-vs-native tests run these examples themselves; building
 # them here keeps compile errors in this log and compile time out of pytest's.
-step "cargo build --release --example dynamics_dump --example closed_loop_dump --example urdf_dump"
-cargo build --release --example dynamics_dump --example closed_loop_dump --example urdf_dump
+step "cargo build --release --example dynamics_dump --example closed_loop_dump"
+cargo build --release --example dynamics_dump --example closed_loop_dump
+step "cargo build --example urdf_dump"
+cargo build --example urdf_dump
 
 # --- 6. Python tests ---------------------------------------------------------------------
 step "pytest tests/python"

@@ -58,7 +58,9 @@ def rust_dump(relative: str, tip: str | None) -> tuple[dict, tuple[dict, ...]]:
     args = ["--arm", str(urdf_path(relative)), "--count", str(COUNT), "--seed", str(SEED)]
     if tip is not None:
         args += ["--tip", tip]
-    out = cargo("run", "--quiet", "--release", "--example", "urdf_dump", "--", *args)
+    # The dev profile: scripts/test.sh has built it beside the Rust tests, in a fraction of
+    # the release build's time (twelve monomorphised joint counts under fat LTO).
+    out = cargo("run", "--quiet", "--example", "urdf_dump", "--", *args)
     lines = [json.loads(line) for line in out.splitlines() if line.strip()]
     assert len(lines) == COUNT + 1, f"dump printed {len(lines)} lines, expected {COUNT + 1}"
     return lines[0], tuple(lines[1:])
