@@ -5,8 +5,8 @@
 //! (urdf-rs fills in zeros) and to give every error the line of the element it names.
 //!
 //! - The chain runs from the root (the link that is no joint's child) to `tip`; without a
-//!   tip, to the link reached through the most moving joints (ties: the most joints, then
-//!   document order).
+//!   tip, to the link reached through the most moving joints (ties: the most joints, then the
+//!   first met breadth-first from the root, children in document order).
 //! - Fixed joints are merged: a link fixed to a moving body becomes part of it, a fixed
 //!   transform between two moving joints becomes part of the next one's placement.
 //! - Everything hanging beyond the chain (the tip's descendants, side branches of chain
