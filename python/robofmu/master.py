@@ -465,6 +465,25 @@ def run_closed_loop(
         loop.close()
 
 
+def connections_by_name(descriptions: dict[str, object]) -> set[tuple[str, str, str, str]]:
+    """(producer, output, consumer, input) of every connection ``System`` makes among FMUs
+    with these model descriptions (instance name → description), without loading them:
+    each Real input to the one other FMU's Real output of the same name."""
+    producers: dict[str, str] = {}
+    for name, md in descriptions.items():
+        for v in md.modelVariables:
+            if v.causality == "output" and v.type == "Real":
+                if v.name in producers:
+                    raise ValueError(f"output {v.name!r} is declared by both {producers[v.name]} and {name}: connect by name is ambiguous")
+                producers[v.name] = name
+    return {
+        (producers[v.name], v.name, name, v.name)
+        for name, md in descriptions.items()
+        for v in md.modelVariables
+        if v.causality == "input" and v.type == "Real" and producers.get(v.name, name) != name
+    }
+
+
 class System:
     """Any FMUs that connect by name, run under the ``"spec"`` schedule.
 
@@ -482,10 +501,11 @@ class System:
     instance name and returns every output of every FMU at every communication point.
     """
 
-    def __init__(self, units: dict[str, Path]):
+    def __init__(self, units: dict[str, Path], log: list[str] | None = None):
+        """``log`` collects the FMUs' logger messages (see ``collecting_callbacks``)."""
         if not units:
             raise ValueError("System needs at least one FMU")
-        self.units = {name: Unit(path, name) for name, path in units.items()}
+        self.units = {name: Unit(path, name, log) for name, path in units.items()}
         producers: dict[str, str] = {}
         for name, unit in self.units.items():
             for out in unit.outputs():
@@ -513,6 +533,14 @@ class System:
                 ]
         self.feedthrough = {name: self._has_feedthrough(unit) for name, unit in self.units.items()}
         self.order = self._evaluation_order()
+
+    def connections(self) -> set[tuple[str, str, str, str]]:
+        """(producer, output, consumer, input) of every connection made by name."""
+        return {
+            (producer, self.output_ports[producer].names[j], consumer, name)
+            for consumer, port in self.input_ports.items()
+            for name, (producer, j) in zip(port.names, self.sources[consumer])
+        }
 
     @staticmethod
     def _has_feedthrough(unit: Unit) -> bool:
