@@ -21,11 +21,12 @@ import csv
 import json
 import math
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 
-from .master import ARMS, ClosedLoop
-from .study import RESULTS, StudyError, read_results, start_values
+from .master import ARMS, ClosedLoop, metrics
+from .study import RESULTS, StudyError, read_results, run_system, start_values
 
 
 def _betacf(a: float, b: float, x: float) -> float:
@@ -200,7 +201,7 @@ def report(out: Path, replay: bool = True) -> list[str]:
     plt.close(fig)
     text.append(f"\n{out / 'rmse_box.png'}")
 
-    numeric = [k for k in keys if k != "law"]
+    numeric = [k for k in keys if k not in ("law", "ssp")]
     if len(numeric) == 2:
         kx, ky = numeric
         for law in dict.fromkeys(line["law"] for line in summary):
@@ -230,14 +231,21 @@ def report(out: Path, replay: bool = True) -> list[str]:
     if replay and ok:
         worst = max(ok, key=lambda r: r["rmse"])
         start = start_values(study, worst)
-        loop = ClosedLoop(study["robot"], worst["law"], fmu_dir=out / "fmus")
-        try:
-            res = loop.run(study["stop_time"], study["step"], start["plant"], start["controller"], start["trajectory"], study["schedule"])
-        finally:
-            loop.close()
+        if study.get("ssp"):  # an SSP study: the package's components from DIR/fmus
+            label = worst["ssp"]
+            spec = {"stop_time": study["stop_time"], "step": study["step"], "start": start, "joints": study["n_joints"], "signals": study["signals"][label]}
+            q_ref, q, tau = run_system(spec, {c: out / "fmus" / f"{label}.{c}.fmu" for c in study["sections"]})
+            steps = round(study["stop_time"] / study["step"])
+            res = SimpleNamespace(time=np.arange(steps + 1) * study["step"], q_ref=q_ref, q=q, tau=tau, metrics=metrics(q_ref, q, tau))
+        else:
+            loop = ClosedLoop(study["robot"], worst["law"], fmu_dir=out / "fmus")
+            try:
+                res = loop.run(study["stop_time"], study["step"], start["plant"], start["controller"], start["trajectory"], study["schedule"])
+            finally:
+                loop.close()
         if res.metrics["rmse"] != worst["rmse"]:
             raise StudyError(f"replay of run {worst['run']} gave RMSE {res.metrics['rmse']!r}, its row says {worst['rmse']!r}")
-        n = ARMS[study["robot"]]
+        n = study.get("n_joints") or ARMS[study["robot"]]
         fig, axes = plt.subplots(3, 1, figsize=(10, 8), sharex=True)
         colors = plt.cm.tab10(np.arange(n))
         for i in range(n):

@@ -68,7 +68,8 @@ from pathlib import Path
 import numpy as np
 from distributed import WorkerPlugin
 
-from .master import ARMS, BUILD_HINT, ClosedLoop, read_model_description
+from .master import ARMS, BUILD_HINT, ClosedLoop, System, metrics, read_model_description
+from .ssp import SspError, SspSystem, read_ssp
 
 SECTIONS = ("plant", "controller", "trajectory")
 TOP_KEYS = {
@@ -86,7 +87,10 @@ TOP_KEYS = {
     "monte_carlo",
     "name",
     "description",
+    "ssp",
+    "parameter_set",
 }
+SSP_KEYS = TOP_KEYS - {"robot", "law", "fmus"}
 SCHEDULES = ("spec", "libcosim")
 RESULTS = "results.parquet"
 FLUSH_SECONDS = 1.0
@@ -110,10 +114,14 @@ class Run:
     start: dict = field(hash=False, compare=False)
 
     def spec(self, study: "Study") -> dict:
+        ssp = {}
+        if study.systems:
+            ssp = {"ssp": self.law, "joints": study.joints, "signals": study.signals[self.law]}
         return {
+            **ssp,
             "run": self.run,
             "robot": study.robot,
-            "law": self.law,
+            "law": study.law_of.get(self.law, self.law),
             "stop_time": study.stop_time,
             "step": study.step,
             "schedule": study.schedule,
@@ -176,11 +184,29 @@ class Study:
     targets: dict[str, list[str]]
     per_law: dict[str, dict]
     name: str = ""
+    # An SSP study (``ssp = ...``): ``laws`` are then the packages' labels (file stems),
+    # swept as "ssp"; ``sections`` the SSD's component names.
+    systems: dict[str, SspSystem] = field(default_factory=dict)
+    sections: tuple[str, ...] = SECTIONS
+    system_start: dict[str, dict] = field(default_factory=dict)  # label → section → values
+    law_of: dict[str, str] = field(default_factory=dict)  # label → the controller's law
+    signals: dict[str, dict] = field(default_factory=dict)  # label → {q, q_ref, tau: component}
+    n_joints: int | None = None
+
+    @property
+    def dimension(self) -> str:
+        """The swept key that picks the system: "law", or "ssp" in an SSP study."""
+        return "ssp" if self.systems else "law"
 
     def models(self, law: str) -> dict[str, str]:
+        if self.systems:
+            return {c: f"{law}.{c}" for c in self.systems[law].components}
         return {"trajectory": f"{self.robot}_trajectory", "controller": f"{self.robot}_{law}", "plant": f"{self.robot}_plant"}
 
     def fmu_file(self, model: str) -> Path:
+        if self.systems:
+            label, _, component = model.rpartition(".")
+            return self.systems[label].fmu_file(component)
         return self.fmu_dir / f"{model}.fmu"
 
     @property
@@ -189,7 +215,7 @@ class Study:
 
     @property
     def joints(self) -> int:
-        return ARMS[self.robot]
+        return self.n_joints if self.n_joints is not None else ARMS[self.robot]
 
     def runs(self) -> list[Run]:
         """Every run, in a fixed order: sweep points (the sweep's key order, last key
@@ -199,12 +225,12 @@ class Study:
         seeds = [self.seed0 + i for i in range(self.samples)] if self.samples else [None]
         for values in itertools.product(*(self.sweep[k] for k in keys)):
             point = tuple(zip(keys, values))
-            law = dict(point).get("law", self.laws[0])
+            law = dict(point).get(self.dimension, self.laws[0])
             for seed in seeds:
-                start = {section: dict(self.base[section]) for section in SECTIONS}
+                start = {section: {**self.system_start.get(law, {}).get(section, {}), **self.base[section]} for section in self.sections}
                 start["controller"].update(self.per_law[law])
                 for key, value in point:
-                    if key != "law":
+                    if key != self.dimension:
                         for name in self.targets[key]:
                             start[key.split(".", 1)[0]][name] = value
                 if seed is not None:
@@ -234,21 +260,31 @@ class Study:
             "digests": self.digests,
             "targets": self.targets,
             "per_law": self.per_law,
+            "sections": list(self.sections),
+            "ssp": {
+                label: {"path": str(s.path), "ssd": s.ssd, "parameter_set": s.parameter_set, "digest": s.digest, "law": self.law_of[label]}
+                for label, s in self.systems.items()
+            },
+            "system_start": self.system_start,
+            "signals": self.signals,
+            "n_joints": self.n_joints,
         }
 
 
 def run_identifier(study: Study, law: str, start: dict) -> str:
     """A stable id from what defines a run (not from the FMU files' bytes: DIR pins
     those, see ``prepare_out``)."""
+    ssp = {"ssp": law} if study.systems else {}
     canonical = json.dumps(
         {
+            **ssp,
             "robot": study.robot,
             "law": law,
             "stop_time": study.stop_time,
             "step": study.step,
             "schedule": study.schedule,
             "max_error": study.max_error,
-            "start": {s: sorted(start[s].items()) for s in SECTIONS},
+            "start": {s: sorted(start[s].items()) for s in study.sections},
         },
         sort_keys=True,
     )
@@ -281,20 +317,18 @@ def load_study(path: Path | str, fmu_dir: Path | None = None) -> Study:
 
 def study_from_dict(raw: dict, path: Path, fmu_dir: Path | None = None) -> Study:
     where = str(path)
-    unknown = sorted(set(raw) - TOP_KEYS)
+    ssp_mode = "ssp" in raw
+    allowed = SSP_KEYS if ssp_mode else TOP_KEYS - {"ssp", "parameter_set"}
+    unknown = sorted(set(raw) - allowed)
     if unknown:
-        raise StudyError(f"{where}: unknown key(s) {unknown} (known: {sorted(TOP_KEYS)})")
-    for key in ("robot", "law", "stop_time", "step"):
+        if ssp_mode and set(unknown) & {"robot", "law", "fmus"}:
+            raise StudyError(f"{where}: {unknown} given with ssp: an SSP study takes its system (FMUs, law) from the package")
+        if not ssp_mode and "parameter_set" in unknown:
+            raise StudyError(f"{where}: parameter_set needs ssp = \"<package>.ssp\"")
+        raise StudyError(f"{where}: unknown key(s) {unknown} (known: {sorted(allowed)})")
+    for key in ("stop_time", "step") if ssp_mode else ("robot", "law", "stop_time", "step"):
         if key not in raw:
             raise StudyError(f"{where}: missing key {key!r}")
-    robot = raw["robot"]
-    if robot not in ARMS:
-        raise StudyError(f"{where}: robot = {robot!r} is not one of {sorted(ARMS)}")
-    laws = raw["law"] if isinstance(raw["law"], list) else [raw["law"]]
-    if not laws or not all(isinstance(law, str) for law in laws):
-        raise StudyError(f"{where}: law must be a law name or a non-empty list of names, got {raw['law']!r}")
-    if len(set(laws)) != len(laws):
-        raise StudyError(f"{where}: law lists {laws} with a repeat")
     stop_time = _number(f"{where}: stop_time", raw["stop_time"])
     step = _number(f"{where}: step", raw["step"])
     steps = round(stop_time / step)
@@ -303,29 +337,67 @@ def study_from_dict(raw: dict, path: Path, fmu_dir: Path | None = None) -> Study
     schedule = raw.get("schedule", "spec")
     if schedule not in SCHEDULES:
         raise StudyError(f"{where}: schedule = {schedule!r} is not one of {SCHEDULES}")
+    if ssp_mode and schedule != "spec":
+        raise StudyError(f"{where}: schedule = {schedule!r}: an SSP study runs the \"spec\" schedule only (robofmu.master.System)")
     max_error = raw.get("max_error")
     if max_error is not None:
         max_error = _number(f"{where}: max_error", max_error)
-    if fmu_dir is None:
-        fmus = raw.get("fmus", "fmus")
-        if not isinstance(fmus, str):
-            raise StudyError(f"{where}: fmus must be a folder name, got {fmus!r}")
-        fmu_dir = (path.parent / fmus).resolve()
-    fmu_dir = Path(fmu_dir)
 
-    # The FMUs: every law's controller, the trajectory and the plant.
-    descriptions, digests = {}, {}
-    models = {f"{robot}_trajectory", f"{robot}_plant", *(f"{robot}_{law}" for law in laws)}
-    for model in sorted(models):
-        file = fmu_dir / f"{model}.fmu"
-        if not file.is_file():
-            raise StudyError(f"{where}: {file} does not exist (robot {robot!r}, laws {laws}); {BUILD_HINT}")
-        descriptions[model] = _settable(read_model_description(str(file)))
-        digests[model] = _digest(file)
+    ssp_fields: dict = {}
+    if ssp_mode:
+        ssp_fields = _load_systems(raw, path)
+        laws = list(ssp_fields["systems"])
+        robot = ssp_fields.pop("robot")
+        digests = {f"{label}.{c}": comp.digest for label, sys_ in ssp_fields["systems"].items() for c, comp in sys_.components.items()}
+        fmu_dir = path.parent
+        sections = ssp_fields["sections"]
 
-    def variables(section: str, law: str) -> dict:
-        model = {"plant": f"{robot}_plant", "trajectory": f"{robot}_trajectory", "controller": f"{robot}_{law}"}[section]
-        return descriptions[model]
+        def variables(section: str, law: str) -> dict:
+            return _settable(ssp_fields["systems"][law].components[section].md)
+
+        def model_name(section: str, law: str) -> str:
+            system = ssp_fields["systems"][law]
+            return f"{system.path.name} component {section} ({system.components[section].source})"
+
+        def laws_to_check(section: str) -> list[str]:
+            return laws  # each package has its own FMUs
+
+    else:
+        robot = raw["robot"]
+        if robot not in ARMS:
+            raise StudyError(f"{where}: robot = {robot!r} is not one of {sorted(ARMS)}")
+        laws = raw["law"] if isinstance(raw["law"], list) else [raw["law"]]
+        if not laws or not all(isinstance(law, str) for law in laws):
+            raise StudyError(f"{where}: law must be a law name or a non-empty list of names, got {raw['law']!r}")
+        if len(set(laws)) != len(laws):
+            raise StudyError(f"{where}: law lists {laws} with a repeat")
+        sections = SECTIONS
+        if fmu_dir is None:
+            fmus = raw.get("fmus", "fmus")
+            if not isinstance(fmus, str):
+                raise StudyError(f"{where}: fmus must be a folder name, got {fmus!r}")
+            fmu_dir = (path.parent / fmus).resolve()
+        fmu_dir = Path(fmu_dir)
+
+        # The FMUs: every law's controller, the trajectory and the plant.
+        descriptions, digests = {}, {}
+        models = {f"{robot}_trajectory", f"{robot}_plant", *(f"{robot}_{law}" for law in laws)}
+        for model in sorted(models):
+            file = fmu_dir / f"{model}.fmu"
+            if not file.is_file():
+                raise StudyError(f"{where}: {file} does not exist (robot {robot!r}, laws {laws}); {BUILD_HINT}")
+            descriptions[model] = _settable(read_model_description(str(file)))
+            digests[model] = _digest(file)
+
+        def variables(section: str, law: str) -> dict:
+            model = {"plant": f"{robot}_plant", "trajectory": f"{robot}_trajectory", "controller": f"{robot}_{law}"}[section]
+            return descriptions[model]
+
+        def model_name(section: str, law: str) -> str:
+            return f"{robot}_{law}" if section == "controller" else f"{robot}_{section}"
+
+        def laws_to_check(section: str) -> list[str]:
+            return laws if section == "controller" else laws[:1]
 
     def elements(section: str, name: str, law: str | None = None) -> list[str]:
         """``name`` itself, or, for the base name of a vector (``kd`` of ``kd[1]``,
@@ -345,10 +417,10 @@ def study_from_dict(raw: dict, path: Path, fmu_dir: Path | None = None) -> Study
 
     def check_one(section: str, name: str, value, context: str, only_law: str | None = None):
         coerced = None
-        for law in [only_law] if only_law else laws if section == "controller" else laws[:1]:
+        for law in [only_law] if only_law else laws_to_check(section):
             table = variables(section, law)
             if name not in table:
-                model = f"{robot}_{law}" if section == "controller" else f"{robot}_{section}"
+                model = model_name(section, law)
                 close = [v for v in table if v.split("[")[0] == name.split("[")[0]][:6]
                 hint = f" (did you mean {close}?)" if close else f" (its parameters: {sorted(table)[:12]}{' …' if len(table) > 12 else ''})"
                 raise StudyError(f"{context}: {model} declares no parameter {name!r}{hint}")
@@ -357,7 +429,10 @@ def study_from_dict(raw: dict, path: Path, fmu_dir: Path | None = None) -> Study
 
     base = {}
     per_law: dict[str, dict] = {law: {} for law in laws}  # [controller.<law>] tables
-    for section in SECTIONS:
+    unknown_sections = sorted(set(raw) & set(SECTIONS) - set(sections))
+    if unknown_sections:
+        raise StudyError(f"{where}: [{unknown_sections[0]}] names no component of the SSD (its components: {list(sections)})")
+    for section in sections:
         values = raw.get(section, {})
         if not isinstance(values, dict):
             raise StudyError(f"{where}: [{section}] must be a table of start values")
@@ -365,8 +440,9 @@ def study_from_dict(raw: dict, path: Path, fmu_dir: Path | None = None) -> Study
         for name, value in values.items():
             if isinstance(value, dict):
                 if section != "controller" or name not in laws:
+                    what = "package (file stem)" if ssp_mode else "law"
                     raise StudyError(
-                        f"{where}: [{section}.{name}]: only [controller.<law>] tables, for a law of the study {laws}, hold start values of one law"
+                        f"{where}: [{section}.{name}]: only [controller.<{what}>] tables, for a {what} of the study {laws}, hold start values of one {what}"
                     )
                 for key, v in value.items():
                     coerced = check(section, key, v, f"{where}: [controller.{name}] {key}", only_law=name)
@@ -389,7 +465,9 @@ def study_from_dict(raw: dict, path: Path, fmu_dir: Path | None = None) -> Study
         raise StudyError(f"{where}: [sweep] must be a table of lists")
     sweep: dict[str, list] = {}
     targets: dict[str, list[str]] = {}  # swept key → the variables it sets
-    if len(laws) > 1:
+    if ssp_mode:
+        sweep["ssp"] = list(laws)  # always: the row's "ssp" column names the package
+    elif len(laws) > 1:
         sweep["law"] = list(laws)
     for key, values in sweep_raw.items():
         context = f"{where}: [sweep] {key!r}"
@@ -397,13 +475,15 @@ def study_from_dict(raw: dict, path: Path, fmu_dir: Path | None = None) -> Study
             raise StudyError(f"{context} must be a list of values, got {values!r}")
         if not values:
             raise StudyError(f"{context} is an empty list: nothing to run")
+        if key in ("law", "ssp") and ssp_mode:
+            raise StudyError(f"{context}: list the packages in `ssp = [...]`")
         if key == "law":
             if len(laws) > 1:
                 raise StudyError(f"{context}: the laws are already listed in `law`")
             raise StudyError(f"{context}: list the laws in `law = [...]` (their FMUs are checked from there)")
         section, _, name = key.partition(".")
-        if section not in SECTIONS or not name:
-            raise StudyError(f"{context}: a swept key is plant.NAME, controller.NAME or trajectory.NAME")
+        if section not in sections or not name:
+            raise StudyError(f"{context}: a swept key is {', '.join(f'{c}.NAME' for c in sections)}")
         targets[key] = elements(section, name)
         if set(targets[key]) & (set(base[section]) | (set().union(*per_law.values()) if section == "controller" else set())) or any(
             set(targets[key]) & set(t) for k, t in targets.items() if k != key and k.startswith(f"{section}.")
@@ -424,10 +504,11 @@ def study_from_dict(raw: dict, path: Path, fmu_dir: Path | None = None) -> Study
             raise StudyError(f"{where}: [monte_carlo] samples must be an integer ≥ 1, got {samples!r}")
         if isinstance(seed0, bool) or not isinstance(seed0, int) or seed0 < 0:
             raise StudyError(f"{where}: [monte_carlo] seed0 must be an integer ≥ 0, got {seed0!r}")
-        seed_var = descriptions[f"{robot}_plant"].get("seed")
-        if seed_var is None:
-            raise StudyError(f"{where}: [monte_carlo] needs a plant parameter `seed`, which {robot}_plant does not declare")
-        coerce(f"{where}: [monte_carlo] seed0 + samples - 1", seed_var, seed0 + samples - 1)
+        for law in laws_to_check("plant"):
+            seed_var = variables("plant", law).get("seed") if "plant" in sections else None
+            if seed_var is None:
+                raise StudyError(f"{where}: [monte_carlo] needs a plant parameter `seed`, which {model_name('plant', law) if 'plant' in sections else 'no component plant'} declares not")
+            coerce(f"{where}: [monte_carlo] seed0 + samples - 1", seed_var, seed0 + samples - 1)
         if "seed" in base["plant"] or "plant.seed" in sweep:
             raise StudyError(f"{where}: plant seed is set by [monte_carlo]; remove it from [plant] / [sweep]")
 
@@ -448,18 +529,80 @@ def study_from_dict(raw: dict, path: Path, fmu_dir: Path | None = None) -> Study
         targets=targets,
         per_law=per_law,
         name=str(raw.get("name", path.stem)),
+        **ssp_fields,
     )
     return study
+
+
+def _load_systems(raw: dict, path: Path) -> dict:
+    """The packages of an SSP study, read and checked (robofmu.ssp), and what the runner
+    needs of them: the components (the study's sections), the parameter set's start
+    values, the law and the components producing q, q_ref and tau (the metrics)."""
+    where = str(path)
+    given = raw["ssp"] if isinstance(raw["ssp"], list) else [raw["ssp"]]
+    if not given or not all(isinstance(g, str) for g in given):
+        raise StudyError(f"{where}: ssp must be a package path or a non-empty list of paths, got {raw['ssp']!r}")
+    parameter_set = raw.get("parameter_set")
+    if parameter_set is not None and not isinstance(parameter_set, str):
+        raise StudyError(f"{where}: parameter_set must be a name, got {parameter_set!r}")
+    systems: dict[str, SspSystem] = {}
+    for item in given:
+        label = Path(item).stem
+        if label in systems:
+            raise StudyError(f"{where}: ssp lists two packages named {label!r}")
+        try:
+            systems[label] = read_ssp((path.parent / item).resolve(), parameter_set)
+        except SspError as e:
+            raise StudyError(f"{where}: ssp {item!r}: {e}") from None
+    first = next(iter(systems.values()))
+    sections = tuple(first.components)
+    law_of, signals, joints = {}, {}, None
+    for label, system in systems.items():
+        if tuple(system.components) != sections:
+            raise StudyError(f"{where}: ssp {label!r} has components {list(system.components)}, {first.path.name} {list(sections)}: the study's tables need the same")
+        for needed in ("plant", "controller"):
+            if needed not in system.components:
+                raise StudyError(f"{where}: ssp {label!r} has no component {needed!r} (its components: {list(system.components)})")
+        outputs = {c: {v.name for v in comp.md.modelVariables if v.causality == "output"} for c, comp in system.components.items()}
+        n = 0
+        while any(f"q[{n + 1}]" in o for o in outputs.values()):
+            n += 1
+        found = {}
+        for signal in ("q", "q_ref", "tau"):
+            owner = [c for c, o in outputs.items() if all(f"{signal}[{i}]" in o for i in range(1, n + 1))]
+            if n == 0 or not owner:
+                raise StudyError(f"{where}: ssp {label!r}: no component has the outputs {signal}[1] … {signal}[{max(n, 1)}] the study's metrics need")
+            found[signal] = owner[0]
+        if joints is not None and n != joints:
+            raise StudyError(f"{where}: ssp {label!r} has {n} joints, another package {joints}")
+        joints = n
+        signals[label] = found
+        model = system.components["controller"].model
+        plant_model = system.components["plant"].model
+        arm = plant_model.removesuffix("_plant")
+        law_of[label] = model.removeprefix(f"{arm}_") if model.startswith(f"{arm}_") else model
+    arm = first.components["plant"].model.removesuffix("_plant")
+    return {
+        "robot": arm,
+        "systems": systems,
+        "sections": sections,
+        "system_start": {label: {c: dict(comp.start) for c, comp in s.components.items()} for label, s in systems.items()},
+        "law_of": law_of,
+        "signals": signals,
+        "n_joints": joints,
+    }
 
 
 def start_values(study: dict, row: dict) -> dict:
     """The start values {plant, controller, trajectory} of the run behind a results row,
     from ``study`` as saved in DIR/study.json (base, the law's table, the sweep point,
     the seed)."""
-    start = {s: dict(study["base"][s]) for s in SECTIONS}
-    start["controller"].update(study["per_law"][row["law"]])
+    label = row.get("ssp", row["law"])
+    system_start = study.get("system_start", {}).get(label, {})
+    start = {s: {**system_start.get(s, {}), **study["base"][s]} for s in study.get("sections", SECTIONS)}
+    start["controller"].update(study["per_law"][label])
     for key in study["sweep"]:
-        if key != "law":
+        if key not in ("law", "ssp"):
             for name in study["targets"][key]:
                 start[key.split(".", 1)[0]][name] = row[key]
     if study["samples"]:
@@ -491,7 +634,7 @@ def result_columns(joints: int, swept: list[str]) -> list[str]:
 def execute_run(spec: dict, paths: dict[str, Path]) -> dict:
     """Run one closed loop (fresh instances) and reduce it to its row. Never raises for
     a failing run: the exception and the FMUs' log become the row's message."""
-    n = ARMS[spec["robot"]]
+    n = spec.get("joints") or ARMS[spec["robot"]]
     row = {"run": spec["run"], "law": spec["law"], **{k: v for k, v in spec["point"].items() if k != "law"}}
     row["seed"] = spec["seed"]
     nan = float("nan")
@@ -500,25 +643,29 @@ def execute_run(spec: dict, paths: dict[str, Path]) -> dict:
     log: list[str] = []
     started = time.perf_counter()
     try:
-        loop = ClosedLoop(spec["robot"], spec["law"], paths=paths, log=log)
-        try:
-            result = loop.run(
-                spec["stop_time"],
-                spec["step"],
-                spec["start"]["plant"],
-                spec["start"]["controller"],
-                spec["start"]["trajectory"],
-                spec["schedule"],
-            )
-        finally:
-            loop.close()
-        m = result.metrics
+        if "ssp" in spec:
+            q_ref, q, tau = run_system(spec, paths, log)
+        else:
+            loop = ClosedLoop(spec["robot"], spec["law"], paths=paths, log=log)
+            try:
+                result = loop.run(
+                    spec["stop_time"],
+                    spec["step"],
+                    spec["start"]["plant"],
+                    spec["start"]["controller"],
+                    spec["start"]["trajectory"],
+                    spec["schedule"],
+                )
+            finally:
+                loop.close()
+            q_ref, q, tau = result.q_ref, result.q, result.tau
+        m = metrics(q_ref, q, tau)
         row["rmse"] = m["rmse"]
         for i in range(n):
             row[f"rmse_{i + 1}"] = float(m["rmse_joint"][i])
         row["max_abs_tau"] = m["max_abs_tau"]
         row["chattering"] = m["chattering"]
-        row["max_abs_error"] = float(np.max(np.abs(result.q_ref - result.q)))
+        row["max_abs_error"] = float(np.max(np.abs(q_ref - q)))
         values = [row["rmse"], row["max_abs_tau"], row["chattering"], row["max_abs_error"]]
         if not all(math.isfinite(v) for v in values):
             row["status"], row["message"] = "failed", "diverged: a metric is not finite"
@@ -536,8 +683,23 @@ def execute_run(spec: dict, paths: dict[str, Path]) -> dict:
     return row
 
 
+def run_system(spec: dict, paths: dict[str, Path], log: list[str] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """An SSP study's run: the package's components (``paths``, in SSD order) coupled by
+    ``robofmu.master.System`` (the "spec" schedule; the SSD's connections were checked
+    to be its by-name connections at load), start values per component; (q_ref, q, tau)
+    over the communication points."""
+    system = System(paths, log=log)
+    try:
+        out = system.run(spec["stop_time"], spec["step"], spec["start"])
+    finally:
+        system.close()
+    n, where = spec["joints"], spec["signals"]
+    column = lambda signal: np.column_stack([out[where[signal]][f"{signal}[{i}]"] for i in range(1, n + 1)])  # noqa: E731
+    return column("q_ref"), column("q"), column("tau")
+
+
 def failed_row(spec: dict, message: str) -> dict:
-    n = ARMS[spec["robot"]]
+    n = spec.get("joints") or ARMS[spec["robot"]]
     nan = float("nan")
     row = {"run": spec["run"], "law": spec["law"], **{k: v for k, v in spec["point"].items() if k != "law"}, "seed": spec["seed"]}
     row.update({"status": "failed", "message": message, "rmse": nan, **{f"rmse_{i}": nan for i in range(1, n + 1)}})
@@ -682,6 +844,11 @@ def prepare_out(study: Study, out: Path):
         target = fmus / f"{model}.fmu"
         if not target.exists() or _digest(target) != digest:
             shutil.copyfile(study.fmu_file(model), target)
+    for label, system in study.systems.items():  # an SSP study: the packages as well
+        (out / "ssp").mkdir(exist_ok=True)
+        target = out / "ssp" / f"{label}.ssp"
+        if not target.exists() or _digest(target) != system.digest:
+            shutil.copyfile(system.path, target)
     tmp = manifest.with_suffix(".tmp")
     tmp.write_text(json.dumps(current, indent=1, sort_keys=True))
     os.replace(tmp, manifest)
