@@ -483,7 +483,8 @@ def study_from_dict(raw: dict, path: Path, fmu_dir: Path | None = None) -> Study
             raise StudyError(f"{context}: list the laws in `law = [...]` (their FMUs are checked from there)")
         section, _, name = key.partition(".")
         if section not in sections or not name:
-            raise StudyError(f"{context}: a swept key is {', '.join(f'{c}.NAME' for c in sections)}")
+            names = [f"{c}.NAME" for c in sections]
+            raise StudyError(f"{context}: a swept key is {', '.join(names[:-1])} or {names[-1]}" if len(names) > 1 else f"{context}: a swept key is {names[0]}")
         targets[key] = elements(section, name)
         if set(targets[key]) & (set(base[section]) | (set().union(*per_law.values()) if section == "controller" else set())) or any(
             set(targets[key]) & set(t) for k, t in targets.items() if k != key and k.startswith(f"{section}.")
