@@ -27,6 +27,16 @@ A study file (TOML)::
     samples = 5
     seed0 = 100
 
+An SSP study names a package instead of robot/law/fmus (see robofmu.ssp)::
+
+    ssp = "fmus/ssp/rr_fbl.ssp"     # relative to the study file; or a list ("ssp" column)
+    parameter_set = "perturbed"     # optional; default: the SSD's own bindings
+    [plant]                         # tables by the SSD's component names, over the set
+
+The package's components are coupled by ``robofmu.master.System`` ("spec" schedule only),
+its SSD's connections checked to be the by-name ones; the set's values are the start
+values the study's tables override.
+
 A key that is the base name of a vector parameter (``kd`` for ``kd[1]`` … ``kd[n]``)
 sets every element to the value. Everything is checked against the FMUs'
 modelDescriptions before anything runs: a key that names no parameter, a value of the wrong type, an empty sweep or an unknown key is a
