@@ -95,6 +95,19 @@ def test_list_of_packages_on_two_dask_workers_equals_serial(tmp_path):
     assert [r["ssp"] for r in sorted(rows, key=lambda r: r["run"])] == [r["ssp"] for r in sorted(serial, key=lambda r: r["run"])]
     assert len({r["worker"] for r in rows}) == 2, "both workers ran"
     assert sorted(p.name for p in (tmp_path / "out/ssp").iterdir()) == ["rr_fbl.ssp", "rr_smc.ssp"]
+    # Started again: nothing to do.
+    assert run_study(study, tmp_path / "out", workers=0, show_progress=False)["already"] == 6
+
+
+def test_report_replays_the_worst_ssp_run(tmp_path):
+    """`report` reruns the worst run from DIR/fmus through System and checks its RMSE."""
+    path = write(tmp_path, 'ssp = "{ssp}/rr_rfbl.ssp"\nparameter_set = "time_varying_disturbance"\nstop_time = 0.5\nstep = 0.001\n[monte_carlo]\nsamples = 2\n')
+    out = tmp_path / "out"
+    assert run_study(load_study(path), out, workers=0, show_progress=False)["ok"] == 2
+    proc = subprocess.run([sys.executable, "-m", "robofmu.study", "report", str(out)], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert (out / "worst_run.png").stat().st_size > 0
+    assert "| rfbl | rr_rfbl | 2 | 0 |" in (out / "summary.md").read_text()
 
 
 def test_example_study_file():
