@@ -200,3 +200,33 @@ def test_bad_package_on_the_command_line(tmp_path):
     )
     assert proc.returncode == 2 and "resources/rr_plant.fmu declares no variable q[7]" in proc.stderr, proc.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_start_values_by_component_and_package(tmp_path):
+    """The set's values, then [plant], then [controller.<package stem>] for that package only."""
+    path = write(
+        tmp_path,
+        'ssp = ["{ssp}/rr_fbl.ssp", "{ssp}/rr_smc.ssp"]\nparameter_set = "perturbed"\nstop_time = 0.5\nstep = 0.001\n'
+        "[plant]\nuncertainty = 0.25\n[controller.rr_fbl]\nkd = 9.0\n",
+    )
+    study = load_study(path)
+    fbl, smc = (r.start for r in study.runs())
+    assert fbl["plant"]["uncertainty"] == smc["plant"]["uncertainty"] == 0.25
+    assert fbl["plant"]["payload_mass"] == 0.2  # from the set
+    assert fbl["controller"]["kd[1]"] == fbl["controller"]["kd[2]"] == 9.0
+    assert "kd[1]" not in smc["controller"] and smc["controller"] == study.system_start["rr_smc"]["controller"]
+
+
+def test_ssd_connections_are_the_masters():
+    """What the loader accepts (the SSD's connections, checked against connections_by_name)
+    is what System couples."""
+    from robofmu.master import System, connections_by_name
+    from robofmu.ssp import read_ssp
+
+    package = read_ssp(SSP_DIR / "rr_asmc.ssp")
+    system = System({c: package.fmu_file(c) for c in package.components})
+    try:
+        assert system.connections() == package.connections == connections_by_name({c: x.md for c, x in package.components.items()})
+        assert len(package.connections) == 12
+    finally:
+        system.close()
