@@ -11,9 +11,10 @@
 
 use crate::dynamics::{Arm, JointVector};
 
+use super::gain_rule::GainRule;
 use super::params::{GainError, Gains, ParameterVisitor};
 use super::rfbl::{RfblGains, RobustFblCore};
-use super::{ControlInput, Controller, ControllerSnapshot, Diagnostics};
+use super::{ControlInput, Controller, ControllerSnapshot, Diagnostics, SampledLoop};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ArfblGains<const N: usize> {
@@ -33,6 +34,15 @@ impl<const N: usize> Gains<N> for ArfblGains<N> {
         let mut robust = RfblGains::for_arm(arm_name);
         robust.rho = 0.0;
         Self { robust, k_rho: 5.0 }
+    }
+
+    /// RFBL's rule with ρ(0) = 0 (no a-priori bound needed) and k_ρ = the rule's ρ per
+    /// second. ρ never exceeds the sampled-loop ceiling of its layer (`rho_ceiling`).
+    fn from_rule(rule: &GainRule<N>) -> Self {
+        let mut robust = RfblGains::from_rule(rule);
+        let k_rho = robust.rho;
+        robust.rho = 0.0;
+        Self { robust, k_rho }
     }
 
     fn visit(&mut self, visitor: &mut ParameterVisitor<'_>) {
@@ -86,7 +96,7 @@ impl<const N: usize> Controller<N> for Arfbl<N> {
         let (lyapunov_rate, _) = self.core.monitor.rate(input.time, signals.lyapunov);
         // Eq. 4.34.
         if lyapunov_rate > 0.0 && step > 0.0 {
-            self.rho += self.k_rho * step;
+            self.rho = (self.rho + self.k_rho * step).min(self.core.rho_ceiling(step).max(self.rho));
         }
         self.core.record_adapted(input.time, &signals, self.rho);
     }
@@ -107,5 +117,9 @@ impl<const N: usize> Controller<N> for Arfbl<N> {
     fn restore(&mut self, snapshot: &ControllerSnapshot<N>) {
         self.rho = snapshot.adaptive_gain[0];
         self.core.monitor.restore(snapshot);
+    }
+
+    fn sampled_loop(&mut self, _input: &ControlInput<N>, step: f64) -> Option<SampledLoop> {
+        self.core.sampled_loop(self.rho, step)
     }
 }

@@ -1,30 +1,29 @@
 //! Adaptive sliding mode control (ASMC): the SMC of eq. 4.36, 4.39, 4.42 with ρ per joint
-//! adapted on line from ρ₀ (figures 5.20, 5.31; the note after eq. 4.42).
+//! adapted by the thesis' Lyapunov rule (the note after eq. 4.42: "the update law in
+//! section 4.4.1 can be used to update ρ based on the derivative of Lyapunov function";
+//! figures 5.9, 5.20, 5.31), made safe for a sampled loop (docs/control.md, "ASMC").
 //!
 //! s = λ e + ė,  τ = n̂ + D̂(q̈_d + λ ė) + ρ(t) ∘ sat(s/ε)
-//! ρ̇_i = γ_i |s_i| − σ_i (ρ_i − ρ₀_i)   if |s_i| > δ_i
-//! ρ̇_i =          − σ_i (ρ_i − ρ₀_i)   if |s_i| ≤ δ_i,      ρ₀_i ≤ ρ_i ≤ ρ_max
 //!
-//! Why this law: the thesis states none beyond "based on the Lyapunov function" and shows
-//! ρ_i rising from ρ₀ and levelling off. The classical choice for that is the
-//! gradient law ρ̇_i = γ_i |s_i| (from V = ½ sᵀs + Σ (ρ_i − ρ_i*)²/(2γ_i), whose rate
-//! loses its ρ-error term with it): ρ_i grows while joint i is off its surface, and stops
-//! once it is on it. Two standard modifications keep ρ bounded when s cannot reach 0
-//! exactly (boundary layer, persistent disturbance), where the pure law would integrate
-//! the residual |s| for ever:
-//! * a dead zone δ: no growth for |s_i| ≤ δ_i (default δ = 0.01, far inside ε, so the
-//!   layer still shrinks s by a factor ~ε/δ before adaptation stops);
-//! * leakage σ (σ-modification) towards ρ₀ (default 0: ρ keeps what it learned, the
-//!   levelling-off of the figures; σ > 0 lets ρ relax back when the error stays small).
+//! Adaptation: eq. 4.35 applied to each joint's V_i = ½ s_i², with the ideal rate the
+//! nominal reaching law gives outside the layer, V̇_id,i = −|s_i| (D̂⁻¹)_ii ρ_i:
+//! ρ̇_i = +k_ρ,i if V̇_i > V̇_id,i/2,  −k_a,i if V̇_i < V̇_id,i,  0 in between.
+//! V̇_i is the backward difference of V_i over the last communication step (as every
+//! law's V̇, see `common::BackwardDifference`).
+//! * Only outside the boundary layer (|s_i| > ε): inside it sat is linear, s_i cannot reach
+//!   0 under a persistent disturbance, and any rule driven by s_i would wind ρ up without
+//!   bound (what the γ|s| law did). Inside, ρ_i holds.
+//! * Per-joint ceiling from the sampled loop at the actual step h: inside the layer
+//!   ṡ_i ≈ −ρ_i (D⁻¹)_ii s_i/ε, held over h: s_{k+1} = (1 − ρ_i (D⁻¹)_ii h/ε) s_k.
+//!   ρ_i ≤ ρ̄_i = c ε/(h (D̂⁻¹(q))_ii) with c = [`LAYER_STEP_GAIN`] = 0.5 keeps the ratio
+//!   ρ_i h/(ε D_ii) at ½ on the model: a true inertia up to 2× smaller still does not
+//!   alternate sign (ratio < 1), up to 4× smaller is still stable (ratio < 2). ρ̄ is
+//!   evaluated at the measured q every step (allocation-free Cholesky of D̂(q)).
+//!   With ε = 0 (the sign law) no ratio is finite and no ceiling applies: the sign law
+//!   chatters by nature (fig. 5.8), as the chattering tests demonstrate.
+//! * ρ_i ≥ 0 (a negative switching gain would push s away).
 //!
-//! ρ is also capped at ρ_max as a guard against a mis-set γ. The alternative the note after
-//! eq. 4.42 suggests, eq. 4.34 applied per joint to V_i = ½ s_i² (ρ̇_i = k if s_i ṡ_i > 0),
-//! has no settling mechanism: with the coupled D̂⁻¹ of a real arm, s_i ṡ_i can change sign
-//! through the other joints' motion, and every positive sample raises ρ_i for good (the
-//! drift §4.4.1 reports for ARFBL); the gradient law's growth instead vanishes with |s_i|.
-//!
-//! With the inputs held over a step, s is constant, so `advance` integrates ρ exactly:
-//! ρ₀ + (ρ − ρ₀) e^{−σh} + (growth/σ)(1 − e^{−σh}) (growth · h for σ = 0).
+//! With the inputs held over a step, the rate chosen at the start holds over the step.
 //! Diagnostics: s, ρ per joint, V = ½ sᵀs, V̇ its backward difference.
 
 use crate::dynamics::{Arm, JointVector};
@@ -32,9 +31,11 @@ use crate::dynamics::{Arm, JointVector};
 use super::common::{
     LyapunovMonitor, NominalModel, check_non_negative, check_non_negative_vector, check_positive_vector, per_joint,
 };
+use super::gain_rule::{GainRule, LAYER_STEP_GAIN, inverse_inertia};
+use super::marfbl::modified_rho_rate;
 use super::params::{GainError, Gains, ParameterVisitor};
 use super::smc::{constant_reaching_torque, linear_surface, sliding_lyapunov, thesis_lambda};
-use super::{ControlInput, Controller, ControllerSnapshot, Diagnostics};
+use super::{ControlInput, Controller, ControllerSnapshot, Diagnostics, SampledLoop};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AsmcGains<const N: usize> {
@@ -42,25 +43,18 @@ pub struct AsmcGains<const N: usize> {
     pub lambda: JointVector<N>,
     /// ρ(0) per joint, N·m (N on prismatic joints).
     pub rho0: JointVector<N>,
-    /// γ: growth of ρ_i per unit |s_i|, N·m/rad (N·s/m … per unit of s and time).
-    pub gamma: JointVector<N>,
-    /// δ: |s_i| at or below which ρ_i does not grow.
-    pub dead_zone: JointVector<N>,
-    /// σ: leakage rate towards ρ₀, 1/s.
-    pub leakage: f64,
-    /// Upper limit of every ρ_i.
-    pub rho_max: f64,
+    /// k_ρ of eq. 4.35 per joint, N·m/s.
+    pub k_rho: JointVector<N>,
+    /// k_a of eq. 4.35 per joint, N·m/s.
+    pub k_a: JointVector<N>,
     /// Boundary layer ε of eq. 4.42; 0 is the sign law.
     pub epsilon: f64,
 }
 
 impl<const N: usize> Gains<N> for AsmcGains<N> {
-    /// The thesis' ρ₀, ε, λ for SCARA (ρ₀ = 10, ε = 3, §5.2.5) and UR10 (ρ₀ = (30, 60,
-    /// 10, 10, 10, 10), ε = 7, §5.3.5); RR (not given): ρ₀ = (10, 10), ε = 1 (figure 5.9
-    /// is the RR ASMC "at small ε"). γ = 100: a 0.5 rad/s surface error (the initial
-    /// |s| of the thesis trajectory is 0.79 on joint 1) raises ρ by 50 N·m per second,
-    /// so ρ reaches the SMC values of SCARA (30–200) within the first seconds. δ = 0.01,
-    /// σ = 0, ρ_max = 1000.
+    /// The thesis' preset: ρ₀, ε, λ for SCARA (ρ₀ = 10, ε = 3, §5.2.5) and UR10 (ρ₀ = (30,
+    /// 60, 10, 10, 10, 10), ε = 7, §5.3.5); RR (not given): ρ₀ = (10, 10), ε = 1 (figure
+    /// 5.9 is the RR ASMC "at small ε"). k_ρ = k_a = 10 N·m/s (not printed).
     fn for_arm(arm_name: &str) -> Self {
         let (rho0, epsilon) = match arm_name {
             "rr" => (per_joint(&[10.0, 10.0], 10.0), 1.0),
@@ -71,14 +65,22 @@ impl<const N: usize> Gains<N> for AsmcGains<N> {
         Self {
             lambda: thesis_lambda(arm_name),
             rho0,
-            // UR10's wrist is very light (D66 ≈ 0.0018 kg·m²): with γ = 100, ρ grows until
-            // ρ·h/(ε·D_ii) ≫ 2, the sampled loop (τ held for h = 1 ms) chatters and ρ sits at
-            // rho_max. γ = 10 keeps that ratio near 1 (docs/thesis_tables.md, UR10 findings).
-            gamma: JointVector::repeat(if arm_name == "ur10" { 10.0 } else { 100.0 }),
-            dead_zone: JointVector::repeat(0.01),
-            leakage: 0.0,
-            rho_max: 1000.0,
+            k_rho: JointVector::repeat(10.0),
+            k_a: JointVector::repeat(10.0),
             epsilon,
+        }
+    }
+
+    /// λ = ω; ρ₀ = half the declared-uncertainty ρ of SMC (ASMC learns the rest); k_ρ =
+    /// k_a = that ρ per second (it can double ρ₀ within a second); ε as SMC's rule.
+    fn from_rule(rule: &GainRule<N>) -> Self {
+        let rho = rule.switching_effort();
+        Self {
+            lambda: JointVector::repeat(rule.lambda),
+            rho0: rho * 0.5,
+            k_rho: rho,
+            k_a: rho,
+            epsilon: rule.switching_layer(&rho),
         }
     }
 
@@ -96,24 +98,17 @@ impl<const N: usize> Gains<N> for AsmcGains<N> {
             &mut self.rho0,
         );
         visitor.vector(
-            "gamma",
-            "",
-            "adaptation gain: drho_i/dt = gamma_i |s_i| outside the dead zone",
-            &mut self.gamma,
+            "k_rho",
+            "N.m/s",
+            "rate of increase of rho_i, eq. 4.35 per joint (outside the boundary layer only)",
+            &mut self.k_rho,
         );
         visitor.vector(
-            "dead_zone",
-            "",
-            "|s_i| at or below which rho_i does not grow",
-            &mut self.dead_zone,
+            "k_a",
+            "N.m/s",
+            "rate of decrease of rho_i, eq. 4.35 per joint (outside the boundary layer only)",
+            &mut self.k_a,
         );
-        visitor.scalar(
-            "leakage",
-            "1/s",
-            "leakage sigma of rho towards rho0 (0 = none)",
-            &mut self.leakage,
-        );
-        visitor.scalar("rho_max", "N.m", "upper limit of every rho_i", &mut self.rho_max);
         visitor.scalar(
             "epsilon",
             "",
@@ -127,6 +122,8 @@ pub struct Asmc<const N: usize> {
     model: NominalModel<N>,
     gains: AsmcGains<N>,
     rho: JointVector<N>,
+    /// s at the last communication point, for the per-joint V̇_i.
+    previous_sliding: Option<(f64, JointVector<N>)>,
     monitor: LyapunovMonitor<N>,
 }
 
@@ -134,26 +131,26 @@ impl<const N: usize> Asmc<N> {
     pub fn new(nominal: Arm<N>, gains: AsmcGains<N>) -> Result<Self, GainError> {
         check_positive_vector("lambda", &gains.lambda)?;
         check_non_negative_vector("rho0", &gains.rho0)?;
-        check_non_negative_vector("gamma", &gains.gamma)?;
-        check_non_negative_vector("dead_zone", &gains.dead_zone)?;
-        check_non_negative("leakage", gains.leakage)?;
+        check_non_negative_vector("k_rho", &gains.k_rho)?;
+        check_non_negative_vector("k_a", &gains.k_a)?;
         check_non_negative("epsilon", gains.epsilon)?;
-        if !(gains.rho_max.is_finite() && gains.rho_max >= gains.rho0.max()) {
-            return Err(GainError(format!(
-                "rho_max = {} must be finite and >= every rho0",
-                gains.rho_max
-            )));
-        }
         Ok(Self {
             model: NominalModel::new(nominal)?,
             rho: gains.rho0,
             gains,
+            previous_sliding: None,
             monitor: LyapunovMonitor::default(),
         })
     }
 
     pub fn rho(&self) -> JointVector<N> {
         self.rho
+    }
+
+    /// ρ̄_i = c ε/(h (D̂⁻¹(q))_ii): the sampled-loop ceiling at step h (module docs).
+    pub fn rho_ceiling(&mut self, q: &JointVector<N>, step: f64) -> JointVector<N> {
+        let inverse = inverse_inertia(&self.model.mass_matrix(q));
+        JointVector::from_fn(|i, _| LAYER_STEP_GAIN * self.gains.epsilon / (step * inverse[(i, i)]))
     }
 }
 
@@ -170,25 +167,33 @@ impl<const N: usize> Controller<N> for Asmc<N> {
     }
 
     fn advance(&mut self, input: &ControlInput<N>, step: f64) {
-        let g = &self.gains;
+        let g = self.gains;
         let s = linear_surface(&g.lambda, input);
         if step > 0.0 {
-            let decay = libm::exp(-g.leakage * step);
+            let inverse = inverse_inertia(&self.model.mass_matrix(&input.q));
+            if let Some((t0, s0)) = self.previous_sliding
+                && input.time > t0
+            {
+                let dt = input.time - t0;
+                for i in 0..N {
+                    if s[i].abs() <= g.epsilon {
+                        continue;
+                    }
+                    let rate = 0.5 * (s[i] * s[i] - s0[i] * s0[i]) / dt;
+                    let ideal = -s[i].abs() * inverse[(i, i)] * self.rho[i];
+                    self.rho[i] += modified_rho_rate(rate, ideal, g.k_rho[i], g.k_a[i]) * step;
+                }
+            }
             for i in 0..N {
-                let growth = if s[i].abs() > g.dead_zone[i] {
-                    g.gamma[i] * s[i].abs()
+                let ceiling = if g.epsilon > 0.0 {
+                    LAYER_STEP_GAIN * g.epsilon / (step * inverse[(i, i)])
                 } else {
-                    0.0
+                    f64::INFINITY
                 };
-                let increment = if g.leakage > 0.0 {
-                    growth / g.leakage * (1.0 - decay)
-                } else {
-                    growth * step
-                };
-                let next = g.rho0[i] + (self.rho[i] - g.rho0[i]) * decay + increment;
-                self.rho[i] = next.clamp(g.rho0[i], g.rho_max);
+                self.rho[i] = self.rho[i].min(ceiling).max(0.0);
             }
         }
+        self.previous_sliding = Some((input.time, s));
         self.monitor.record(input.time, sliding_lyapunov(&s), 0.0);
         self.monitor.show_gain(self.rho);
     }
@@ -199,15 +204,34 @@ impl<const N: usize> Controller<N> for Asmc<N> {
 
     fn reset(&mut self) {
         self.rho = self.gains.rho0;
+        self.previous_sliding = None;
         self.monitor.reset();
     }
 
     fn snapshot(&self) -> ControllerSnapshot<N> {
-        self.monitor.snapshot_with_gain(self.rho)
+        let mut snapshot = self.monitor.snapshot_with_gain(self.rho);
+        snapshot.previous_sliding = self.previous_sliding;
+        snapshot
     }
 
     fn restore(&mut self, snapshot: &ControllerSnapshot<N>) {
         self.rho = snapshot.adaptive_gain;
+        self.previous_sliding = snapshot.previous_sliding;
         self.monitor.restore(snapshot);
+    }
+
+    /// Inside the layer: ṡ = −ρ (D̂⁻¹)_ii s/ε, e on the surface at λ (ρ at its ceiling
+    /// gives g h = ½ by construction; a user's λ can still be too fast).
+    fn sampled_loop(&mut self, input: &ControlInput<N>, step: f64) -> Option<SampledLoop> {
+        let inverse = inverse_inertia(&self.model.mass_matrix(&input.q));
+        let g = self.gains;
+        (0..N).find_map(|i| {
+            let rate = if g.epsilon > 0.0 {
+                self.rho[i] * inverse[(i, i)] / g.epsilon
+            } else {
+                0.0
+            };
+            SampledLoop::check_surface("lambda", i, g.lambda[i], rate, step)
+        })
     }
 }

@@ -29,6 +29,11 @@ impl<const N: usize> NominalModel<N> {
         self.arm.inverse_dynamics(q, qd, a, &mut self.workspace)
     }
 
+    /// D̂(q).
+    pub fn mass_matrix(&mut self, q: &JointVector<N>) -> JointMatrix<N> {
+        self.arm.mass_matrix(q, &mut self.workspace)
+    }
+
     /// n̂(q, q̇) = Ĉ q̇ + F̂ q̇ + ĝ.
     pub fn nonlinear_effects(&mut self, q: &JointVector<N>, qd: &JointVector<N>) -> JointVector<N> {
         self.arm.nonlinear_effects(q, qd, &mut self.workspace)

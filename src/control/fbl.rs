@@ -13,8 +13,9 @@
 use crate::dynamics::{Arm, JointMatrix, JointVector};
 
 use super::common::{NominalModel, check_spd, per_joint};
+use super::gain_rule::GainRule;
 use super::params::{GainError, Gains, ParameterVisitor};
-use super::{ControlInput, Controller, Diagnostics};
+use super::{ControlInput, Controller, Diagnostics, SampledLoop};
 
 /// K_P and K_D of eq. 4.9 (symmetric positive definite).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -66,6 +67,11 @@ impl<const N: usize> Gains<N> for FblGains<N> {
         Self::thesis(arm_name)
     }
 
+    /// K_P = ω² I, K_D = 2ζω I.
+    fn from_rule(rule: &GainRule<N>) -> Self {
+        Self::diagonal(rule.kp, rule.kd)
+    }
+
     fn visit(&mut self, visitor: &mut ParameterVisitor<'_>) {
         self.visit_pd(visitor);
     }
@@ -108,4 +114,15 @@ impl<const N: usize> Controller<N> for Fbl<N> {
     }
 
     fn reset(&mut self) {}
+
+    fn sampled_loop(&mut self, _input: &ControlInput<N>, step: f64) -> Option<SampledLoop> {
+        self.gains.sampled_loop(step)
+    }
+}
+
+impl<const N: usize> FblGains<N> {
+    /// The decoupled PD loop of each joint (diagonal of K_P, K_D) at step h.
+    pub fn sampled_loop(&self, step: f64) -> Option<SampledLoop> {
+        (0..N).find_map(|i| SampledLoop::check_pd(i, self.kp[(i, i)], self.kd[(i, i)], step))
+    }
 }

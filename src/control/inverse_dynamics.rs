@@ -19,6 +19,10 @@ impl<const N: usize> Gains<N> for InverseDynamicsGains<N> {
         Self
     }
 
+    fn from_rule(_rule: &super::gain_rule::GainRule<N>) -> Self {
+        Self
+    }
+
     fn visit(&mut self, _visitor: &mut ParameterVisitor<'_>) {}
 }
 

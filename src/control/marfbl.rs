@@ -25,9 +25,10 @@
 use crate::dynamics::{Arm, JointVector};
 
 use super::common::check_non_negative;
+use super::gain_rule::GainRule;
 use super::params::{GainError, Gains, ParameterVisitor};
 use super::rfbl::{RfblGains, RobustFblCore};
-use super::{ControlInput, Controller, ControllerSnapshot, Diagnostics};
+use super::{ControlInput, Controller, ControllerSnapshot, Diagnostics, SampledLoop};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MarfblGains<const N: usize> {
@@ -51,6 +52,19 @@ impl<const N: usize> Gains<N> for MarfblGains<N> {
             robust,
             k_rho: 5.0,
             k_a: 5.0,
+            rho_min: 0.0,
+        }
+    }
+
+    /// As ARFBL's rule, with k_a = k_ρ.
+    fn from_rule(rule: &GainRule<N>) -> Self {
+        let mut robust = RfblGains::from_rule(rule);
+        let k_rho = robust.rho;
+        robust.rho = 0.0;
+        Self {
+            robust,
+            k_rho,
+            k_a: k_rho,
             rho_min: 0.0,
         }
     }
@@ -119,7 +133,13 @@ impl<const N: usize> Controller<N> for Marfbl<N> {
         {
             let ideal_rate = -0.5 * (signals.dissipation + previous_dissipation);
             let rate = modified_rho_rate(lyapunov_rate, ideal_rate, self.gains.k_rho, self.gains.k_a);
-            self.rho = (self.rho + rate * step).max(self.gains.rho_min);
+            let mut next = (self.rho + rate * step).max(self.gains.rho_min);
+            if rate > 0.0 {
+                // Never above the sampled-loop ceiling of the layer (an earlier ρ above
+                // it, e.g. a large ρ(0), is not raised further).
+                next = next.min(self.core.rho_ceiling(step).max(self.rho));
+            }
+            self.rho = next;
         }
         self.core.record_adapted(input.time, &signals, self.rho);
     }
@@ -140,5 +160,9 @@ impl<const N: usize> Controller<N> for Marfbl<N> {
     fn restore(&mut self, snapshot: &ControllerSnapshot<N>) {
         self.rho = snapshot.adaptive_gain[0];
         self.core.monitor.restore(snapshot);
+    }
+
+    fn sampled_loop(&mut self, _input: &ControlInput<N>, step: f64) -> Option<SampledLoop> {
+        self.core.sampled_loop(self.rho, step)
     }
 }

@@ -15,10 +15,10 @@
 //! | `smc` | [`smc`] | 4.36, 4.39, 4.42 |
 //! | `smc_erl` | [`smc_erl`] | 4.36, 4.38, 4.40 (K₃ = λ) |
 //! | `smc_merl` | [`smc_merl`] | 4.37, 4.41 (bounded surface slope) |
-//! | `asmc` | [`asmc`] | 4.36, 4.39, 4.42 + per-joint gradient adaptation |
+//! | `asmc` | [`asmc`] | 4.36, 4.39, 4.42 + eq. 4.35 per joint, sampled-loop ceiling |
 //!
-//! Gains: every law's gain struct implements [`Gains`] (per-arm defaults, flat named
-//! scalars); [`Law::parameters`] and [`Law::build`] are the factory for the FMU and
+//! Gains: every law's gain struct implements [`Gains`] (the thesis preset, the gain rule
+//! of [`gain_rule`], flat named scalars); [`Law::parameters`] and [`Law::build`] are the factory for the FMU and
 //! simulator layers. V̇ of every law is the backward difference of V over the last
 //! communication step (see `common::BackwardDifference`).
 
@@ -111,6 +111,88 @@ pub trait Controller<const N: usize>: Send {
     /// Puts back what [`Controller::snapshot`] took; a later `torque` then gives exactly the
     /// outputs it gave at the time of the snapshot.
     fn restore(&mut self, _snapshot: &ControllerSnapshot<N>) {}
+    /// The gain that makes the sampled loop unstable at communication step `step` (with
+    /// τ held over it, on the nominal model linearised at `input`), if any: what an FMU
+    /// reports with `fmi2Warning` (docs/control.md, "Sampled-loop check").
+    fn sampled_loop(&mut self, _input: &ControlInput<N>, _step: f64) -> Option<SampledLoop> {
+        None
+    }
+}
+
+/// A gain with which the loop, sampled at a step h with τ held, is unstable.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SampledLoop {
+    /// Parameter name without the index: "kd", "epsilon", "lambda", …
+    pub gain: &'static str,
+    /// 0-based joint, or `None` for a scalar gain.
+    pub joint: Option<usize>,
+    /// The loop's effective K_P, K_D (1/s², 1/s) on the joint and the step.
+    pub kp: f64,
+    pub kd: f64,
+    pub step: f64,
+}
+
+impl SampledLoop {
+    /// Jury's test for ë = −k_d ė − k_p e sampled at h with a zero-order hold: with
+    /// x = (e, ė), x_{k+1} = (A − B K) x_k, A = [[1, h], [0, 1]], B = [h²/2, h]; its
+    /// characteristic z² − (2 − k_d h − k_p h²/2) z + (1 − k_d h + k_p h²/2) is Schur
+    /// stable iff k_p > 0, k_d h < 2 and k_p h/2 < k_d < 2/h + k_p h/2.
+    pub fn is_stable(kp: f64, kd: f64, step: f64) -> bool {
+        let trace = 2.0 - kd * step - kp * step * step / 2.0;
+        let det = 1.0 - kd * step + kp * step * step / 2.0;
+        det.abs() < 1.0 && 1.0 - trace + det > 0.0 && 1.0 + trace + det > 0.0
+    }
+
+    /// A PD loop with gains named `kp`/`kd` on joint `joint`: `None` when stable.
+    pub fn check_pd(joint: usize, kp: f64, kd: f64, step: f64) -> Option<Self> {
+        if Self::is_stable(kp, kd, step) {
+            return None;
+        }
+        let gain = if kd * step >= 1.0 { "kd" } else { "kp" };
+        Some(Self {
+            gain,
+            joint: Some(joint),
+            kp,
+            kd,
+            step,
+        })
+    }
+
+    /// A surface loop s = ė + λ e with ṡ = −g s inside the layer: ë = −(λ + g) ė − λ g e.
+    /// The culprit is the layer (`epsilon`) when g h ≥ 1, else the surface gain `surface`.
+    pub fn check_surface(surface: &'static str, joint: usize, lambda: f64, rate: f64, step: f64) -> Option<Self> {
+        let (kp, kd) = (lambda * rate.max(0.0), lambda + rate.max(0.0));
+        let stable = if rate > 0.0 {
+            Self::is_stable(kp, kd, step)
+        } else {
+            lambda * step < 2.0
+        };
+        if stable {
+            return None;
+        }
+        Some(Self {
+            gain: if rate * step >= 1.0 { "epsilon" } else { surface },
+            joint: Some(joint),
+            kp,
+            kd,
+            step,
+        })
+    }
+}
+
+impl std::fmt::Display for SampledLoop {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.joint {
+            Some(j) => write!(f, "{}[{}]", self.gain, j + 1)?,
+            None => write!(f, "{}", self.gain)?,
+        }
+        write!(
+            f,
+            " makes the sampled loop unstable at h = {} s: effective K_P = {:.4e} 1/s2, K_D = {:.4e} 1/s \
+             (stable iff K_D h < 2 and K_P h/2 < K_D; docs/control.md)",
+            self.step, self.kp, self.kd
+        )
+    }
 }
 
 /// The internal state of any law of this module: adaptive gains and the last point of the
@@ -123,6 +205,8 @@ pub struct ControllerSnapshot<const N: usize> {
     pub rate_point: Option<(f64, f64, f64)>,
     /// The last V̇ estimate.
     pub last_rate: f64,
+    /// (time, s) at the last communication point: ASMC's per-joint V̇_i.
+    pub previous_sliding: Option<(f64, JointVector<N>)>,
 }
 
 impl<const N: usize> Default for ControllerSnapshot<N> {
@@ -131,11 +215,13 @@ impl<const N: usize> Default for ControllerSnapshot<N> {
             adaptive_gain: JointVector::zeros(),
             rate_point: None,
             last_rate: 0.0,
+            previous_sliding: None,
         }
     }
 }
 
 mod common;
+pub mod gain_rule;
 pub mod lyapunov;
 pub mod params;
 
@@ -154,6 +240,7 @@ pub use asmc::{Asmc, AsmcGains};
 pub use fbl::{Fbl, FblGains};
 pub use inverse_dynamics::{InverseDynamics, InverseDynamicsGains};
 pub use marfbl::{Marfbl, MarfblGains};
+pub use gain_rule::{DesignSpec, GainRule};
 pub use params::{GainError, Gains, Law, ParameterInfo, ParameterVisitor};
 pub use rfbl::{Rfbl, RfblGains};
 pub use smc::{Smc, SmcGains};

@@ -12,6 +12,7 @@ use std::fmt;
 use crate::dynamics::{Arm, JointMatrix, JointVector};
 
 use super::Controller;
+use super::gain_rule::{DesignSpec, GainRule};
 use super::arfbl::{Arfbl, ArfblGains};
 use super::asmc::{Asmc, AsmcGains};
 use super::fbl::{Fbl, FblGains};
@@ -98,68 +99,148 @@ impl<'a> ParameterVisitor<'a> {
     }
 }
 
-/// A law's gain set: per-arm defaults and a flat named-scalar view.
+/// A law's gain set: the thesis preset, the gain rule, and a flat named-scalar view.
 pub trait Gains<const N: usize>: Clone + Sized {
-    /// The defaults for the arm named `arm_name` ("rr", "scara", "ur10"): the thesis'
-    /// values where it gives them (SPEC.md §4), documented choices otherwise. Any other
-    /// name gets generic defaults.
+    /// The thesis' preset for the arm named `arm_name` ("rr", "scara", "ur10"): the
+    /// thesis' printed values where it gives them, documented choices otherwise. Any other
+    /// name gets generic values.
     fn for_arm(arm_name: &str) -> Self;
+    /// The gains the rule of [`super::gain_rule`] gives (the defaults).
+    fn from_rule(rule: &GainRule<N>) -> Self;
     /// Visits every scalar gain, in a fixed order.
     fn visit(&mut self, visitor: &mut ParameterVisitor<'_>);
 
     /// The parameter list of this gain set as it is now.
     fn parameter_list(&self) -> Vec<ParameterInfo> {
         let mut copy = self.clone();
-        let mut list = Vec::new();
-        let mut collect = |name: &str, unit: &'static str, description: &'static str, value: &mut f64| {
-            list.push(ParameterInfo {
-                name: name.to_owned(),
-                default: *value,
-                unit,
-                description,
-            });
-        };
-        copy.visit(&mut ParameterVisitor::new(&mut collect));
-        list
+        list_of(&mut |v| copy.visit(v))
     }
 
     /// Sets the named gains; an unknown name is an error (a typo must not pass silently).
     fn set_by_name(&mut self, values: &[(&str, f64)]) -> Result<(), GainError> {
-        let mut found = vec![false; values.len()];
-        let mut apply = |name: &str, _unit: &'static str, _description: &'static str, value: &mut f64| {
-            for (k, (wanted, new_value)) in values.iter().enumerate() {
-                if *wanted == name {
-                    *value = *new_value;
-                    found[k] = true;
-                }
-            }
-        };
-        self.visit(&mut ParameterVisitor::new(&mut apply));
-        match found.iter().position(|f| !f) {
-            Some(k) => Err(GainError(format!("unknown parameter {:?}", values[k].0))),
-            None => Ok(()),
-        }
+        set_by_name_of(&mut |v| self.visit(v), values)
     }
 
     /// Sets every gain from a slice in [`Gains::parameter_list`] order.
     fn set_in_order(&mut self, values: &[f64]) -> Result<(), GainError> {
-        let mut index = 0;
-        let mut apply = |_name: &str, _unit: &'static str, _description: &'static str, value: &mut f64| {
-            if let Some(new_value) = values.get(index) {
-                *value = *new_value;
-            }
-            index += 1;
-        };
-        self.visit(&mut ParameterVisitor::new(&mut apply));
-        if index == values.len() {
-            Ok(())
-        } else {
-            Err(GainError(format!(
-                "expected {index} parameter values, got {}",
-                values.len()
-            )))
-        }
+        set_in_order_of(&mut |v| self.visit(v), values)
     }
+}
+
+fn list_of(visit: &mut dyn FnMut(&mut ParameterVisitor<'_>)) -> Vec<ParameterInfo> {
+    let mut list = Vec::new();
+    let mut collect = |name: &str, unit: &'static str, description: &'static str, value: &mut f64| {
+        list.push(ParameterInfo {
+            name: name.to_owned(),
+            default: *value,
+            unit,
+            description,
+        });
+    };
+    visit(&mut ParameterVisitor::new(&mut collect));
+    list
+}
+
+fn set_by_name_of(
+    visit: &mut dyn FnMut(&mut ParameterVisitor<'_>),
+    values: &[(&str, f64)],
+) -> Result<(), GainError> {
+    let mut found = vec![false; values.len()];
+    let mut apply = |name: &str, _unit: &'static str, _description: &'static str, value: &mut f64| {
+        for (k, (wanted, new_value)) in values.iter().enumerate() {
+            if *wanted == name {
+                *value = *new_value;
+                found[k] = true;
+            }
+        }
+    };
+    visit(&mut ParameterVisitor::new(&mut apply));
+    match found.iter().position(|f| !f) {
+        Some(k) => Err(GainError(format!("unknown parameter {:?}", values[k].0))),
+        None => Ok(()),
+    }
+}
+
+fn set_in_order_of(visit: &mut dyn FnMut(&mut ParameterVisitor<'_>), values: &[f64]) -> Result<(), GainError> {
+    let mut index = 0;
+    let mut apply = |_name: &str, _unit: &'static str, _description: &'static str, value: &mut f64| {
+        if let Some(new_value) = values.get(index) {
+            *value = *new_value;
+        }
+        index += 1;
+    };
+    visit(&mut ParameterVisitor::new(&mut apply));
+    if index == values.len() {
+        Ok(())
+    } else {
+        Err(GainError(format!(
+            "expected {index} parameter values, got {}",
+            values.len()
+        )))
+    }
+}
+
+fn values_of<const N: usize, G: Gains<N>>(gains: &G) -> Vec<f64> {
+    gains.parameter_list().into_iter().map(|p| p.default).collect()
+}
+
+/// The design parameters (feedback laws only) followed by the law's gains: what an FMU
+/// and a scenario set. A gain left at its default follows the rule (or the thesis preset)
+/// for the design as set; a gain set to any other value is taken as given.
+#[derive(Clone)]
+struct Tuned<const N: usize, G> {
+    design: Option<DesignSpec<N>>,
+    gains: G,
+}
+
+impl<const N: usize, G: Gains<N>> Tuned<N, G> {
+    fn defaults(nominal: &Arm<N>, feedback: bool) -> Result<Self, GainError> {
+        let design = DesignSpec::default_for(nominal);
+        Ok(Self {
+            design: feedback.then_some(design),
+            gains: G::from_rule(&GainRule::new(nominal, design)?),
+        })
+    }
+
+    fn visit(&mut self, visitor: &mut ParameterVisitor<'_>) {
+        if let Some(design) = self.design.as_mut() {
+            design.visit(visitor);
+        }
+        self.gains.visit(visitor);
+    }
+
+    /// The gains for the design as set (see the type's docs); `defaults` is the untouched
+    /// parameter set.
+    fn resolve(&self, nominal: &Arm<N>, defaults: &Self) -> Result<G, GainError> {
+        let base = match self.design {
+            Some(design) if design.thesis_preset => G::for_arm(nominal.name),
+            Some(design) => G::from_rule(&GainRule::new(nominal, design)?),
+            None => G::for_arm(nominal.name),
+        };
+        let set = values_of(&self.gains);
+        let untouched = values_of(&defaults.gains);
+        let mut resolved: Vec<f64> = values_of(&base);
+        for k in 0..resolved.len() {
+            if set[k].to_bits() != untouched[k].to_bits() {
+                resolved[k] = set[k];
+            }
+        }
+        let mut gains = base;
+        gains.set_in_order(&resolved)?;
+        Ok(gains)
+    }
+}
+
+/// The built-in arm called `name` when it has N joints (the thesis' three arms).
+pub fn builtin_arm<const N: usize>(name: &str) -> Option<Arm<N>> {
+    use std::any::Any;
+    let arm: Box<dyn Any> = match name {
+        "rr" => Box::new(crate::dynamics::rr()),
+        "scara" => Box::new(crate::dynamics::scara()),
+        "ur10" => Box::new(crate::dynamics::ur10()),
+        _ => return None,
+    };
+    arm.downcast::<Arm<N>>().ok().map(|arm| *arm)
 }
 
 /// The laws of chapter 4, by their FMU names (SPEC.md §4).
@@ -228,8 +309,39 @@ impl Law {
         !matches!(self, Law::InverseDynamics)
     }
 
-    /// Every gain of the law as a named scalar with its default for `arm_name`.
+    /// Every parameter of the law (design parameters, then gains) with its default for
+    /// the built-in arm `arm_name`; an unknown arm gets the thesis preset's gains only.
     pub fn parameters<const N: usize>(self, arm_name: &str) -> Vec<ParameterInfo> {
+        match builtin_arm::<N>(arm_name) {
+            Some(arm) => self.parameters_for(&arm),
+            None => self.thesis_parameters::<N>(arm_name),
+        }
+    }
+
+    /// Every parameter of the law on `nominal`, with the rule's defaults.
+    pub fn parameters_for<const N: usize>(self, nominal: &Arm<N>) -> Vec<ParameterInfo> {
+        fn list<const N: usize, G: Gains<N>>(nominal: &Arm<N>, feedback: bool) -> Vec<ParameterInfo> {
+            match Tuned::<N, G>::defaults(nominal, feedback) {
+                Ok(mut tuned) => list_of(&mut |v| tuned.visit(v)),
+                Err(_) => G::for_arm(nominal.name).parameter_list(),
+            }
+        }
+        let f = self.is_feedback();
+        match self {
+            Law::InverseDynamics => list::<N, InverseDynamicsGains<N>>(nominal, f),
+            Law::Fbl => list::<N, FblGains<N>>(nominal, f),
+            Law::Rfbl => list::<N, RfblGains<N>>(nominal, f),
+            Law::Arfbl => list::<N, ArfblGains<N>>(nominal, f),
+            Law::Marfbl => list::<N, MarfblGains<N>>(nominal, f),
+            Law::Smc => list::<N, SmcGains<N>>(nominal, f),
+            Law::SmcErl => list::<N, SmcErlGains<N>>(nominal, f),
+            Law::SmcMerl => list::<N, SmcMerlGains<N>>(nominal, f),
+            Law::Asmc => list::<N, AsmcGains<N>>(nominal, f),
+        }
+    }
+
+    /// The law's gains in the thesis' preset for `arm_name` (no design parameters).
+    pub fn thesis_parameters<const N: usize>(self, arm_name: &str) -> Vec<ParameterInfo> {
         match self {
             Law::InverseDynamics => InverseDynamicsGains::<N>::for_arm(arm_name).parameter_list(),
             Law::Fbl => FblGains::<N>::for_arm(arm_name).parameter_list(),
@@ -243,14 +355,49 @@ impl Law {
         }
     }
 
-    /// The law on the nominal arm `nominal`, with the defaults for `nominal.name` and the
+    /// The gains in effect for the named overrides (design parameters resolved), as a
+    /// parameter list: what a built law uses.
+    pub fn resolved_parameters<const N: usize>(
+        self,
+        nominal: &Arm<N>,
+        overrides: &[(&str, f64)],
+    ) -> Result<Vec<ParameterInfo>, GainError> {
+        fn resolve<const N: usize, G: Gains<N>>(
+            nominal: &Arm<N>,
+            feedback: bool,
+            overrides: &[(&str, f64)],
+        ) -> Result<Vec<ParameterInfo>, GainError> {
+            let defaults = Tuned::<N, G>::defaults(nominal, feedback)?;
+            let mut tuned = defaults.clone();
+            set_by_name_of(&mut |v| tuned.visit(v), overrides)?;
+            let mut resolved = Tuned {
+                design: tuned.design,
+                gains: tuned.resolve(nominal, &defaults)?,
+            };
+            Ok(list_of(&mut |v| resolved.visit(v)))
+        }
+        let f = self.is_feedback();
+        match self {
+            Law::InverseDynamics => resolve::<N, InverseDynamicsGains<N>>(nominal, f, overrides),
+            Law::Fbl => resolve::<N, FblGains<N>>(nominal, f, overrides),
+            Law::Rfbl => resolve::<N, RfblGains<N>>(nominal, f, overrides),
+            Law::Arfbl => resolve::<N, ArfblGains<N>>(nominal, f, overrides),
+            Law::Marfbl => resolve::<N, MarfblGains<N>>(nominal, f, overrides),
+            Law::Smc => resolve::<N, SmcGains<N>>(nominal, f, overrides),
+            Law::SmcErl => resolve::<N, SmcErlGains<N>>(nominal, f, overrides),
+            Law::SmcMerl => resolve::<N, SmcMerlGains<N>>(nominal, f, overrides),
+            Law::Asmc => resolve::<N, AsmcGains<N>>(nominal, f, overrides),
+        }
+    }
+
+    /// The law on the nominal arm `nominal`, with the defaults (the gain rule) and the
     /// named overrides applied.
     pub fn build<const N: usize>(
         self,
         nominal: Arm<N>,
         overrides: &[(&str, f64)],
     ) -> Result<Box<dyn Controller<N>>, GainError> {
-        self.build_with(nominal, |gains| gains.set_by_name(overrides))
+        self.build_with(nominal, |visit| set_by_name_of(visit, overrides))
     }
 
     /// As [`Law::build`], with every parameter given in [`Law::parameters`] order.
@@ -259,50 +406,41 @@ impl Law {
         nominal: Arm<N>,
         values: &[f64],
     ) -> Result<Box<dyn Controller<N>>, GainError> {
-        self.build_with(nominal, |gains| gains.set_in_order(values))
+        self.build_with(nominal, |visit| set_in_order_of(visit, values))
     }
 
     fn build_with<const N: usize>(
         self,
         nominal: Arm<N>,
-        mut configure: impl FnMut(&mut dyn GainsDyn<N>) -> Result<(), GainError>,
+        mut configure: impl FnMut(&mut dyn FnMut(&mut ParameterVisitor<'_>)) -> Result<(), GainError>,
     ) -> Result<Box<dyn Controller<N>>, GainError> {
+        type Configure<'a> =
+            dyn FnMut(&mut dyn FnMut(&mut ParameterVisitor<'_>)) -> Result<(), GainError> + 'a;
         fn make<const N: usize, G: Gains<N>, C: Controller<N> + 'static>(
             nominal: Arm<N>,
-            configure: &mut dyn FnMut(&mut dyn GainsDyn<N>) -> Result<(), GainError>,
+            feedback: bool,
+            configure: &mut Configure<'_>,
             construct: fn(Arm<N>, G) -> Result<C, GainError>,
         ) -> Result<Box<dyn Controller<N>>, GainError> {
-            let mut gains = G::for_arm(nominal.name);
-            configure(&mut gains)?;
+            let defaults = Tuned::<N, G>::defaults(&nominal, feedback)?;
+            let mut tuned = defaults.clone();
+            configure(&mut |v| tuned.visit(v))?;
+            let gains = tuned.resolve(&nominal, &defaults)?;
             Ok(Box::new(construct(nominal, gains)?))
         }
         let configure = &mut configure;
+        let f = self.is_feedback();
         match self {
-            Law::InverseDynamics => make(nominal, configure, InverseDynamics::new),
-            Law::Fbl => make(nominal, configure, Fbl::new),
-            Law::Rfbl => make(nominal, configure, Rfbl::new),
-            Law::Arfbl => make(nominal, configure, Arfbl::new),
-            Law::Marfbl => make(nominal, configure, Marfbl::new),
-            Law::Smc => make(nominal, configure, Smc::new),
-            Law::SmcErl => make(nominal, configure, SmcErl::new),
-            Law::SmcMerl => make(nominal, configure, SmcMerl::new),
-            Law::Asmc => make(nominal, configure, Asmc::new),
+            Law::InverseDynamics => make(nominal, f, configure, InverseDynamics::new),
+            Law::Fbl => make(nominal, f, configure, Fbl::new),
+            Law::Rfbl => make(nominal, f, configure, Rfbl::new),
+            Law::Arfbl => make(nominal, f, configure, Arfbl::new),
+            Law::Marfbl => make(nominal, f, configure, Marfbl::new),
+            Law::Smc => make(nominal, f, configure, Smc::new),
+            Law::SmcErl => make(nominal, f, configure, SmcErl::new),
+            Law::SmcMerl => make(nominal, f, configure, SmcMerl::new),
+            Law::Asmc => make(nominal, f, configure, Asmc::new),
         }
     }
 }
 
-/// The object-safe part of [`Gains`] the factory needs.
-trait GainsDyn<const N: usize> {
-    fn set_by_name(&mut self, values: &[(&str, f64)]) -> Result<(), GainError>;
-    fn set_in_order(&mut self, values: &[f64]) -> Result<(), GainError>;
-}
-
-impl<const N: usize, G: Gains<N>> GainsDyn<N> for G {
-    fn set_by_name(&mut self, values: &[(&str, f64)]) -> Result<(), GainError> {
-        Gains::set_by_name(self, values)
-    }
-
-    fn set_in_order(&mut self, values: &[f64]) -> Result<(), GainError> {
-        Gains::set_in_order(self, values)
-    }
-}

@@ -27,8 +27,9 @@ use crate::dynamics::{Arm, JointMatrix, JointVector};
 use super::common::{LyapunovMonitor, NominalModel, check_finite, check_non_negative, check_positive};
 use super::fbl::FblGains;
 use super::lyapunov::{lyapunov_residual, solve_lyapunov};
+use super::gain_rule::{GainRule, LAYER_STEP_GAIN};
 use super::params::{GainError, Gains, ParameterVisitor};
-use super::{ControlInput, Controller, ControllerSnapshot, Diagnostics};
+use super::{ControlInput, Controller, ControllerSnapshot, Diagnostics, SampledLoop};
 
 /// The a-priori bounds of eq. 4.19–4.22 that give ρ by eq. 4.28.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -177,6 +178,35 @@ impl<const N: usize> Gains<N> for RfblGains<N> {
         }
     }
 
+    /// K_P = ω² I, K_D = 2ζω I as FBL. P = diag(K_P, I): then Q₂₁ = ½ I, Q₂₂ = K_D⁻¹
+    /// (eq. 4.17 solved per joint), so z = (ė + ζω e)/k_d: a sliding plane of slope ζω, the
+    /// FBL loop's own decay rate, instead of P = I's 1/(k_p + 1) (a ~8 s time constant on
+    /// RR). ρ = ‖η‖ of eq. 4.26 for the declared uncertainty (docs/control.md); ε in units
+    /// of z, sized so that inside the layer the fastest mode k_d + ρ Q₂₂/ε is the rule's
+    /// g = ½ (1 − m)/h: ε = ρ/(k_d (g − k_d)). The bounds of the `rho_from_bound` mode
+    /// (eq. 4.28) are the rule's: α = m/(1 − m), Φ = ‖φ‖, φ_M, D_M over the samples.
+    fn from_rule(rule: &GainRule<N>) -> Self {
+        let rho = rule.robust_rho();
+        let room = (rule.layer_rate() - rule.kd).max(0.5 * rule.layer_rate());
+        Self {
+            pd: FblGains::from_rule(rule),
+            p11: JointMatrix::identity() * rule.kp,
+            p12: JointMatrix::zeros(),
+            p22: JointMatrix::identity(),
+            rho,
+            epsilon: rho / (rule.kd * room),
+            rho_from_bound: false,
+            bound: UncertaintyBound {
+                alpha: rule.alpha,
+                phi: rule.effort_bound.norm(),
+                qdd_ref_bound: rule.design.qdd_ref_bound,
+                inv_inertia_bound: rule.scales.inverse_inertia_norm_max,
+            },
+            rho_margin: 0.0,
+            constant_inertia: 0.0,
+        }
+    }
+
     fn visit(&mut self, visitor: &mut ParameterVisitor<'_>) {
         self.visit_common(visitor, "robust gain rho, eq. 4.25 (ignored when rho_from_bound = 1)");
         visitor.flag(
@@ -284,6 +314,43 @@ impl<const N: usize> RobustFblCore<N> {
     /// Q as one 2N×2N matrix.
     pub fn lyapunov_q(&self) -> DMatrix<f64> {
         block_matrix(&self.q11, &self.q12, &self.q21, &self.q22)
+    }
+
+    /// The largest ρ whose layer keeps the sampled loop smooth at step h: inside the layer
+    /// the fastest mode is k_d + ρ Q₂₂/ε per joint, held at g = ½/((1 + α) h) (α of the
+    /// bound: the true D⁻¹D̂ is up to 1 + α); infinite for the sign law (ε = 0).
+    pub fn rho_ceiling(&self, step: f64) -> f64 {
+        let g = &self.gains;
+        if g.epsilon <= 0.0 || step <= 0.0 {
+            return f64::INFINITY;
+        }
+        let rate = LAYER_STEP_GAIN / ((1.0 + g.bound.alpha) * step);
+        (0..N)
+            .map(|i| {
+                let room = (rate - g.pd.kd[(i, i)]).max(0.0);
+                g.epsilon * room / self.q22[(i, i)].abs().max(f64::MIN_POSITIVE)
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The PD loop of each joint with the layer's gains ρ Q₂₁/ε, ρ Q₂₂/ε added (eq. 4.32).
+    pub fn sampled_loop(&self, rho: f64, step: f64) -> Option<SampledLoop> {
+        let g = &self.gains;
+        if let Some(pd) = g.pd.sampled_loop(step) {
+            return Some(pd);
+        }
+        if g.epsilon <= 0.0 {
+            return None;
+        }
+        (0..N).find_map(|i| {
+            let kp = g.pd.kp[(i, i)] + rho * self.q21[(i, i)] / g.epsilon;
+            let kd = g.pd.kd[(i, i)] + rho * self.q22[(i, i)] / g.epsilon;
+            SampledLoop::check_pd(i, kp, kd, step).map(|issue| SampledLoop {
+                gain: "epsilon",
+                joint: None,
+                ..issue
+            })
+        })
     }
 
     pub fn signals(&self, input: &ControlInput<N>) -> ErrorSignals<N> {
@@ -411,5 +478,10 @@ impl<const N: usize> Controller<N> for Rfbl<N> {
 
     fn restore(&mut self, snapshot: &ControllerSnapshot<N>) {
         self.core.monitor.restore(snapshot);
+    }
+
+    fn sampled_loop(&mut self, input: &ControlInput<N>, step: f64) -> Option<SampledLoop> {
+        let rho = self.rho(&self.core.signals(input));
+        self.core.sampled_loop(rho, step)
     }
 }

@@ -17,8 +17,9 @@ use super::common::{
     LyapunovMonitor, NominalModel, check_non_negative, check_non_negative_vector, check_positive_vector, per_joint,
     sat_vector,
 };
+use super::gain_rule::{GainRule, inverse_inertia};
 use super::params::{GainError, Gains, ParameterVisitor};
-use super::{ControlInput, Controller, ControllerSnapshot, Diagnostics};
+use super::{ControlInput, Controller, ControllerSnapshot, Diagnostics, SampledLoop};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SmcGains<const N: usize> {
@@ -58,6 +59,17 @@ impl<const N: usize> Gains<N> for SmcGains<N> {
             lambda: thesis_lambda(arm_name),
             rho,
             epsilon,
+        }
+    }
+
+    /// λ = ω; ρ_i = φ_i/(1 − m) from the declared uncertainty; ε so that the layer's
+    /// fastest mode has g h = ½ (docs/control.md).
+    fn from_rule(rule: &GainRule<N>) -> Self {
+        let rho = rule.switching_effort();
+        Self {
+            lambda: JointVector::repeat(rule.lambda),
+            rho,
+            epsilon: rule.switching_layer(&rho),
         }
     }
 
@@ -156,5 +168,19 @@ impl<const N: usize> Controller<N> for Smc<N> {
 
     fn restore(&mut self, snapshot: &ControllerSnapshot<N>) {
         self.monitor.restore(snapshot);
+    }
+
+    /// Inside the layer ṡ_i = −ρ_i (D̂⁻¹)_ii s_i/ε.
+    fn sampled_loop(&mut self, input: &ControlInput<N>, step: f64) -> Option<SampledLoop> {
+        let inverse = inverse_inertia(&self.model.mass_matrix(&input.q));
+        let g = self.gains;
+        (0..N).find_map(|i| {
+            let rate = if g.epsilon > 0.0 {
+                g.rho[i] * inverse[(i, i)] / g.epsilon
+            } else {
+                0.0
+            };
+            SampledLoop::check_surface("lambda", i, g.lambda[i], rate, step)
+        })
     }
 }

@@ -18,9 +18,10 @@ use crate::dynamics::{Arm, JointVector};
 use super::common::{
     LyapunovMonitor, NominalModel, check_non_negative, check_non_negative_vector, check_positive_vector, sat_vector,
 };
+use super::gain_rule::GainRule;
 use super::params::{GainError, Gains, ParameterVisitor};
 use super::smc::{linear_surface, sliding_lyapunov, thesis_lambda};
-use super::{ControlInput, Controller, ControllerSnapshot, Diagnostics};
+use super::{ControlInput, Controller, ControllerSnapshot, Diagnostics, SampledLoop};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SmcErlGains<const N: usize> {
@@ -45,6 +46,18 @@ impl<const N: usize> Gains<N> for SmcErlGains<N> {
             k1: JointVector::repeat(10.0),
             k2: JointVector::repeat(5.0),
             epsilon: 0.5,
+        }
+    }
+
+    /// λ = K₁ = ω; K₂_i = η_i, the declared-uncertainty acceleration bound; ε so that the
+    /// layer's ṡ = −(K₁ + K₂/ε) s has g h = ½ (docs/control.md).
+    fn from_rule(rule: &GainRule<N>) -> Self {
+        let k2 = rule.acceleration_bound;
+        Self {
+            lambda: JointVector::repeat(rule.lambda),
+            k1: JointVector::repeat(rule.lambda),
+            k2,
+            epsilon: rule.reaching_layer(rule.lambda, &k2),
         }
     }
 
@@ -133,5 +146,14 @@ impl<const N: usize> Controller<N> for SmcErl<N> {
 
     fn restore(&mut self, snapshot: &ControllerSnapshot<N>) {
         self.monitor.restore(snapshot);
+    }
+
+    /// Inside the layer ṡ = −(K₁ + K₂/ε) s.
+    fn sampled_loop(&mut self, _input: &ControlInput<N>, step: f64) -> Option<SampledLoop> {
+        let g = self.gains;
+        (0..N).find_map(|i| {
+            let rate = g.k1[i] + if g.epsilon > 0.0 { g.k2[i] / g.epsilon } else { 0.0 };
+            SampledLoop::check_surface("lambda", i, g.lambda[i], rate, step)
+        })
     }
 }

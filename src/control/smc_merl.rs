@@ -25,9 +25,10 @@ use crate::dynamics::{Arm, JointVector};
 use super::common::{
     LyapunovMonitor, NominalModel, check_non_negative, check_non_negative_vector, check_positive, sat_vector, sign,
 };
+use super::gain_rule::GainRule;
 use super::params::{GainError, Gains, ParameterVisitor};
 use super::smc::sliding_lyapunov;
-use super::{ControlInput, Controller, ControllerSnapshot, Diagnostics};
+use super::{ControlInput, Controller, ControllerSnapshot, Diagnostics, SampledLoop};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SmcMerlGains<const N: usize> {
@@ -66,6 +67,20 @@ impl<const N: usize> Gains<N> for SmcMerlGains<N> {
             k2: JointVector::repeat(5.0),
             epsilon: 0.5,
             error_floor: 1e-3,
+        }
+    }
+
+    /// μ₁ = μ₂ = ω/2 (near e ~ 0.1 rad the surface's slope is then ≈ λ = ω), K₁ = ω,
+    /// K₂ = η and ε as SMC-ERL; m/p, k/l and δ as the preset.
+    fn from_rule(rule: &GainRule<N>) -> Self {
+        let k2 = rule.acceleration_bound;
+        Self {
+            mu1: JointVector::repeat(0.5 * rule.lambda),
+            mu2: JointVector::repeat(0.5 * rule.lambda),
+            k1: JointVector::repeat(rule.lambda),
+            k2,
+            epsilon: rule.reaching_layer(rule.lambda, &k2),
+            ..Self::for_arm("")
         }
     }
 
@@ -203,5 +218,16 @@ impl<const N: usize> Controller<N> for SmcMerl<N> {
 
     fn restore(&mut self, snapshot: &ControllerSnapshot<N>) {
         self.monitor.restore(snapshot);
+    }
+
+    /// Inside the layer ṡ = −(K₁ + K₂/ε) s; on the surface the slope a (bounded at the
+    /// error floor) plays λ's part.
+    fn sampled_loop(&mut self, input: &ControlInput<N>, step: f64) -> Option<SampledLoop> {
+        let g = self.gains;
+        let slope = self.surface_slope(&input.position_error());
+        (0..N).find_map(|i| {
+            let rate = g.k1[i] + if g.epsilon > 0.0 { g.k2[i] / g.epsilon } else { 0.0 };
+            SampledLoop::check_surface("mu2", i, slope[i], rate, step)
+        })
     }
 }

@@ -907,7 +907,16 @@ pub unsafe extern "C" fn fmi2DoStep(
             .instance
             .do_step(current_communication_point, communication_step_size)
         {
-            Ok(()) => Fmi2Status::Ok,
+            Ok(()) => match component.instance.step_warning() {
+                Some(warning) => {
+                    component
+                        .logger
+                        .log(Fmi2Status::Warning, Category::Warning, format_args!("{F}: {warning}"));
+                    component.instance.clear_step_warning();
+                    Fmi2Status::Warning
+                }
+                None => Fmi2Status::Ok,
+            },
             Err(rejection @ StepRejection::Model(StepFailure::Discard { .. })) => {
                 component.mode = Mode::StepFailed;
                 component.log(Fmi2Status::Discard, Category::Discard, format_args!("{F}: {rejection}"));

@@ -11,7 +11,7 @@ use super::catalogue::{FmuKind, Robot};
 use super::model::{Model, StateError, StepFailure, ValueReference, VariableError};
 use super::state::{StateReader, StateWriter};
 use super::{FmuDefinition, VrBlock, base_declaration};
-use crate::control::{ControlInput, Controller, ControllerSnapshot, Diagnostics, Law};
+use crate::control::{ControlInput, Controller, ControllerSnapshot, Diagnostics, Law, SampledLoop};
 use crate::dynamics::{Arm, JointVector, rr, scara, ur10};
 
 /// The definition of `<robot>_<law>`.
@@ -173,6 +173,10 @@ struct ControllerModel<const N: usize> {
     input: ControlInput<N>,
     /// τ and diagnostics of the law at the held inputs; `None` once an input changes.
     evaluated: Option<(JointVector<N>, Diagnostics<N>)>,
+    /// The communication step the sampled loop was last checked at.
+    checked_step: Option<f64>,
+    /// The gain that makes the loop unstable at that step, until reported.
+    warning: Option<SampledLoop>,
 }
 
 impl<const N: usize> ControllerModel<N> {
@@ -220,6 +224,8 @@ impl<const N: usize> ControllerModel<N> {
             controller: None,
             input: ControlInput::default(),
             evaluated: None,
+            checked_step: None,
+            warning: None,
         };
         model.reset();
         Ok(model)
@@ -309,7 +315,10 @@ fn finite_output(vr: ValueReference, value: f64) -> Result<f64, VariableError> {
 
 fn snapshot_is_finite<const N: usize>(snapshot: &ControllerSnapshot<N>) -> bool {
     let (t, v, c) = snapshot.rate_point.unwrap_or_default();
-    snapshot.adaptive_gain.iter().all(|g| g.is_finite()) && [t, v, c, snapshot.last_rate].iter().all(|x| x.is_finite())
+    let (ts, sliding) = snapshot.previous_sliding.unwrap_or((0.0, JointVector::zeros()));
+    snapshot.adaptive_gain.iter().all(|g| g.is_finite())
+        && [t, v, c, snapshot.last_rate, ts].iter().all(|x| x.is_finite())
+        && sliding.iter().all(|x| x.is_finite())
 }
 
 impl<const N: usize> Model for ControllerModel<N> {
@@ -381,6 +390,11 @@ impl<const N: usize> Model for ControllerModel<N> {
         };
         // The inputs held over [t, t + h] are those `tau` was evaluated at, time included
         // (the FMU's own time, which the ABI checked against t).
+        if self.checked_step != Some(h) {
+            // Once per step size: is the loop, sampled at this h, stable with these gains?
+            self.checked_step = Some(h);
+            self.warning = controller.sampled_loop(&self.input, h);
+        }
         let before = controller.snapshot();
         controller.advance(&self.input, h);
         if !snapshot_is_finite(&controller.snapshot()) {
@@ -395,8 +409,18 @@ impl<const N: usize> Model for ControllerModel<N> {
         Ok(())
     }
 
+    fn step_warning(&self) -> Option<&dyn std::fmt::Display> {
+        self.warning.as_ref().map(|w| w as &dyn std::fmt::Display)
+    }
+
+    fn clear_step_warning(&mut self) {
+        self.warning = None;
+    }
+
     fn reset(&mut self) {
         self.gains.clone_from(&self.defaults);
+        self.checked_step = None;
+        self.warning = None;
         self.controller = None;
         self.evaluated = None;
         self.input = ControlInput::default();
@@ -426,6 +450,10 @@ impl<const N: usize> Model for ControllerModel<N> {
         for value in [t, v, c, snapshot.last_rate] {
             out.f64(value);
         }
+        out.bool(snapshot.previous_sliding.is_some());
+        let (ts, sliding) = snapshot.previous_sliding.unwrap_or((0.0, JointVector::zeros()));
+        out.f64(ts);
+        out.vector(&sliding);
     }
 
     fn restore_state(&mut self, input: &mut StateReader<'_>) -> Result<(), StateError> {
@@ -449,10 +477,13 @@ impl<const N: usize> Model for ControllerModel<N> {
         let adaptive_gain = input.vector()?;
         let has_point = input.bool()?;
         let (t, v, c, last_rate) = (input.f64()?, input.f64()?, input.f64()?, input.f64()?);
+        let has_sliding = input.bool()?;
+        let (ts, sliding) = (input.f64()?, input.vector()?);
         let snapshot = ControllerSnapshot {
             adaptive_gain,
             rate_point: has_point.then_some((t, v, c)),
             last_rate,
+            previous_sliding: has_sliding.then_some((ts, sliding)),
         };
         // Everything read: commit.
         let previous = std::mem::replace(&mut self.gains, gains);

@@ -338,6 +338,15 @@ impl Instance {
         }
     }
 
+    /// The warning of the last successful step, if any (see [`Model::step_warning`]).
+    pub fn step_warning(&self) -> Option<&dyn std::fmt::Display> {
+        self.model.step_warning()
+    }
+
+    pub fn clear_step_warning(&mut self) {
+        self.model.clear_step_warning();
+    }
+
     /// Back to the instantiated state: start values, no experiment.
     pub fn reset(&mut self) {
         self.model.reset();

@@ -105,6 +105,12 @@ pub trait Model: Send {
     fn exit_initialization(&mut self) -> Result<(), VariableError>;
     /// Advance from `t` to `t + h` (`h > 0`, inputs held constant).
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepFailure>;
+    /// What the last successful `do_step` warns about (reported with `fmi2Warning`), if
+    /// anything; [`Model::clear_step_warning`] drops it once reported.
+    fn step_warning(&self) -> Option<&dyn fmt::Display> {
+        None
+    }
+    fn clear_step_warning(&mut self) {}
     /// Back to the state right after construction (all start values).
     fn reset(&mut self);
 
