@@ -11,40 +11,69 @@
 //! disturbance amplitudes ("random constant values were added to the original dynamical
 //! parameters", §5.1.2). **The values below are ours**, chosen to be plausible:
 //!
-//! | robot | perturbation p, seed | payload | viscous friction | constant d | sinusoidal d |
-//! |---|---|---|---|---|---|
-//! | RR | ±20 %, seed 1 | 0.2 kg | 0.1 N·m·s/rad | (−3, −1) N·m | (−3, −1) N·m · sin(5 t) |
-//! | SCARA | ±30 %, seed 2 | 2 kg | 0.1 | (10, 5, −20 N, 1) | same amplitudes · sin(5 t) |
-//! | UR10 | ±30 %, seed 3 | 2 kg | 0.1 | (10, 20, 10, 2, 2, 1) N·m | same amplitudes · sin(5 t) |
+//! | robot | perturbation p, seed | payload | viscous friction | disturbance amplitude d̄_i |
+//! |---|---|---|---|---|
+//! | RR | ±20 %, seed 1 | 0.2 kg | 0.1 N·m·s/rad | 20 % of joint i's peak reference effort |
+//! | SCARA | ±30 %, seed 2 | 2 kg | 0.1 | same rule |
+//! | UR10 | ±30 %, seed 3 | 2 kg | 0.1 | same rule |
 //!
-//! Disturbances are of the order of a tenth of the static gravity load of the loaded
-//! joints (RR g(0) = (27.0, 1.8) N·m; SCARA joint 3 carries 147 N; UR10 joints 2 and 3
-//! carry −119 and −38 N·m), with the sign that adds to that load (τ = g − d grows), and
-//! at 5 rad/s, faster than the references (1–2 rad/s). The RR arm gets a smaller
-//! perturbation and payload: its joint 2 is so light (d22 = 0.049 kg·m²) that with the
-//! thesis' K_p = 120 a ±30 % perturbation plus 0.5 kg already gives FBL errors of 0.3 rad
-//! (we tried: RMSE 0.20 against the thesis' 0.0775); ±20 % with 0.2 kg gives FBL an RMSE
-//! of the thesis' order. Table 5.9 has no external disturbance (it varies ε only).
+//! **Disturbances are scaled per joint**: d̄_i = [`DISTURBANCE_FRACTION`] · max_t |τ_i(t)|,
+//! τ(t) the inverse dynamics of the nominal arm along the reference (q_d, q̇_d, q̈_d),
+//! sampled every 10 ms over the 10 s run ([`peak_reference_effort`]), with the sign that
+//! adds to joint i's mean load (the actuator must push harder). A joint that carries
+//! 119 N·m is disturbed by tens of N·m, the UR10 wrist by hundredths: each joint sees
+//! the same relative disturbance. The constant row applies d̄, the time-varying row
+//! d̄ sin(5 t), faster than the references (1–2 rad/s). The RR arm gets a smaller
+//! perturbation and payload: its joint 2 is so light (d22 = 0.049 kg·m²) that ±20 % with
+//! 0.2 kg is already the thesis' order of FBL error. Table 5.9 has no external disturbance
+//! (it varies ε only). Every table also has a **nominal row** (plant = model, no
+//! disturbance): what each law does when nothing is uncertain.
 //!
-//! Gains: each law starts from its defaults for the arm (`Law::build`, the thesis' values
-//! where it gives them, SPEC.md §4, and the controller module's documented choices
-//! elsewhere); a scenario lists only the overrides it needs. The table generator prints
-//! the full gain list of every run. Our overrides:
-//! - table 5.9: ε per row, for every law;
-//! - RR robust FBL family (RFBL, ARFBL, MARFBL): ε = 1e-3 (the SCARA and UR10 default)
-//!   instead of the RR default 0.01. With P = I, eq. 4.29 gives z = e/240 + 0.034 ė for
-//!   the RR gains, so for the errors of interest (≲ 0.05 rad) ‖z‖ ≲ 2e-3: inside a layer
-//!   of 0.01 the robust term w = ρ z/ε only adds ρ/(240 ε) ≈ 4 to K_P = 120 — FBL in
-//!   disguise. With ε = 1e-3 it adds ≈ 42 and stays chatter-free (measured in the tables).
+//! Every scenario has a stable [`Scenario::name`], `<robot>.<table>.<row>.<law>` (e.g.
+//! `ur10.5_10.constant.asmc`); [`Scenario::with_seed`] re-draws the perturbation for a
+//! study over plant seeds.
+//!
+//! Gains: each law starts from its defaults, the gain rule of `src/control/gain_rule.rs`
+//! (docs/control.md) for the arm at its default design (ω = 20 rad/s, ζ = 1, declared
+//! model error 0.3, declared disturbance 25 % of each joint's effort scale, h = 1 ms); a
+//! scenario lists only the overrides it needs (table 5.9: ε per row). The table generator
+//! prints the full gain list of every run.
 
 use crate::control::{Controller, GainError, Law};
-use crate::dynamics::{Arm, ArmState, JointVector, rr, scara, ur10};
+use crate::dynamics::{Arm, ArmState, JointVector, Workspace, rr, scara, ur10};
 use crate::simulate::{SimulationConfig, SimulationError, SimulationResult, simulate};
 use crate::trajectory::{Trajectory, thesis_rr, thesis_scara, thesis_ur10};
 use crate::uncertainty::{Disturbance, DisturbanceKind, Perturbation, PlantModel, Uncertainty, UncertaintyError};
 
 /// Angular frequency of every sinusoidal disturbance, rad/s (ours).
 pub const DISTURBANCE_OMEGA: f64 = 5.0;
+
+/// Disturbance amplitude as a fraction of each joint's peak reference effort.
+pub const DISTURBANCE_FRACTION: f64 = 0.2;
+
+/// max_t |τ_i(t)| and the sign of mean_t τ_i(t) (+1 where the mean is 0), τ the inverse
+/// dynamics of `arm` along `trajectory` every 10 ms over [0, 10] s.
+pub fn peak_reference_effort<const N: usize>(
+    arm: &Arm<N>,
+    trajectory: &Trajectory<N>,
+) -> (JointVector<N>, JointVector<N>) {
+    let mut ws = Workspace::new();
+    let mut peak = JointVector::<N>::zeros();
+    let mut sum = JointVector::<N>::zeros();
+    for k in 0..=1000 {
+        let r = trajectory.sample(k as f64 * 0.01);
+        let tau = arm.inverse_dynamics(&r.q, &r.qd, &r.qdd, &mut ws);
+        peak = peak.zip_map(&tau, |p, t| p.max(t.abs()));
+        sum += tau;
+    }
+    (peak, sum.map(|m| if m < 0.0 { -1.0 } else { 1.0 }))
+}
+
+/// d̄_i = −[`DISTURBANCE_FRACTION`] · peak_i · sign(mean τ_i): per joint, against the load.
+pub fn scaled_disturbance<const N: usize>(arm: &Arm<N>, trajectory: &Trajectory<N>) -> JointVector<N> {
+    let (peak, sign) = peak_reference_effort(arm, trajectory);
+    -(peak * DISTURBANCE_FRACTION).component_mul(&sign)
+}
 
 /// The uncertainty of one robot, without its disturbance (see the module table).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -73,34 +102,51 @@ impl<const N: usize> PlantUncertainty<N> {
     }
 }
 
-/// RR: ±20 % (seed 1), 0.2 kg payload, 0.1 N·m·s/rad friction, d amplitude (−3, −1) N·m.
+/// RR: ±20 % (seed 1), 0.2 kg payload, 0.1 N·m·s/rad friction, scaled disturbance.
 pub fn rr_uncertainty() -> PlantUncertainty<2> {
     PlantUncertainty {
         perturbation: Perturbation::new(0.2, 1),
         payload_mass: 0.2,
         friction: JointVector::repeat(0.1),
-        disturbance_amplitude: JointVector::<2>::new(-3.0, -1.0),
+        disturbance_amplitude: scaled_disturbance(&rr(), &thesis_rr()),
     }
 }
 
-/// SCARA: ±30 % (seed 2), 2 kg payload, friction 0.1, d amplitude (10, 5, −20, 1)
-/// (N·m, N·m, N, N·m).
+/// SCARA: ±30 % (seed 2), 2 kg payload, friction 0.1, scaled disturbance.
 pub fn scara_uncertainty() -> PlantUncertainty<4> {
     PlantUncertainty {
         perturbation: Perturbation::new(0.3, 2),
         payload_mass: 2.0,
         friction: JointVector::repeat(0.1),
-        disturbance_amplitude: JointVector::<4>::new(10.0, 5.0, -20.0, 1.0),
+        disturbance_amplitude: scaled_disturbance(&scara(), &thesis_scara()),
     }
 }
 
-/// UR10: ±30 % (seed 3), 2 kg payload, friction 0.1, d amplitude (10, 20, 10, 2, 2, 1) N·m.
+/// UR10: ±30 % (seed 3), 2 kg payload, friction 0.1, scaled disturbance.
 pub fn ur10_uncertainty() -> PlantUncertainty<6> {
     PlantUncertainty {
         perturbation: Perturbation::new(0.3, 3),
         payload_mass: 2.0,
         friction: JointVector::repeat(0.1),
-        disturbance_amplitude: JointVector::<6>::from_column_slice(&[10.0, 20.0, 10.0, 2.0, 2.0, 1.0]),
+        disturbance_amplitude: scaled_disturbance(&ur10(), &thesis_ur10()),
+    }
+}
+
+/// The label of the nominal row every disturbance table starts with.
+pub const NOMINAL_ROW: &str = "Nominal (plant = model)";
+
+/// A short stable key of a row label, for [`Scenario::name`].
+pub fn row_key(row: &str) -> String {
+    match row {
+        NOMINAL_ROW => "nominal".into(),
+        "No Error" => "none".into(),
+        "Constant Error" => "constant".into(),
+        "Time-varying Error" => "sinusoidal".into(),
+        other => other
+            .chars()
+            .map(|c| if c.is_ascii_alphanumeric() || c == '.' { c } else { '_' })
+            .collect::<String>()
+            .replace("ε", "epsilon"),
     }
 }
 
@@ -153,6 +199,33 @@ pub struct Scenario<const N: usize> {
 }
 
 impl<const N: usize> Scenario<N> {
+    /// The stable name `<robot>.<table>.<row>.<law>`, e.g. `rr.5_3.constant.fbl`
+    /// (`finding` runs: `<robot>.finding.<row>.<law>`).
+    pub fn name(&self) -> String {
+        let row = if self.row.starts_with("ε = ") {
+            format!("epsilon_{}", &self.row["ε = ".len()..])
+        } else {
+            row_key(&self.row)
+        };
+        format!(
+            "{}.{}.{}.{}",
+            (self.nominal)().name,
+            self.table.replace('.', "_"),
+            row,
+            self.law.name()
+        )
+    }
+
+    /// The same scenario on the plant drawn with `seed` (unchanged if it has no
+    /// perturbation, e.g. the nominal row).
+    pub fn with_seed(&self, seed: u64) -> Self {
+        let mut scenario = self.clone();
+        if scenario.uncertainty.perturbation.relative_size > 0.0 {
+            scenario.uncertainty.perturbation.seed = seed;
+        }
+        scenario
+    }
+
     /// The law on the nominal arm with this scenario's gains.
     pub fn controller(&self) -> Result<Box<dyn Controller<N>>, GainError> {
         self.law.build((self.nominal)(), &self.gains)
@@ -244,16 +317,6 @@ pub const TABLE_5_10_THESIS: [[f64; 3]; 3] = [
     [0.2342, 0.4249, 0.3475],
 ];
 
-/// Boundary layer ε of eq. 4.33 for the RR robust FBL family (see the module docs).
-pub const RR_ROBUST_FBL_EPSILON: f64 = 1e-3;
-
-fn rr_overrides(law: Law) -> Vec<(&'static str, f64)> {
-    match law {
-        Law::Rfbl | Law::Arfbl | Law::Marfbl => vec![("epsilon", RR_ROBUST_FBL_EPSILON)],
-        _ => Vec::new(),
-    }
-}
-
 fn disturbance_table<const N: usize, const L: usize>(
     table: &'static str,
     laws: &[Law; L],
@@ -263,7 +326,19 @@ fn disturbance_table<const N: usize, const L: usize>(
     trajectory: Trajectory<N>,
     overrides: fn(Law) -> Vec<(&'static str, f64)>,
 ) -> Vec<Scenario<N>> {
-    let mut scenarios = Vec::with_capacity(3 * L);
+    let mut scenarios = Vec::with_capacity(4 * L);
+    for law in laws {
+        scenarios.push(scenario(
+            table,
+            NOMINAL_ROW,
+            *law,
+            overrides(*law),
+            nominal,
+            Uncertainty::nominal(),
+            trajectory,
+            None,
+        ));
+    }
     for (r, (kind, row)) in DISTURBANCE_ROWS.iter().enumerate() {
         for (c, law) in laws.iter().enumerate() {
             scenarios.push(scenario(
@@ -290,7 +365,7 @@ pub fn table_5_3() -> Vec<Scenario<2>> {
         rr,
         rr_uncertainty(),
         thesis_rr(),
-        rr_overrides,
+        |_| Vec::new(),
     )
 }
 
@@ -347,67 +422,45 @@ pub fn table_5_10() -> Vec<Scenario<6>> {
 pub const SMC_SMOOTH_EPSILON: f64 = 8.0;
 
 /// Extra RR runs (no disturbance) for the findings of §5.1.4–5.1.5: RFBL and SMC with the
-/// sign law (ε = 0) and with a boundary layer (RFBL: ε = 1e-3 as in table 5.3; SMC: ε = 8,
-/// fig. 5.7); ARFBL and MARFBL for the ρ evolution of fig. 5.6, and RFBL with ρ from the
-/// bound of eq. 4.28 (the controller module's default bounds) as the reference value.
+/// sign law (ε = 0) and with the rule's boundary layer (SMC also at ε = 8, fig. 5.7); ARFBL
+/// and MARFBL for the ρ evolution of fig. 5.6, and RFBL with ρ from the state-dependent
+/// bound of eq. 4.28 as the reference value; FBL and RFBL with the thesis' printed gains.
 pub fn rr_findings() -> Vec<Scenario<2>> {
     let uncertainty = rr_uncertainty().with_disturbance(DisturbanceKind::None);
     let run = |row: &str, law: Law, gains: Vec<(&'static str, f64)>| {
         scenario("finding", row, law, gains, rr, uncertainty, thesis_rr(), None)
     };
-    let epsilon = ("epsilon", RR_ROBUST_FBL_EPSILON);
     vec![
         run("RFBL sign law", Law::Rfbl, vec![("epsilon", 0.0)]),
-        run("RFBL boundary layer", Law::Rfbl, vec![epsilon]),
+        run("RFBL boundary layer", Law::Rfbl, vec![]),
         run("SMC sign law", Law::Smc, vec![("epsilon", 0.0)]),
-        run("SMC boundary layer", Law::Smc, vec![("epsilon", SMC_SMOOTH_EPSILON)]),
-        run("ARFBL", Law::Arfbl, vec![epsilon]),
-        run("MARFBL", Law::Marfbl, vec![epsilon]),
-        run("RFBL rho from bound", Law::Rfbl, vec![epsilon, ("rho_from_bound", 1.0)]),
+        run("SMC boundary layer", Law::Smc, vec![]),
+        run("SMC epsilon = 8", Law::Smc, vec![("epsilon", SMC_SMOOTH_EPSILON)]),
+        run("ARFBL", Law::Arfbl, vec![]),
+        run("MARFBL", Law::Marfbl, vec![]),
+        run("RFBL rho from bound", Law::Rfbl, vec![("rho_from_bound", 1.0)]),
+        run("FBL thesis gains", Law::Fbl, vec![("design.preset", 1.0)]),
+        run("RFBL thesis gains", Law::Rfbl, vec![("design.preset", 1.0)]),
     ]
 }
 
-/// Exponential-reaching gain K1 of the stiffer SMC-ERL variant in [`ur10_findings`]: with
-/// λ_i ∈ [20, 50], λ_i K1 ∈ [1000, 2500] is at least FBL's K_P = 1000.
+/// Exponential-reaching gain K1 of the stiffer SMC-ERL variant in [`ur10_findings`].
 pub const UR10_STIFF_ERL_K1: f64 = 50.0;
 
-/// Adaptation gain γ of the faster ASMC variant in [`ur10_findings`]: the other arms'
-/// default, ten times UR10's (see `src/control/asmc.rs` for why UR10 defaults to 10).
-pub const UR10_FAST_ASMC_GAMMA: f64 = 100.0;
-
-/// Extra UR10 runs (no disturbance) that test two explanations of where tables 5.9/5.10
-/// differ: SMC-ERL with K1 = 50 on every joint (a reaching law as stiff as FBL), and ASMC
-/// with γ = 10 (slower growth of ρ, ε = 7 of §5.3.5).
+/// Extra UR10 runs (no disturbance): SMC-ERL with K1 = 50 on every joint, and ASMC and
+/// SMC with the thesis' printed gains (ρ₀ = (30, 60, 10, 10, 10, 10), ε = 7).
 pub fn ur10_findings() -> Vec<Scenario<6>> {
     let uncertainty = ur10_uncertainty().with_disturbance(DisturbanceKind::None);
     let k1: Vec<(&'static str, f64)> = ["k1[1]", "k1[2]", "k1[3]", "k1[4]", "k1[5]", "k1[6]"]
         .into_iter()
         .map(|name| (name, UR10_STIFF_ERL_K1))
         .collect();
-    let gamma: Vec<(&'static str, f64)> = ["gamma[1]", "gamma[2]", "gamma[3]", "gamma[4]", "gamma[5]", "gamma[6]"]
-        .into_iter()
-        .map(|name| (name, UR10_FAST_ASMC_GAMMA))
-        .collect();
+    let run = |row: &str, law: Law, gains: Vec<(&'static str, f64)>| {
+        scenario("finding", row, law, gains, ur10, uncertainty, thesis_ur10(), None)
+    };
     vec![
-        scenario(
-            "finding",
-            "SMC-ERL K1 = 50",
-            Law::SmcErl,
-            k1,
-            ur10,
-            uncertainty,
-            thesis_ur10(),
-            None,
-        ),
-        scenario(
-            "finding",
-            "ASMC gamma = 100",
-            Law::Asmc,
-            gamma,
-            ur10,
-            uncertainty,
-            thesis_ur10(),
-            None,
-        ),
+        run("SMC-ERL K1 = 50", Law::SmcErl, k1),
+        run("ASMC thesis gains", Law::Asmc, vec![("design.preset", 1.0)]),
+        run("SMC thesis gains", Law::Smc, vec![("design.preset", 1.0)]),
     ]
 }

@@ -71,13 +71,13 @@ impl<const N: usize> Gains<N> for AsmcGains<N> {
         }
     }
 
-    /// λ = ω; ρ₀ = half the declared-uncertainty ρ of SMC (ASMC learns the rest); k_ρ =
-    /// k_a = that ρ per second (it can double ρ₀ within a second); ε as SMC's rule.
+    /// λ = ω; ρ₀ = SMC's declared-uncertainty ρ (ASMC corrects it on line where the
+    /// declaration was wrong); k_ρ = k_a = that ρ per second; ε as SMC's rule.
     fn from_rule(rule: &GainRule<N>) -> Self {
         let rho = rule.switching_effort();
         Self {
             lambda: JointVector::repeat(rule.lambda),
-            rho0: rho * 0.5,
+            rho0: rho,
             k_rho: rho,
             k_a: rho,
             epsilon: rule.switching_layer(&rho),

@@ -13,7 +13,8 @@
 //!   of sample configurations of the nominal arm ([`ArmScales`]):
 //!   effort bound  φ_i = m (|ĝ_i| + D̂_ii φ_M) + d̄_i  (N·m or N),
 //!   acceleration bound η_i = |(D̂⁻¹ φ)_i| / (1 − m) + α φ_M, α = m/(1 − m) (eq. 4.19).
-//!   SMC/ASMC ρ_i = φ_i/(1 − m) (an effort, eq. 4.39); SMC-ERL/MERL K₂_i = η_i (an
+//!   SMC/ASMC ρ_i = (φ_i + D̂_ii 2φ_M)/(1 − m) (an effort, eq. 4.39, with a reaching
+//!   margin); SMC-ERL/MERL K₂_i = η_i (an
 //!   acceleration, eq. 4.38); robust FBL ρ = ‖η‖ (eq. 4.26: ρ > ‖η‖ on the sliding plane,
 //!   where the ‖K‖‖ξ‖ term of 4.27 vanishes).
 //! * Boundary layers from the sampled loop. Inside a layer each law is a linear loop whose
@@ -32,6 +33,9 @@ use super::params::{GainError, ParameterVisitor};
 
 /// g·h of every boundary layer the rule sizes (see the module docs).
 pub const LAYER_STEP_GAIN: f64 = 0.5;
+
+/// The reaching authority of SMC/ASMC in units of φ_M ([`GainRule::switching_effort`]).
+pub const REACHING_FACTOR: f64 = 2.0;
 
 /// Number of sample configurations of [`ArmScales`] (q = 0 and a Weyl sequence).
 pub const SAMPLE_CONFIGURATIONS: usize = 128;
@@ -304,10 +308,14 @@ impl<const N: usize> GainRule<N> {
         LAYER_STEP_GAIN * (1.0 - self.design.model_error) / self.design.step
     }
 
-    /// SMC/ASMC switching effort ρ_i = φ_i/(1 − m) (eq. 4.39 must exceed |D ṡ| of the
-    /// uncertainty).
+    /// SMC/ASMC switching effort ρ_i = (φ_i + max_q D̂_ii · 2 φ_M)/(1 − m): eq. 4.39's ρ
+    /// must exceed the uncertainty's effort φ_i (on the true inertia, hence 1/(1 − m)),
+    /// and the margin D̂_ii 2φ_M is the reaching authority: off the surface the constant
+    /// reaching law accelerates s at ≥ 2 φ_M, twice the reference's peak, so that s
+    /// reaches the layer from a 1 rad/s error within 1/(2 φ_M) s per rad/s.
     pub fn switching_effort(&self) -> JointVector<N> {
-        self.effort_bound / (1.0 - self.design.model_error)
+        (self.effort_bound + self.scales.inertia_max * (REACHING_FACTOR * self.design.qdd_ref_bound))
+            / (1.0 - self.design.model_error)
     }
 
     /// ε of SMC/ASMC: inside the layer ṡ_i = −ρ_i (D⁻¹)_ii s_i/ε, so

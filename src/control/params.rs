@@ -12,10 +12,10 @@ use std::fmt;
 use crate::dynamics::{Arm, JointMatrix, JointVector};
 
 use super::Controller;
-use super::gain_rule::{DesignSpec, GainRule};
 use super::arfbl::{Arfbl, ArfblGains};
 use super::asmc::{Asmc, AsmcGains};
 use super::fbl::{Fbl, FblGains};
+use super::gain_rule::{DesignSpec, GainRule};
 use super::inverse_dynamics::{InverseDynamics, InverseDynamicsGains};
 use super::marfbl::{Marfbl, MarfblGains};
 use super::rfbl::{Rfbl, RfblGains};
@@ -141,10 +141,7 @@ fn list_of(visit: &mut dyn FnMut(&mut ParameterVisitor<'_>)) -> Vec<ParameterInf
     list
 }
 
-fn set_by_name_of(
-    visit: &mut dyn FnMut(&mut ParameterVisitor<'_>),
-    values: &[(&str, f64)],
-) -> Result<(), GainError> {
+fn set_by_name_of(visit: &mut dyn FnMut(&mut ParameterVisitor<'_>), values: &[(&str, f64)]) -> Result<(), GainError> {
     let mut found = vec![false; values.len()];
     let mut apply = |name: &str, _unit: &'static str, _description: &'static str, value: &mut f64| {
         for (k, (wanted, new_value)) in values.iter().enumerate() {
@@ -414,8 +411,7 @@ impl Law {
         nominal: Arm<N>,
         mut configure: impl FnMut(&mut dyn FnMut(&mut ParameterVisitor<'_>)) -> Result<(), GainError>,
     ) -> Result<Box<dyn Controller<N>>, GainError> {
-        type Configure<'a> =
-            dyn FnMut(&mut dyn FnMut(&mut ParameterVisitor<'_>)) -> Result<(), GainError> + 'a;
+        type Configure<'a> = dyn FnMut(&mut dyn FnMut(&mut ParameterVisitor<'_>)) -> Result<(), GainError> + 'a;
         fn make<const N: usize, G: Gains<N>, C: Controller<N> + 'static>(
             nominal: Arm<N>,
             feedback: bool,
@@ -443,4 +439,3 @@ impl Law {
         }
     }
 }
-

@@ -26,8 +26,8 @@ use crate::dynamics::{Arm, JointMatrix, JointVector};
 
 use super::common::{LyapunovMonitor, NominalModel, check_finite, check_non_negative, check_positive};
 use super::fbl::FblGains;
-use super::lyapunov::{lyapunov_residual, solve_lyapunov};
 use super::gain_rule::{GainRule, LAYER_STEP_GAIN};
+use super::lyapunov::{lyapunov_residual, solve_lyapunov};
 use super::params::{GainError, Gains, ParameterVisitor};
 use super::{ControlInput, Controller, ControllerSnapshot, Diagnostics, SampledLoop};
 

@@ -10,14 +10,14 @@
 //!   lets m, p, k, l be any positive reals.
 //! * a ė is d/dt of the surface terms, so on the nominal plant ṡ = −K₁ s − K₂ sat(s/ε)
 //!   (4.38). D(q) in 4.41 is D̂ (the controller has only the nominal model).
-//! * The bound: with k/l < 1 the second term of a grows as |e|^{k/l−1} → ∞ at e = 0 (and
-//!   the first too if m/p < 1). We evaluate each term whose exponent is below 1 at
-//!   max(|e_i|, δ), δ = `error_floor`: a_i is exact for |e_i| ≥ δ, continuous, and capped
-//!   at μ₂ (k/l) δ^{k/l−1} below (δ = 1e-3, k/l = 3/5: 15.8 μ₂·0.6 ≈ 95 1/s for μ₂ = 10,
-//!   well inside what the 1 kHz loop tolerates). Inside |e_i| < δ the reaching law holds
-//!   only approximately, which a boundary layer does anyway. At e = 0 exactly, a is
-//!   finite and s = ė.
-//!
+//! * The bound: with k/l < 1 the term's slope (k/l)|e|^{k/l−1} → ∞ at e = 0, and so does
+//!   the stiffness of the loop on the surface: sampled at h, a stiffness above ~1/h²
+//!   turns into a limit cycle of large torque steps (2.6 N·m per step measured on SCARA).
+//!   Inside |e_i| < δ = `error_floor` each term with exponent r < 1 is therefore the line
+//!   e δ^{r−1} (continuous at δ), and a_i is its slope δ^{r−1}: s and a stay consistent
+//!   (a ė is exactly d/dt of the surface terms), so the reaching law 4.38 holds
+//!   everywhere; only inside δ the surface is linear instead of finite-time. δ = 1e-3,
+//!   k/l = 3/5: slope ≤ 15.8 μ₂.
 //! Diagnostics: s, V = ½ sᵀs, V̇ its backward difference.
 
 use crate::dynamics::{Arm, JointVector};
@@ -122,18 +122,27 @@ pub struct SmcMerl<const N: usize> {
     monitor: LyapunovMonitor<N>,
 }
 
-/// sign(x)|x|^r: the real odd root, sign preserved.
-fn signed_power(x: f64, r: f64) -> f64 {
-    sign(x) * libm::pow(x.abs(), r)
+/// sign(x)|x|^r: the real odd root, sign preserved; for r < 1 linear inside |x| < floor
+/// (x floor^{r−1}, continuous at the floor and with the slope [`power_slope`] holds there).
+/// Why: the finite-time term's stiffness r|x|^{r−1} grows without bound as x → 0, and a
+/// loop sampled at h turns any stiffness above ~1/h² into a limit cycle (measured: 2.6 N·m
+/// of torque change per step on SCARA before this floor).
+fn signed_power(x: f64, r: f64, floor: f64) -> f64 {
+    if r < 1.0 && x.abs() < floor {
+        x * libm::pow(floor, r - 1.0)
+    } else {
+        sign(x) * libm::pow(x.abs(), r)
+    }
 }
 
-/// r |x|^{r−1}, with |x| held at `floor` when r < 1 (where it would diverge at 0).
+/// d/dx of [`signed_power`]: r |x|^{r−1}, and floor^{r−1} inside the floor when r < 1.
 fn power_slope(x: f64, r: f64, floor: f64) -> f64 {
-    let magnitude = if r < 1.0 { x.abs().max(floor) } else { x.abs() };
     if r == 1.0 {
         1.0
+    } else if r < 1.0 && x.abs() < floor {
+        libm::pow(floor, r - 1.0)
     } else {
-        r * libm::pow(magnitude, r - 1.0)
+        r * libm::pow(x.abs(), r - 1.0)
     }
 }
 
@@ -166,7 +175,8 @@ impl<const N: usize> SmcMerl<N> {
         let e = input.position_error();
         let g = &self.gains;
         JointVector::from_fn(|i, _| {
-            g.mu1[i] * signed_power(e[i], self.first_exponent) + g.mu2[i] * signed_power(e[i], self.second_exponent)
+            g.mu1[i] * signed_power(e[i], self.first_exponent, g.error_floor)
+                + g.mu2[i] * signed_power(e[i], self.second_exponent, g.error_floor)
         }) + input.velocity_error()
     }
 

@@ -1,0 +1,134 @@
+//! The bar of issue 11 over plant seeds: every feedback law on every arm, the tables'
+//! uncertainty at ±20 % and ±30 %, every disturbance row, on the seeds given (default
+//! 101..=104), through the native simulator (all cores). Prints one line per case and
+//! the worst cases.
+//!
+//!     cargo run --release --example control_bar -- [first_seed] [count]
+
+use std::sync::Mutex;
+
+use robofmu::control::Law;
+use robofmu::scenarios::{self, Scenario};
+use robofmu::uncertainty::DisturbanceKind;
+
+#[derive(Clone, Debug)]
+struct Row {
+    name: String,
+    seed: u64,
+    size: f64,
+    rmse: f64,
+    chattering: f64,
+}
+
+fn cases<const N: usize>(base: &[Scenario<N>], seeds: &[u64]) -> Vec<(Scenario<N>, u64, f64)> {
+    let mut out = Vec::new();
+    for s in base {
+        for &size in &[0.2, 0.3] {
+            for &seed in seeds {
+                let mut c = s.with_seed(seed);
+                if c.uncertainty.perturbation.relative_size > 0.0 {
+                    c.uncertainty.perturbation.relative_size = size;
+                } else if size > 0.2 {
+                    continue;
+                }
+                out.push((c, seed, size));
+            }
+        }
+    }
+    out
+}
+
+fn run<const N: usize>(list: Vec<(Scenario<N>, u64, f64)>, rows: &Mutex<Vec<Row>>) {
+    let queue = Mutex::new(list);
+    std::thread::scope(|scope| {
+        for _ in 0..std::thread::available_parallelism().map_or(2, |n| n.get()) {
+            scope.spawn(|| {
+                loop {
+                    let Some((mut s, seed, size)) = queue.lock().unwrap().pop() else {
+                        break;
+                    };
+                    s.config.record_history = false;
+                    let (rmse, chattering) = match s.run() {
+                        Ok(r) => (r.metrics.rmse, r.metrics.chattering),
+                        Err(_) => (f64::INFINITY, f64::INFINITY),
+                    };
+                    rows.lock().unwrap().push(Row {
+                        name: s.name(),
+                        seed,
+                        size,
+                        rmse,
+                        chattering,
+                    });
+                }
+            });
+        }
+    });
+}
+
+fn all_laws<const N: usize>(table: Vec<Scenario<N>>) -> Vec<Scenario<N>> {
+    // every feedback law on the rows of `table`'s first law
+    let first = table[0].law;
+    let mut out = Vec::new();
+    for s in table.iter().filter(|s| s.law == first) {
+        for law in Law::ALL.into_iter().filter(|l| l.is_feedback()) {
+            let mut c = s.clone();
+            c.law = law;
+            c.gains.clear();
+            out.push(c);
+        }
+    }
+    out
+}
+
+fn main() {
+    let args: Vec<u64> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
+    let first = args.first().copied().unwrap_or(101);
+    let count = args.get(1).copied().unwrap_or(4);
+    let seeds: Vec<u64> = (first..first + count).collect();
+    let rows = Mutex::new(Vec::new());
+    run(cases(&all_laws(scenarios::table_5_3()), &seeds), &rows);
+    run(cases(&all_laws(scenarios::table_5_6()), &seeds), &rows);
+    run(cases(&all_laws(scenarios::table_5_10()), &seeds), &rows);
+    let mut t59 = scenarios::table_5_9();
+    t59.retain(|s| s.law == Law::Asmc);
+    for s in scenarios::table_5_10()
+        .into_iter()
+        .filter(|s| s.law == Law::Asmc && s.uncertainty.disturbance.kind() != DisturbanceKind::None)
+    {
+        for eps in scenarios::TABLE_5_9_EPSILONS {
+            let mut c = s.clone();
+            c.gains = vec![("epsilon", eps)];
+            c.row = format!("{} eps {eps}", c.row);
+            t59.push(c);
+        }
+    }
+    run(cases(&t59, &seeds), &rows);
+    let mut rows = rows.into_inner().unwrap();
+    rows.sort_by(|a, b| {
+        a.name
+            .cmp(&b.name)
+            .then(a.size.total_cmp(&b.size))
+            .then(a.seed.cmp(&b.seed))
+    });
+    // aggregate per name/size: worst rmse, worst chattering
+    let mut i = 0;
+    while i < rows.len() {
+        let mut j = i;
+        let (mut worst, mut chat, mut mean) = (0.0f64, 0.0f64, 0.0);
+        while j < rows.len() && rows[j].name == rows[i].name && rows[j].size == rows[i].size {
+            worst = worst.max(rows[j].rmse);
+            chat = chat.max(rows[j].chattering);
+            mean += rows[j].rmse;
+            j += 1;
+        }
+        println!(
+            "{:45} p={:.1} mean {:.4} worst {:.4} chat {:.4}",
+            rows[i].name,
+            rows[i].size,
+            mean / (j - i) as f64,
+            worst,
+            chat
+        );
+        i = j;
+    }
+}
