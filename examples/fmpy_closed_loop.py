@@ -32,7 +32,7 @@ def main() -> int:
     parser.add_argument("--arm", default="ur10", choices=sorted(ARMS))
     parser.add_argument("--law", default="smc_erl", choices=LAWS)
     parser.add_argument("--duration", type=float, default=10.0)
-    parser.add_argument("--uncertain", action="store_true", help="±30 %% perturbed plant, payload, friction, sin disturbance")
+    parser.add_argument("--uncertain", action="store_true", help="the tables' uncertain plant (src/scenarios.rs), sinusoidal disturbance")
     parser.add_argument("--out", type=Path, default=None, help="PNG path (default docs/img/<arm>_<law>.png)")
     args = parser.parse_args()
 

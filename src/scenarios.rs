@@ -226,6 +226,35 @@ impl<const N: usize> Scenario<N> {
         scenario
     }
 
+    /// The plant FMU's start values that make `<robot>_plant` this scenario's true plant
+    /// (names as the plant FMU declares them; q0 = qd0 = 0 are its defaults).
+    pub fn plant_parameters(&self) -> Vec<(String, f64)> {
+        let u = &self.uncertainty;
+        let mut list = vec![
+            ("uncertainty".to_owned(), u.perturbation.relative_size),
+            ("seed".to_owned(), u.perturbation.seed as f64),
+            ("payload_mass".to_owned(), u.payload_mass),
+            ("disturbance_kind".to_owned(), u.disturbance.kind() as i32 as f64),
+        ];
+        let zero = JointVector::<N>::zeros();
+        let (amplitude, omega, phase) = match u.disturbance {
+            Disturbance::None => (zero, zero, zero),
+            Disturbance::Constant { torque } => (torque, zero, zero),
+            Disturbance::Sinusoidal {
+                amplitude,
+                omega,
+                phase,
+            } => (amplitude, omega, phase),
+        };
+        for i in 0..N {
+            list.push((format!("friction[{}]", i + 1), u.friction[i]));
+            list.push((format!("disturbance_amplitude[{}]", i + 1), amplitude[i]));
+            list.push((format!("disturbance_omega[{}]", i + 1), omega[i]));
+            list.push((format!("disturbance_phase[{}]", i + 1), phase[i]));
+        }
+        list
+    }
+
     /// The law on the nominal arm with this scenario's gains.
     pub fn controller(&self) -> Result<Box<dyn Controller<N>>, GainError> {
         self.law.build((self.nominal)(), &self.gains)

@@ -211,15 +211,16 @@ fn every_feedback_law_tracks_every_nominal_arm() {
 
 #[test]
 fn boundary_layer_removes_the_chattering_of_the_sign_law() {
-    for (law, epsilon) in [
-        (Law::Rfbl, 0.01),
-        (Law::Smc, 1.0),
-        (Law::SmcErl, 0.5),
-        (Law::SmcMerl, 0.5),
-        (Law::Asmc, 1.0),
-    ] {
+    // The layer is the gain rule's default ε of each law (docs/control.md §3).
+    for law in [Law::Rfbl, Law::Smc, Law::SmcErl, Law::SmcMerl, Law::Asmc] {
+        let epsilon = law
+            .parameters::<2>("rr")
+            .into_iter()
+            .find(|p| p.name == "epsilon")
+            .unwrap()
+            .default;
         let sign = run_law(law, rr(), &thesis_rr(), &[("epsilon", 0.0)]);
-        let layer = run_law(law, rr(), &thesis_rr(), &[("epsilon", epsilon)]);
+        let layer = run_law(law, rr(), &thesis_rr(), &[]);
         println!(
             "{} rr chattering: sign law {:.3e}, epsilon {epsilon} {:.3e} (rmse {:.3e} vs {:.3e})",
             law.name(),
@@ -272,7 +273,9 @@ fn arfbl_rho_never_decreases_and_marfbl_rho_moves_both_ways() {
 
 #[test]
 fn asmc_rho_grows_from_rho0_and_settles() {
-    let mut asmc = Law::Asmc.build(scara(), &[]).unwrap();
+    // The thesis' SCARA ASMC (preset: ρ₀ = 10 on every joint, ε = 3, fig. 5.20): ρ₀ is far
+    // below joint 3's 147 N load, so ρ must grow, then settle.
+    let mut asmc = Law::Asmc.build(scara(), &[("design.preset", 1.0)]).unwrap();
     let run = simulate(&scara(), &thesis_scara(), asmc.as_mut(), 10.0);
     let at = |t: f64| run.rho_history[(t / STEP) as usize];
     println!(

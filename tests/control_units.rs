@@ -162,11 +162,13 @@ fn parameter_api_is_one_source_of_truth() {
                 || values.is_empty()
         );
     }
+    // The thesis' printed gains are the preset `design.preset = 1` (the defaults come
+    // from the gain rule, checked in tests/control_gain_rule.rs).
     let value = |law: Law, arm: &str, name: &str| -> f64 {
         let list = match arm {
-            "rr" => law.parameters::<2>(arm),
-            "scara" => law.parameters::<4>(arm),
-            _ => law.parameters::<6>(arm),
+            "rr" => law.thesis_parameters::<2>(arm),
+            "scara" => law.thesis_parameters::<4>(arm),
+            _ => law.thesis_parameters::<6>(arm),
         };
         list.iter()
             .find(|p| p.name == name)
@@ -217,7 +219,10 @@ fn parameter_api_is_one_source_of_truth() {
 
 #[test]
 fn rho_from_the_bound_4_28_grows_with_the_error() {
-    let mut c = Law::Rfbl.build(rr(), &[("rho_from_bound", 1.0)]).unwrap();
+    // The preset's illustrative bounds (α = 0.2, Φ = 5, φ_M = 2.3, D_M = 30).
+    let mut c = Law::Rfbl
+        .build(rr(), &[("design.preset", 1.0), ("rho_from_bound", 1.0)])
+        .unwrap();
     let mut input = zero_error_input(JointVector::zeros());
     c.torque(&input);
     let at_zero = c.diagnostics().rho;

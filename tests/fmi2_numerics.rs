@@ -384,3 +384,58 @@ fn a_serialized_state_holding_a_non_finite_number_is_refused() {
         assert_eq!((api.fmi2FreeFMUstate)(fmu.c, &mut restored), OK);
     }
 }
+
+#[test]
+fn a_gain_that_makes_the_sampled_loop_unstable_gives_a_warning_naming_it() {
+    // K_D h = 3 at h = 1 ms: Jury's test fails (docs/control.md §3).
+    let fmu = Instance::new("rr_fbl");
+    assert_eq!(fmu.set("kd[2]", 3000.0), OK);
+    fmu.initialize(0.0, None);
+    fmu.clear_log();
+    assert_eq!(fmu.step(0.0, 1e-3), WARNING, "{:?}", fmu.messages());
+    let warning = fmu
+        .messages()
+        .into_iter()
+        .find(|m| m.status == WARNING)
+        .expect("a warning message");
+    assert!(
+        warning.text.contains("kd[2]") && warning.text.contains("unstable"),
+        "{}",
+        warning.text
+    );
+    // Once per step size: the next step of the same size is quiet, a new size is checked.
+    assert_eq!(fmu.step(1e-3, 1e-3), OK);
+    // The defaults are stable at 1 ms on every arm and law.
+    for model in ["rr_rfbl", "scara_smc_merl", "ur10_asmc", "ur10_marfbl"] {
+        let fmu = Instance::new(model);
+        fmu.initialize(0.0, None);
+        assert_eq!(fmu.step(0.0, 1e-3), OK, "{model}: {:?}", fmu.messages());
+    }
+    // ... and the FBL defaults are not at h = 0.1 s (K_D h = 4).
+    let fmu = Instance::new("ur10_fbl");
+    fmu.initialize(0.0, None);
+    assert_eq!(fmu.step(0.0, 0.1), WARNING);
+}
+
+#[test]
+fn robust_fbl_reports_the_rho_it_chose_from_the_declared_uncertainty() {
+    let rho_for = |model_error: f64| {
+        let fmu = Instance::new("ur10_rfbl");
+        assert_eq!(fmu.set("design.model_error", model_error), OK);
+        fmu.initialize(0.0, None);
+        fmu.get(&["rho"])[0]
+    };
+    let (small, large) = (rho_for(0.1), rho_for(0.4));
+    assert!(small > 0.0 && large > 2.0 * small, "rho {small} vs {large}");
+    // A bad declaration is refused by name.
+    let fmu = Instance::new("ur10_rfbl");
+    assert_eq!(fmu.set("design.model_error", 0.7), OK);
+    fmu.clear_log();
+    // SAFETY (test code): a live instance.
+    unsafe {
+        assert_eq!((api().fmi2SetupExperiment)(fmu.c, 0, 0.0, 0.0, 0, 0.0), OK);
+        assert_eq!((api().fmi2EnterInitializationMode)(fmu.c), OK);
+        assert_eq!((api().fmi2ExitInitializationMode)(fmu.c), ERROR);
+    }
+    fmu.assert_error_logged(&["design.model_error"]);
+}

@@ -4,7 +4,8 @@
 use robofmu::control::Law;
 use robofmu::scenarios::Scenario;
 use robofmu::scenarios::{
-    DISTURBANCE_ROWS, TABLE_5_9_EPSILONS, rr_findings, table_5_3, table_5_6, table_5_9, table_5_10, ur10_findings,
+    DISTURBANCE_ROWS, NOMINAL_ROW, TABLE_5_9_EPSILONS, rr_findings, table_5_3, table_5_6, table_5_9, table_5_10,
+    ur10_findings,
 };
 use robofmu::uncertainty::DisturbanceKind;
 
@@ -20,7 +21,13 @@ fn tables_have_the_thesis_shapes_and_values() {
     let t56 = table_5_6();
     let t59 = table_5_9();
     let t510 = table_5_10();
-    assert_eq!((t53.len(), t56.len(), t59.len(), t510.len()), (18, 12, 16, 9));
+    // The thesis' rows plus one nominal row (plant = model) per disturbance table.
+    assert_eq!((t53.len(), t56.len(), t59.len(), t510.len()), (24, 16, 16, 12));
+    assert!(
+        t53.iter()
+            .filter(|s| s.row == NOMINAL_ROW)
+            .all(|s| s.thesis_rmse.is_none())
+    );
     assert_eq!(cell(&t53, "No Error", Law::Fbl), Some(0.0775));
     assert_eq!(cell(&t53, "Constant Error", Law::Asmc), Some(0.1722));
     assert_eq!(cell(&t53, "Time-varying Error", Law::Marfbl), Some(0.0607));
@@ -39,16 +46,43 @@ fn tables_have_the_thesis_shapes_and_values() {
 #[test]
 fn every_cell_has_its_disturbance_and_a_perturbed_plant() {
     for s in table_5_3() {
+        assert_eq!(s.config.duration, 10.0);
+        assert_eq!(s.config.step, 1e-3);
+        if s.row == NOMINAL_ROW {
+            // The nominal row: the plant is the controller's model, undisturbed.
+            assert_eq!(s.uncertainty.disturbance.kind(), DisturbanceKind::None);
+            assert_eq!(s.plant().unwrap().arm, (s.nominal)());
+            continue;
+        }
         let expected = DISTURBANCE_ROWS.iter().find(|(_, row)| *row == s.row).unwrap().0;
         assert_eq!(s.uncertainty.disturbance.kind(), expected);
         assert_ne!(s.plant().unwrap().arm, (s.nominal)());
-        assert_eq!(s.config.duration, 10.0);
-        assert_eq!(s.config.step, 1e-3);
     }
-    for s in table_5_10() {
+    for s in table_5_10().into_iter().filter(|s| s.row != NOMINAL_ROW) {
         let expected = DISTURBANCE_ROWS.iter().find(|(_, row)| *row == s.row).unwrap().0;
         assert_eq!(s.uncertainty.disturbance.kind(), expected);
     }
+    // Disturbances scaled per joint: every joint gets the same fraction of its own peak
+    // reference effort (UR10's wrist hundredths of a N·m, its shoulder tens).
+    let d = robofmu::scenarios::ur10_uncertainty().disturbance_amplitude;
+    let (peak, _) =
+        robofmu::scenarios::peak_reference_effort(&robofmu::dynamics::ur10(), &robofmu::trajectory::thesis_ur10());
+    for i in 0..6 {
+        assert!(
+            (d[i].abs() - robofmu::scenarios::DISTURBANCE_FRACTION * peak[i]).abs() < 1e-12,
+            "{d:?}"
+        );
+    }
+    assert!(d[1].abs() > 10.0 && d[5].abs() < 0.1, "{d:?}");
+    // Names are stable and unique.
+    let names: Vec<String> = table_5_3().iter().map(Scenario::name).collect();
+    assert!(names.contains(&"rr.5_3.constant.fbl".to_owned()), "{names:?}");
+    assert!(names.contains(&"rr.5_3.nominal.asmc".to_owned()), "{names:?}");
+    let mut unique = names.clone();
+    unique.sort();
+    unique.dedup();
+    assert_eq!(unique.len(), names.len());
+    assert_eq!(table_5_9()[0].name(), "ur10.5_9.epsilon_0.5.asmc");
     for (k, s) in table_5_9().iter().enumerate() {
         assert_eq!(s.uncertainty.disturbance.kind(), DisturbanceKind::None);
         assert_eq!(s.gains, vec![("epsilon", TABLE_5_9_EPSILONS[k / 4])]);
@@ -56,8 +90,8 @@ fn every_cell_has_its_disturbance_and_a_perturbed_plant() {
     // One arm per robot: every cell of a table perturbs the same way.
     let plants: Vec<_> = table_5_6().iter().map(|s| s.plant().unwrap().arm).collect();
     assert!(plants.windows(2).all(|w| w[0] == w[1]));
-    assert_eq!(rr_findings().len(), 7);
-    assert_eq!(ur10_findings().len(), 2);
+    assert_eq!(rr_findings().len(), 10);
+    assert_eq!(ur10_findings().len(), 3);
 }
 
 #[test]

@@ -29,8 +29,11 @@ from __future__ import annotations
 
 import ctypes
 import hashlib
+import json
 import math
+import os
 import shutil
+import subprocess
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -138,24 +141,33 @@ class Unit:
             self.instantiated = False
 
 
-# Uncertainty as the plant FMU's start values (the values of src/scenarios.rs' table:
-# ±30 % seeded perturbation, payload, 0.1 viscous friction, disturbance amplitudes).
-UNCERTAIN = {
-    "rr": dict(seed=1, payload=0.5, amplitude=[3.0, 1.0]),
-    "scara": dict(seed=2, payload=2.0, amplitude=[10.0, 5.0, 20.0, 1.0]),
-    "ur10": dict(seed=3, payload=2.0, amplitude=[10.0, 20.0, 10.0, 2.0, 2.0, 1.0]),
-}
+SCENARIO_PARAMS = REPO_ROOT / "target/release/examples/scenario_params"
+# The disturbance table of each arm (src/scenarios.rs) and its rows by disturbance_kind.
+TABLES = {"rr": "5_3", "scara": "5_6", "ur10": "5_10"}
+ROWS = {0: "none", 1: "constant", 2: "sinusoidal"}
 
 
-def plant_params(arm: str, disturbance_kind: int) -> dict:
-    u, n = UNCERTAIN[arm], ARMS[arm]
-    params = {"uncertainty": 0.3, "seed": u["seed"], "payload_mass": u["payload"], "disturbance_kind": disturbance_kind}
-    for i in range(n):
-        params[f"friction[{i + 1}]"] = 0.1
-        params[f"disturbance_amplitude[{i + 1}]"] = u["amplitude"][i]
-        params[f"disturbance_omega[{i + 1}]"] = 5.0
-        params[f"disturbance_phase[{i + 1}]"] = 0.0
-    return params
+def scenario(name: str, seed: int | None = None) -> dict:
+    """A scenario of src/scenarios.rs by its stable name (`rr.5_3.constant.fbl`), as
+    `{"plant": start values, "controller": overrides}`, from `examples/scenario_params.rs`
+    (built on first use): the one source of the scenario definitions."""
+    if not SCENARIO_PARAMS.is_file():
+        subprocess.run(
+            [os.environ.get("CARGO", "cargo"), "build", "--quiet", "--release", "--example", "scenario_params"],
+            cwd=REPO_ROOT,
+            check=True,
+        )
+    args = [str(SCENARIO_PARAMS), name] + ([str(seed)] if seed is not None else [])
+    out = subprocess.run(args, capture_output=True, text=True, check=True)
+    return json.loads(out.stdout)
+
+
+def plant_params(arm: str, disturbance_kind: int, seed: int | None = None) -> dict:
+    """The plant start values of the tables' uncertain plant of `arm` (src/scenarios.rs:
+    seeded perturbation, payload, friction, per-joint scaled disturbance) with the
+    disturbance of `disturbance_kind` (0 none, 1 constant, 2 sinusoidal)."""
+    name = f"{arm}.{TABLES[arm]}.{ROWS[disturbance_kind]}.fbl"
+    return scenario(name, seed)["plant"]
 
 
 class RealPort:
