@@ -744,13 +744,14 @@ fn ur10_explanations(out: &mut String, outcomes: &[Outcome]) {
         out,
         "ASMC adds ρ ∘ sat(s/ε) to τ directly (N·m, not scaled by D̂). Inside the layer that is a \
          feedback on s with gain ρ_i/(ε D_ii), sampled every h = 1 ms with τ held: it is stable only \
-         while ρ_i h/(ε D_ii) < 2 (forward-Euler bound), whatever the continuous-time analysis says. \
-         The nominal UR10's D_ii at q = 0 are ({}) kg·m²: the wrist joints are very light.\n",
+         while ρ_i h/(ε D_ii) < 2 and free of sign alternation below 1 (docs/control.md §6); the law \
+         keeps ρ_i ≤ ½ ε/(h (D̂⁻¹)_ii). The nominal UR10's D_ii at q = 0 are ({}) kg·m²: the wrist \
+         joints are very light.\n",
         diagonal.join(", ")
     );
     let mut rows: Vec<(&str, String)> = TABLE_5_9_EPSILONS.iter().map(|e| ("5.9", format!("ε = {e}"))).collect();
     rows.extend(DISTURBANCE_ROWS.iter().map(|(_, r)| ("5.10", r.to_string())));
-    rows.push(("finding", "ASMC gamma = 100".to_owned()));
+    rows.push(("finding", "ASMC thesis gains".to_owned()));
     for (table, row) in rows {
         let Some(o) = find(outcomes, table, &row, Law::Asmc) else {
             continue;
@@ -791,10 +792,9 @@ fn ur10_explanations(out: &mut String, outcomes: &[Outcome]) {
             .unwrap_or(f64::NAN);
         let _ = writeln!(
             out,
-            "- SMC-ERL (eq. 4.40) closes ë + (λ + K1) ė + λ K1 e ≈ 0 (up to the sat term): with the default \
-             K1 = 10 the stiffness λ_i K1 is 200–500, below FBL's K_P = 1000, and its RMSE without \
-             disturbance is {} against RFBL's {}. With K1 = {} (λ_i K1 ≥ 1000) it drops to {} \
-             (chattering {} vs {}): the ranking of SMC-ERL against RFBL follows the unprinted K1, K2.",
+            "- SMC-ERL (eq. 4.40) closes ë + (λ + K1) ė + λ K1 e ≈ 0 outside the layer: with the rule's \
+             K1 = λ = ω its RMSE without disturbance is {} against RFBL's {}. With K1 = {} it is {} \
+             (chattering {} vs {}): inside the layer the sampled-loop rate, not K1, sets the stiffness.",
             sig(default.rmse),
             sig(rfbl),
             scenarios::UR10_STIFF_ERL_K1,
@@ -803,6 +803,317 @@ fn ur10_explanations(out: &mut String, outcomes: &[Outcome]) {
             sig(default.chattering)
         );
     }
+    out.push('\n');
+}
+
+/// Plant seeds of the interval study: none of the tables' (1–3) nor the bar test's (7, 8).
+const STUDY_SEEDS: std::ops::RangeInclusive<u64> = 1001..=1030;
+/// Student's t, 97.5 % quantile, 29 degrees of freedom: the 95 % interval of a mean of 30.
+const T_975_29: f64 = 2.045;
+
+/// RMSE over the seeds of one cell.
+#[derive(Clone, Copy, Debug)]
+struct Interval {
+    mean: f64,
+    /// Half-width of the 95 % interval of the mean.
+    half: f64,
+    seeds: usize,
+}
+
+impl Interval {
+    fn of(values: &[f64]) -> Self {
+        let n = values.len() as f64;
+        let mean = values.iter().sum::<f64>() / n;
+        let variance = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
+        Self {
+            mean,
+            half: if values.len() > 1 { T_975_29 * (variance / n).sqrt() } else { 0.0 },
+            seeds: values.len(),
+        }
+    }
+}
+
+type Study = BTreeMap<(String, String, &'static str), Interval>;
+
+/// Every cell of `list` on each plant seed of [`STUDY_SEEDS`] (the nominal row, which has
+/// no perturbation, once), on every core: (table, row, law) → RMSE interval.
+fn seed_study<const N: usize>(list: &[Scenario<N>]) -> Study {
+    let jobs: Vec<(usize, Scenario<N>)> = list
+        .iter()
+        .enumerate()
+        .flat_map(|(k, s)| {
+            let seeds: Vec<u64> = if s.uncertainty.perturbation.relative_size > 0.0 {
+                STUDY_SEEDS.collect()
+            } else {
+                vec![0]
+            };
+            seeds.into_iter().map(move |seed| {
+                let mut c = s.with_seed(seed);
+                c.config.record_history = false;
+                (k, c)
+            })
+        })
+        .collect();
+    let queue = std::sync::Mutex::new(jobs);
+    let results = std::sync::Mutex::new(vec![Vec::new(); list.len()]);
+    std::thread::scope(|scope| {
+        for _ in 0..std::thread::available_parallelism().map_or(2, |n| n.get()) {
+            scope.spawn(|| {
+                while let Some((k, s)) = queue.lock().unwrap().pop() {
+                    let rmse = s.run().map_or(f64::NAN, |r| r.metrics.rmse);
+                    results.lock().unwrap()[k].push(rmse);
+                }
+            });
+        }
+    });
+    let results = results.into_inner().unwrap();
+    list.iter()
+        .zip(results)
+        .map(|(s, mut values)| {
+            // Order-independent result (the threads finish in any order).
+            values.sort_by(f64::total_cmp);
+            ((s.table.to_owned(), s.row.clone(), law_label(s.law)), Interval::of(&values))
+        })
+        .collect()
+}
+
+fn cell<'a>(study: &'a Study, table: &str, row: &str, law: Law) -> Option<&'a Interval> {
+    study.get(&(table.to_owned(), row.to_owned(), law_label(law)))
+}
+
+fn interval_text(i: Option<&Interval>) -> String {
+    match i {
+        Some(i) if i.mean.is_finite() && i.seeds > 1 => format!("{} ± {}", sig(i.mean), sig(i.half)),
+        Some(i) if i.mean.is_finite() => sig(i.mean),
+        _ => "—".into(),
+    }
+}
+
+fn interval_grid(out: &mut String, study: &Study, table: &str, rows: &[String], laws: &[Law]) {
+    let header: Vec<&str> = laws.iter().map(|l| law_label(*l)).collect();
+    let _ = writeln!(out, "| | {} |\n|---|{}", header.join(" | "), "---|".repeat(laws.len()));
+    for row in rows {
+        let cells: Vec<String> = laws.iter().map(|l| interval_text(cell(study, table, row, *l))).collect();
+        let _ = writeln!(out, "| {row} | {} |", cells.join(" | "));
+    }
+    out.push('\n');
+}
+
+/// Whether interval `a` lies wholly below `b` (their 95 % intervals do not overlap).
+fn clearly_below(a: &Interval, b: &Interval) -> bool {
+    a.mean + a.half < b.mean - b.half
+}
+
+fn best<'a>(study: &'a Study, table: &str, row: &str, laws: &[Law]) -> Option<(Law, &'a Interval)> {
+    laws.iter()
+        .filter_map(|l| cell(study, table, row, *l).map(|i| (*l, i)))
+        .min_by(|a, b| a.1.mean.total_cmp(&b.1.mean))
+}
+
+fn worst<'a>(study: &'a Study, table: &str, row: &str, laws: &[Law]) -> Option<(Law, &'a Interval)> {
+    laws.iter()
+        .filter_map(|l| cell(study, table, row, *l).map(|i| (*l, i)))
+        .max_by(|a, b| a.1.mean.total_cmp(&b.1.mean))
+}
+
+fn seed_section(out: &mut String, study: &Study, disturbance_rows: &[String], epsilon_rows: &[String]) {
+    let _ = writeln!(
+        out,
+        "## Over {} plant seeds: mean ± 95 % interval\n\n\
+         Every cell again on plant seeds {}–{} (the perturbation re-drawn; payload, friction and the \
+         per-joint disturbance as above; the nominal row has no perturbation and runs once). Aggregate \
+         RMSE, mean ± the half-width of the 95 % interval of the mean (t = {T_975_29}, 29 degrees of \
+         freedom). Gains: every law's defaults, the gain rule of docs/control.md.\n",
+        STUDY_SEEDS.clone().count(),
+        STUDY_SEEDS.start(),
+        STUDY_SEEDS.end()
+    );
+    let disturbed: Vec<String> = disturbance_rows[1..].to_vec();
+    for (table, title, rows, laws) in [
+        ("5.3", "RR", disturbance_rows, &TABLE_5_3_LAWS[..]),
+        ("5.6", "SCARA", disturbance_rows, &TABLE_5_6_LAWS[..]),
+        ("5.9", "UR10, ε", epsilon_rows, &TABLE_5_9_LAWS[..]),
+        ("5.10", "UR10", disturbance_rows, &TABLE_5_10_LAWS[..]),
+    ] {
+        let _ = writeln!(out, "### Table {table}: {title}\n");
+        interval_grid(out, study, table, rows, laws);
+    }
+
+    let _ = writeln!(out, "### The thesis' findings, re-judged on these distributions\n");
+    let robust = [Law::Rfbl, Law::Arfbl, Law::Marfbl];
+    // 5.3: ARFBL/MARFBL lowest in every row.
+    let mut lines = Vec::new();
+    for row in &disturbed {
+        if let Some((law, i)) = best(study, "5.3", row, &TABLE_5_3_LAWS) {
+            lines.push(format!("{row}: lowest {} {}", law_label(law), interval_text(Some(i))));
+        }
+    }
+    let adaptive_best = disturbed.iter().all(|row| {
+        best(study, "5.3", row, &TABLE_5_3_LAWS).is_some_and(|(l, _)| matches!(l, Law::Arfbl | Law::Marfbl))
+    });
+    let _ = writeln!(
+        out,
+        "- **5.3: ARFBL and MARFBL have the lowest RMSE in every row** — {}. {}.{}",
+        verdict(adaptive_best),
+        lines.join("; "),
+        if adaptive_best {
+            ""
+        } else {
+            " Because: with the rule every robust FBL law and SMC-ERL/MERL share one sampled-loop rate \
+             inside their layers; RFBL holds its full ρ from t = 0 while ARFBL and MARFBL start at ρ = 0 \
+             and act like FBL until ρ has grown, so the fixed-ρ laws win the initial transient"
+        }
+    );
+    // 5.3: robust FBL better than FBL (thesis: by 35–40 %).
+    let mut ratios = Vec::new();
+    let mut all_better = true;
+    for row in &disturbed {
+        if let (Some(fbl), Some((law, r))) = (cell(study, "5.3", row, Law::Fbl), best(study, "5.3", row, &robust)) {
+            ratios.push(format!("{row}: {} {} vs FBL {}", law_label(law), interval_text(Some(r)), interval_text(Some(fbl))));
+            all_better &= clearly_below(r, fbl) && r.mean <= 0.8 * fbl.mean;
+        }
+    }
+    let _ = writeln!(
+        out,
+        "- **5.3: the robust FBL family beats FBL (thesis: by 35–40 %)** — {} (≥ 20 % and the intervals \
+         apart in every disturbed row): {}.",
+        verdict(all_better),
+        ratios.join("; ")
+    );
+    // 5.3: SMC/ASMC worse than the robust FBL laws; ASMC worst under a constant disturbance.
+    let constant = "Constant Error";
+    let sliding_worse = disturbed.iter().all(|row| {
+        let best_robust = best(study, "5.3", row, &robust).map(|x| x.1.mean).unwrap_or(f64::NAN);
+        [Law::Smc, Law::Asmc]
+            .iter()
+            .all(|l| cell(study, "5.3", row, *l).is_some_and(|i| i.mean > best_robust))
+    });
+    let asmc_worst_constant = worst(study, "5.3", constant, &TABLE_5_3_LAWS).is_some_and(|(l, _)| l == Law::Asmc);
+    let _ = writeln!(
+        out,
+        "- **5.3: SMC and ASMC track worse than the robust FBL laws** — {}; **ASMC worst under a constant \
+         disturbance** — {} (worst: {}). {}",
+        verdict(sliding_worse),
+        verdict(asmc_worst_constant),
+        worst(study, "5.3", constant, &TABLE_5_3_LAWS).map_or("—".into(), |(l, i)| format!(
+            "{} {}",
+            law_label(l),
+            interval_text(Some(i))
+        )),
+        "Both sliding laws use the constant reaching law: off the surface s moves at most at ρ/D, so \
+         the initial error takes longer to remove than under the PD-like laws (the thesis' own \
+         explanation). With the rule's reaching margin and per-joint ρ the gap is small on RR; ASMC \
+         starts from SMC's ρ, so the two are close."
+    );
+    // 5.6: all four nearly equal.
+    let mut spread_lines = Vec::new();
+    let mut equal = true;
+    for row in &disturbed {
+        let means: Vec<f64> = TABLE_5_6_LAWS
+            .iter()
+            .filter_map(|l| cell(study, "5.6", row, *l).map(|i| i.mean))
+            .collect();
+        let (lo, hi) = means.iter().fold((f64::INFINITY, 0.0f64), |(a, b), m| (a.min(*m), b.max(*m)));
+        equal &= hi / lo - 1.0 < 0.01;
+        spread_lines.push(format!("{row}: spread {} %", sig(100.0 * (hi / lo - 1.0))));
+    }
+    let _ = writeln!(
+        out,
+        "- **5.6: on SCARA all four FBL laws have the same RMSE (within 1 %)** — {}: {}.{}",
+        verdict(equal),
+        spread_lines.join("; "),
+        if equal {
+            ""
+        } else {
+            " Because: the thesis ran RFBL with P = I, whose z = q₂e + q₄ė weights e by 1/(2k_p) = 0.0005 \
+             at K_P = 1000, so its robust term adds almost nothing to the high PD gains (its own eq. 4.32 \
+             argument); with P = diag(K_P, I) and ε at the sampled-loop limit (docs/control.md §5) the \
+             layer raises the PD gains and RFBL/ARFBL/MARFBL track better than FBL"
+        }
+    );
+    // 5.9: RMSE grows with ε for every law; ASMC highest, SMC-ERL lowest; RFBL flat.
+    let mut grows = Vec::new();
+    for law in TABLE_5_9_LAWS {
+        let means: Vec<f64> = epsilon_rows
+            .iter()
+            .filter_map(|row| cell(study, "5.9", row, law).map(|i| i.mean))
+            .collect();
+        let increasing = means.windows(2).all(|w| w[1] >= w[0]);
+        grows.push((law, increasing, means));
+    }
+    let all_grow = grows.iter().all(|(_, inc, _)| *inc);
+    let text: Vec<String> = grows
+        .iter()
+        .map(|(l, inc, m)| {
+            format!(
+                "{} {} ({} → {})",
+                law_label(*l),
+                if *inc { "grows" } else { "does not grow" },
+                sig(*m.first().unwrap_or(&f64::NAN)),
+                sig(*m.last().unwrap_or(&f64::NAN))
+            )
+        })
+        .collect();
+    let _ = writeln!(
+        out,
+        "- **5.9: RMSE grows with ε for every law** — {}: {}. A wider layer is a softer loop inside it \
+         (gain ∝ 1/ε), hence a larger bounded error.",
+        verdict(all_grow),
+        text.join("; ")
+    );
+    let mut order_holds = true;
+    let mut order = Vec::new();
+    for row in epsilon_rows {
+        let (b, w) = (best(study, "5.9", row, &TABLE_5_9_LAWS), worst(study, "5.9", row, &TABLE_5_9_LAWS));
+        order_holds &= b.is_some_and(|x| x.0 == Law::SmcErl) && w.is_some_and(|x| x.0 == Law::Asmc);
+        order.push(format!(
+            "{row}: lowest {}, highest {}",
+            b.map_or("—", |x| law_label(x.0)),
+            w.map_or("—", |x| law_label(x.0))
+        ));
+    }
+    let _ = writeln!(
+        out,
+        "- **5.9: SMC-ERL lowest and ASMC highest at every ε** — {}: {}. {}",
+        verdict(order_holds),
+        order.join("; "),
+        "Where it differs: table 5.9 gives every law the same ε, but ε is in units of s for the \
+         sliding laws (rad/s) and of z for RFBL (rad, z = (ė + ζω e)/k_d with our P), so one number is \
+         a different layer per law; and ASMC's ρ adapts (eq. 4.35) under its sampled-loop ceiling \
+         instead of climbing to a cap."
+    );
+    // 5.10: SMC-ERL best without disturbance; RFBL best with; ASMC worst everywhere.
+    let none = cell(study, "5.10", "No Error", Law::SmcErl)
+        .zip(cell(study, "5.10", "No Error", Law::Rfbl))
+        .is_some_and(|(erl, rfbl)| erl.mean < rfbl.mean);
+    let rfbl_with = ["Constant Error", "Time-varying Error"].iter().all(|row| {
+        best(study, "5.10", row, &TABLE_5_10_LAWS).is_some_and(|(l, _)| l == Law::Rfbl)
+    });
+    let asmc_worst = disturbed
+        .iter()
+        .all(|row| worst(study, "5.10", row, &TABLE_5_10_LAWS).is_some_and(|(l, _)| l == Law::Asmc));
+    let _ = writeln!(
+        out,
+        "- **5.10: SMC-ERL best without disturbance** — {}; **RFBL best under disturbances** — {}; \
+         **ASMC worst in every row** — {}. Means: {}. ASMC's constant reaching law is the slowest to \
+         remove the initial error (the thesis' explanation); SMC-ERL and RFBL are, inside their layers, \
+         loops at the same sampled-loop rate, so which of the two is lower follows the layer width their \
+         uncertainty bounds give, not the disturbance.",
+        verdict(none),
+        verdict(rfbl_with),
+        verdict(asmc_worst),
+        disturbed
+            .iter()
+            .map(|row| {
+                let cells: Vec<String> = TABLE_5_10_LAWS
+                    .iter()
+                    .map(|l| format!("{} {}", law_label(*l), interval_text(cell(study, "5.10", row, *l))))
+                    .collect();
+                format!("{row}: {}", cells.join(", "))
+            })
+            .collect::<Vec<_>>()
+            .join("; ")
+    );
     out.push('\n');
 }
 
@@ -840,7 +1151,9 @@ fn main() {
     let _ = writeln!(out, "{}", uncertainty_line("SCARA", &scenarios::scara_uncertainty()));
     let _ = writeln!(out, "{}\n", uncertainty_line("UR10", &scenarios::ur10_uncertainty()));
 
-    let disturbance_rows: Vec<String> = DISTURBANCE_ROWS.iter().map(|(_, r)| r.to_string()).collect();
+    let disturbance_rows: Vec<String> = std::iter::once(scenarios::NOMINAL_ROW.to_string())
+        .chain(DISTURBANCE_ROWS.iter().map(|(_, r)| r.to_string()))
+        .collect();
     table_section(
         &mut out,
         &outcomes,
@@ -884,6 +1197,13 @@ fn main() {
     gains_section::<6>(&mut out, "ur10", &TABLE_5_10_LAWS, &outcomes, "5.10");
     findings(&mut out, &outcomes);
     differences(&mut out, &outcomes);
+
+    let mut study = BTreeMap::new();
+    study.extend(seed_study(&scenarios::table_5_3()));
+    study.extend(seed_study(&scenarios::table_5_6()));
+    study.extend(seed_study(&scenarios::table_5_9()));
+    study.extend(seed_study(&scenarios::table_5_10()));
+    seed_section(&mut out, &study, &disturbance_rows, &epsilon_rows);
 
     if to_stdout {
         print!("{out}");

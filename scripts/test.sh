@@ -9,7 +9,8 @@
 #     (Rust and Python) load them.
 #  4. nextest (or cargo test) over the workspace, importer-tests included; doctests; the
 #     shipped library under valgrind memcheck (scripts/memcheck.sh).
-#  5. Artefacts the Python tests use: the dynamics and closed-loop dumps.
+#  5. Artefacts the Python tests use: the dynamics and closed-loop dumps, the scenario
+#     parameters (tests/python/fmu_master.py takes the tables' plants from them).
 #  6. pytest over tests/python; "no tests collected" (exit 5) is a failure.
 set -euo pipefail
 
@@ -68,8 +69,8 @@ bash scripts/memcheck.sh
 # --- 5. Artefacts for the Python tests ---------------------------------------------------
 # The Pinocchio oracle and the FMU-vs-native tests run these examples themselves; building
 # them here keeps compile errors in this log and compile time out of pytest's.
-step "cargo build --release --example dynamics_dump --example closed_loop_dump"
-cargo build --release --example dynamics_dump --example closed_loop_dump
+step "cargo build --release --example dynamics_dump --example closed_loop_dump --example scenario_params"
+cargo build --release --example dynamics_dump --example closed_loop_dump --example scenario_params
 
 # --- 6. Python tests ---------------------------------------------------------------------
 step "pytest tests/python"

@@ -38,7 +38,7 @@ pub const LAYER_STEP_GAIN: f64 = 0.5;
 pub const REACHING_FACTOR: f64 = 2.0;
 
 /// Number of sample configurations of [`ArmScales`] (q = 0 and a Weyl sequence).
-pub const SAMPLE_CONFIGURATIONS: usize = 128;
+pub const SAMPLE_CONFIGURATIONS: usize = 64;
 
 /// Range of a prismatic joint in the samples, m (revolute joints span [−π, π)).
 pub const PRISMATIC_SAMPLE_RANGE: f64 = 0.3;
@@ -213,29 +213,41 @@ pub fn sample_configuration<const N: usize>(arm: &Arm<N>, k: usize) -> JointVect
 impl<const N: usize> ArmScales<N> {
     pub fn of(arm: &Arm<N>) -> Self {
         let mut ws = Workspace::new();
-        let mut scales = Self {
+        let mut scales = Self::empty();
+        for k in 0..SAMPLE_CONFIGURATIONS {
+            let q = sample_configuration(arm, k);
+            let g = arm.gravity_torque(&q, &mut ws);
+            let d = arm.mass_matrix(&q, &mut ws);
+            scales.include(&g, &d);
+        }
+        scales
+    }
+
+    fn empty() -> Self {
+        Self {
             gravity_max: JointVector::zeros(),
             inertia_max: JointVector::zeros(),
             inertia_min: JointVector::repeat(f64::INFINITY),
             inverse_inertia_max: JointVector::zeros(),
             inverse_inertia_norm_max: 0.0,
-        };
-        for k in 0..SAMPLE_CONFIGURATIONS {
-            let q = sample_configuration(arm, k);
-            let g = arm.gravity_torque(&q, &mut ws);
-            let d = arm.mass_matrix(&q, &mut ws);
-            let inverse = inverse_inertia(&d);
-            for i in 0..N {
-                scales.gravity_max[i] = scales.gravity_max[i].max(g[i].abs());
-                scales.inertia_max[i] = scales.inertia_max[i].max(d[(i, i)]);
-                scales.inertia_min[i] = scales.inertia_min[i].min(d[(i, i)]);
-                scales.inverse_inertia_max[i] = scales.inverse_inertia_max[i].max(inverse[(i, i)]);
-            }
-            let dynamic = nalgebra::DMatrix::from_fn(N, N, |r, c| inverse[(r, c)]);
-            let norm = dynamic.symmetric_eigenvalues().max();
-            scales.inverse_inertia_norm_max = scales.inverse_inertia_norm_max.max(norm);
         }
-        scales
+    }
+
+    /// Widens the extremes by one sample's ĝ(q) and D̂(q).
+    fn include(&mut self, g: &JointVector<N>, d: &JointMatrix<N>) {
+        let inverse = inverse_inertia(d);
+        for i in 0..N {
+            self.gravity_max[i] = self.gravity_max[i].max(g[i].abs());
+            self.inertia_max[i] = self.inertia_max[i].max(d[(i, i)]);
+            self.inertia_min[i] = self.inertia_min[i].min(d[(i, i)]);
+            self.inverse_inertia_max[i] = self.inverse_inertia_max[i].max(inverse[(i, i)]);
+        }
+        // ‖D̂⁻¹‖₂ = 1/λ_min(D̂) for the SPD D̂.
+        let dynamic = nalgebra::DMatrix::from_fn(N, N, |r, c| d[(r, c)]);
+        let smallest = dynamic.symmetric_eigenvalues().min();
+        if smallest > 0.0 {
+            self.inverse_inertia_norm_max = self.inverse_inertia_norm_max.max(1.0 / smallest);
+        }
     }
 
     /// max_q |ĝ_i| + max_q D̂_ii φ_M: the effort joint i needs at most, by joint.
@@ -270,7 +282,7 @@ pub struct GainRule<const N: usize> {
 impl<const N: usize> GainRule<N> {
     pub fn new(nominal: &Arm<N>, design: DesignSpec<N>) -> Result<Self, GainError> {
         design.check()?;
-        let scales = ArmScales::of(nominal);
+        let mut scales = ArmScales::empty();
         let m = design.model_error;
         let alpha = m / (1.0 - m);
         let mut ws = Workspace::new();
@@ -280,6 +292,7 @@ impl<const N: usize> GainRule<N> {
             let q = sample_configuration(nominal, k);
             let g = nominal.gravity_torque(&q, &mut ws);
             let d = nominal.mass_matrix(&q, &mut ws);
+            scales.include(&g, &d);
             let phi = JointVector::<N>::from_fn(|i, _| {
                 m * (g[i].abs() + d[(i, i)] * design.qdd_ref_bound) + design.disturbance[i]
             });
