@@ -562,9 +562,10 @@ fn differences(out: &mut String, outcomes: &[Outcome]) {
         out,
         "\nWhy they can differ at all: the thesis prints neither its perturbation sizes, payload, friction \
          nor its disturbance amplitudes and frequencies, nor its initial state, step size or integrator; \
-         the values used here are ours (`src/scenarios.rs`, repeated above). Where it prints gains we use \
-         them (SPEC.md §4); the remaining gains are the controller module's documented choices, listed \
-         with each table. The absolute numbers are therefore not expected to match; the comparisons \
+         the values used here are ours (`src/scenarios.rs`, repeated above). Every gain comes from one \
+         rule (docs/control.md: ω = 20 rad/s, ζ = 1, the declared uncertainty, the sampled-loop limit), \
+         listed with each table; the thesis' printed gains are the preset `design.preset = 1` (the \
+         \"thesis gains\" extra runs). The absolute numbers are therefore not expected to match; the comparisons \
          between laws in the findings are the meaningful part.\n"
     );
 }
@@ -643,12 +644,13 @@ fn table_remarks(out: &mut String, outcomes: &[Outcome]) {
         let mean_ratio = ratios.iter().sum::<f64>() / ratios.len() as f64;
         let _ = writeln!(
             out,
-            "- Table 5.6: as in the thesis the four laws agree (largest spread within a row {:.1} %, thesis \
-             0.1 %): with K_P = 1000 the robust term is negligible beside the PD gains (the thesis' own \
-             explanation, eq. 4.32). Our absolute values are on average {:.1}× smaller; nearly all of our \
-             error is the first second's transient, so the thesis' larger common value points to a setup \
-             difference it does not print (initial state, the prismatic joint's π/4 m amplitude, or its \
-             integrator).",
+            "- Table 5.6: the thesis' four laws agree to 0.1 %; ours spread by up to {:.1} % within a row. \
+             The thesis ran RFBL with P = I and K_P = 1000, whose z weights e by 1/(2k_p), so its robust \
+             term was negligible beside the PD gains (its own explanation, eq. 4.32); the gain rule's \
+             P = diag(K_P, I) and sampled-loop ε make the layer raise the PD gains (docs/control.md §5). \
+             Our absolute values are on average {:.1}× smaller; nearly all of our error is the first \
+             second's transient, so the thesis' larger common value points to a setup difference it does \
+             not print (initial state, the prismatic joint's π/4 m amplitude, or its integrator).",
             worst, mean_ratio
         );
     }
@@ -684,10 +686,11 @@ fn table_remarks(out: &mut String, outcomes: &[Outcome]) {
         let _ = writeln!(
             out,
             "- Table 5.9 (thesis: every law's RMSE rises with ε, RFBL nearly flat): ours {}. RFBL's ε is in \
-             units of z = Gᵀ Q ξ (z = e/(2k_p) + (k_p + 1) ė/(2 k_p k_d) for P = I, eq. 4.29–4.30: \
-             e/2000 + 0.005 ė with the UR10 gains), so every ε of the table keeps it inside the layer, where \
-             it is FBL plus a small PD increment: flat, as in the thesis. The sliding laws' ε \
-             is in units of s.",
+             units of z = Gᵀ Q ξ; with the thesis' P = I, z ≈ e/2000 + 0.005 ė on the UR10 gains, so every \
+             ε of the table kept RFBL inside its layer with a negligible robust term: flat. With the rule's \
+             P = diag(K_P, I), z = (ė + ζω e)/k_d, and the table's ε are 5–50× the rule's own ε: the layer \
+             gain ρ/(ε k_d) falls as 1/ε and RFBL's RMSE rises with ε like the sliding laws'. The sliding \
+             laws' ε is in units of s.",
             trends.join("; ")
         );
     }
@@ -721,13 +724,14 @@ fn transient_share(s: &Summary) -> f64 {
 }
 
 /// A gain's value in a run: the override, else the law's default for the arm.
+/// The value of gain `name` in effect for `overrides` (design parameters resolved).
 fn gain_value<const N: usize>(law: Law, arm: &str, overrides: &[(&'static str, f64)], name: &str) -> Option<f64> {
-    overrides.iter().find(|(n, _)| *n == name).map(|(_, v)| *v).or_else(|| {
-        law.parameters::<N>(arm)
-            .into_iter()
-            .find(|p| p.name == name)
-            .map(|p| p.default)
-    })
+    let nominal = robofmu::control::params::builtin_arm::<N>(arm)?;
+    law.resolved_parameters(&nominal, overrides)
+        .ok()?
+        .into_iter()
+        .find(|p| p.name == name)
+        .map(|p| p.default)
 }
 
 /// Explanations of the UR10 differences, each computed from runs.
@@ -827,7 +831,11 @@ impl Interval {
         let variance = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
         Self {
             mean,
-            half: if values.len() > 1 { T_975_29 * (variance / n).sqrt() } else { 0.0 },
+            half: if values.len() > 1 {
+                T_975_29 * (variance / n).sqrt()
+            } else {
+                0.0
+            },
             seeds: values.len(),
         }
     }
@@ -872,7 +880,10 @@ fn seed_study<const N: usize>(list: &[Scenario<N>]) -> Study {
         .map(|(s, mut values)| {
             // Order-independent result (the threads finish in any order).
             values.sort_by(f64::total_cmp);
-            ((s.table.to_owned(), s.row.clone(), law_label(s.law)), Interval::of(&values))
+            (
+                (s.table.to_owned(), s.row.clone(), law_label(s.law)),
+                Interval::of(&values),
+            )
         })
         .collect()
 }
@@ -893,7 +904,10 @@ fn interval_grid(out: &mut String, study: &Study, table: &str, rows: &[String], 
     let header: Vec<&str> = laws.iter().map(|l| law_label(*l)).collect();
     let _ = writeln!(out, "| | {} |\n|---|{}", header.join(" | "), "---|".repeat(laws.len()));
     for row in rows {
-        let cells: Vec<String> = laws.iter().map(|l| interval_text(cell(study, table, row, *l))).collect();
+        let cells: Vec<String> = laws
+            .iter()
+            .map(|l| interval_text(cell(study, table, row, *l)))
+            .collect();
         let _ = writeln!(out, "| {row} | {} |", cells.join(" | "));
     }
     out.push('\n');
@@ -969,7 +983,12 @@ fn seed_section(out: &mut String, study: &Study, disturbance_rows: &[String], ep
     let mut all_better = true;
     for row in &disturbed {
         if let (Some(fbl), Some((law, r))) = (cell(study, "5.3", row, Law::Fbl), best(study, "5.3", row, &robust)) {
-            ratios.push(format!("{row}: {} {} vs FBL {}", law_label(law), interval_text(Some(r)), interval_text(Some(fbl))));
+            ratios.push(format!(
+                "{row}: {} {} vs FBL {}",
+                law_label(law),
+                interval_text(Some(r)),
+                interval_text(Some(fbl))
+            ));
             all_better &= clearly_below(r, fbl) && r.mean <= 0.8 * fbl.mean;
         }
     }
@@ -1005,6 +1024,14 @@ fn seed_section(out: &mut String, study: &Study, disturbance_rows: &[String], ep
          explanation). With the rule's reaching margin and per-joint ρ the gap is small on RR; ASMC \
          starts from SMC's ρ, so the two are close."
     );
+    if !asmc_worst_constant {
+        let _ = writeln!(
+            out,
+            "  Where it differs: FBL, the one law without a term for the uncertainty, is the worst under a \
+             constant disturbance; ASMC's ρ₀ covers the declared disturbance (the thesis' ASMC started from \
+             ρ₀ = 10 and had to learn it, the \"ASMC thesis gains\" runs)."
+        );
+    }
     // 5.6: all four nearly equal.
     let mut spread_lines = Vec::new();
     let mut equal = true;
@@ -1013,7 +1040,9 @@ fn seed_section(out: &mut String, study: &Study, disturbance_rows: &[String], ep
             .iter()
             .filter_map(|l| cell(study, "5.6", row, *l).map(|i| i.mean))
             .collect();
-        let (lo, hi) = means.iter().fold((f64::INFINITY, 0.0f64), |(a, b), m| (a.min(*m), b.max(*m)));
+        let (lo, hi) = means
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(a, b), m| (a.min(*m), b.max(*m)));
         equal &= hi / lo - 1.0 < 0.01;
         spread_lines.push(format!("{row}: spread {} %", sig(100.0 * (hi / lo - 1.0))));
     }
@@ -1064,7 +1093,10 @@ fn seed_section(out: &mut String, study: &Study, disturbance_rows: &[String], ep
     let mut order_holds = true;
     let mut order = Vec::new();
     for row in epsilon_rows {
-        let (b, w) = (best(study, "5.9", row, &TABLE_5_9_LAWS), worst(study, "5.9", row, &TABLE_5_9_LAWS));
+        let (b, w) = (
+            best(study, "5.9", row, &TABLE_5_9_LAWS),
+            worst(study, "5.9", row, &TABLE_5_9_LAWS),
+        );
         order_holds &= b.is_some_and(|x| x.0 == Law::SmcErl) && w.is_some_and(|x| x.0 == Law::Asmc);
         order.push(format!(
             "{row}: lowest {}, highest {}",
@@ -1079,16 +1111,18 @@ fn seed_section(out: &mut String, study: &Study, disturbance_rows: &[String], ep
         order.join("; "),
         "Where it differs: table 5.9 gives every law the same ε, but ε is in units of s for the \
          sliding laws (rad/s) and of z for RFBL (rad, z = (ė + ζω e)/k_d with our P), so one number is \
-         a different layer per law; and ASMC's ρ adapts (eq. 4.35) under its sampled-loop ceiling \
-         instead of climbing to a cap."
+         a different layer per law; ASMC's ρ adapts (eq. 4.35) under its sampled-loop ceiling \
+         instead of climbing to a cap; and SMC-MERL's finite-time surface is stiffer near e = 0 (slope \
+         up to 15.8 μ₂ = 158 1/s at its error floor, against SMC-ERL's λ = 20 1/s), so where it is \
+         lowest its surface, not its reaching law, is why."
     );
     // 5.10: SMC-ERL best without disturbance; RFBL best with; ASMC worst everywhere.
     let none = cell(study, "5.10", "No Error", Law::SmcErl)
         .zip(cell(study, "5.10", "No Error", Law::Rfbl))
         .is_some_and(|(erl, rfbl)| erl.mean < rfbl.mean);
-    let rfbl_with = ["Constant Error", "Time-varying Error"].iter().all(|row| {
-        best(study, "5.10", row, &TABLE_5_10_LAWS).is_some_and(|(l, _)| l == Law::Rfbl)
-    });
+    let rfbl_with = ["Constant Error", "Time-varying Error"]
+        .iter()
+        .all(|row| best(study, "5.10", row, &TABLE_5_10_LAWS).is_some_and(|(l, _)| l == Law::Rfbl));
     let asmc_worst = disturbed
         .iter()
         .all(|row| worst(study, "5.10", row, &TABLE_5_10_LAWS).is_some_and(|(l, _)| l == Law::Asmc));
@@ -1096,9 +1130,10 @@ fn seed_section(out: &mut String, study: &Study, disturbance_rows: &[String], ep
         out,
         "- **5.10: SMC-ERL best without disturbance** — {}; **RFBL best under disturbances** — {}; \
          **ASMC worst in every row** — {}. Means: {}. ASMC's constant reaching law is the slowest to \
-         remove the initial error (the thesis' explanation); SMC-ERL and RFBL are, inside their layers, \
-         loops at the same sampled-loop rate, so which of the two is lower follows the layer width their \
-         uncertainty bounds give, not the disturbance.",
+         remove the initial error (the thesis' explanation). RFBL beats SMC-ERL in every row here: both \
+         have their fast mode at the sampled-loop rate inside their layers, but RFBL's layer also \
+         stiffens the position loop to K̃_P = k_p + ρ/(2ε) ≈ 6 600 1/s² (docs/control.md §5), while \
+         SMC-ERL's error decays on its surface at λ = 20 1/s.",
         verdict(none),
         verdict(rfbl_with),
         verdict(asmc_worst),

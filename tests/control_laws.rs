@@ -252,15 +252,19 @@ fn heavier_rr() -> Arm<2> {
 
 #[test]
 fn arfbl_rho_never_decreases_and_marfbl_rho_moves_both_ways() {
+    // The update laws 4.34 and 4.35 on the thesis' gains (preset: P = I, ρ(0) = 0,
+    // k_ρ = k_a = 5); with the rule's P = diag(K_P, I) V̇_id is far more negative and
+    // MARFBL's ρ does not come down within 10 s on this plant.
     let plant = heavier_rr();
-    let mut arfbl = Law::Arfbl.build(rr(), &[]).unwrap();
+    let preset = [("design.preset", 1.0)];
+    let mut arfbl = Law::Arfbl.build(rr(), &preset).unwrap();
     let run = simulate(&plant, &thesis_rr(), arfbl.as_mut(), 10.0);
     assert!(run.all_finite);
     assert!(run.rho_history.windows(2).all(|w| w[1] >= w[0]), "ARFBL rho decreased");
     let arfbl_final = *run.rho_history.last().unwrap();
     assert!(arfbl_final > 0.0, "ARFBL rho never grew");
 
-    let mut marfbl = Law::Marfbl.build(rr(), &[]).unwrap();
+    let mut marfbl = Law::Marfbl.build(rr(), &preset).unwrap();
     let run = simulate(&plant, &thesis_rr(), marfbl.as_mut(), 10.0);
     assert!(run.all_finite);
     let rises = run.rho_history.windows(2).any(|w| w[1] > w[0]);

@@ -114,10 +114,12 @@ fn smc_merl_is_finite_at_exactly_zero_error() {
     let gains = SmcMerlGains::<2>::for_arm("rr");
     let controller = SmcMerl::new(rr(), gains).unwrap();
     let slope = controller.surface_slope(&JointVector::zeros());
-    // μ₁ (5/3)·0 + μ₂ (3/5) δ^{−2/5} with δ = 1e-3.
-    let expected = 10.0 * 0.6 * 1e-3f64.powf(-0.4);
+    // μ₁ (5/3)·0 + μ₂ δ^{−2/5} with δ = 1e-3: inside the floor the k/l term is the line
+    // e δ^{k/l − 1}, so its slope is δ^{−2/5} (it was (k/l) δ^{−2/5} when only the slope,
+    // not the surface, was floored; src/control/smc_merl.rs says why).
+    let expected = 10.0 * 1e-3f64.powf(-0.4);
     assert!(slope.iter().all(|a| (a - expected).abs() < 1e-9), "{slope:?}");
-    // Continuous at the floor, exact above it.
+    // Exact above the floor.
     let above = controller.surface_slope(&JointVector::from([0.1, -0.1]));
     let exact = 10.0 * (5.0 / 3.0) * 0.1f64.powf(2.0 / 3.0) + 10.0 * 0.6 * 0.1f64.powf(-0.4);
     assert!((above[0] - exact).abs() < 1e-12 && (above[1] - exact).abs() < 1e-12);

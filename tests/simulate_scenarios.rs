@@ -88,7 +88,11 @@ fn every_cell_has_its_disturbance_and_a_perturbed_plant() {
         assert_eq!(s.gains, vec![("epsilon", TABLE_5_9_EPSILONS[k / 4])]);
     }
     // One arm per robot: every cell of a table perturbs the same way.
-    let plants: Vec<_> = table_5_6().iter().map(|s| s.plant().unwrap().arm).collect();
+    let plants: Vec<_> = table_5_6()
+        .iter()
+        .filter(|s| s.row != NOMINAL_ROW)
+        .map(|s| s.plant().unwrap().arm)
+        .collect();
     assert!(plants.windows(2).all(|w| w[0] == w[1]));
     assert_eq!(rr_findings().len(), 10);
     assert_eq!(ur10_findings().len(), 3);

@@ -111,6 +111,17 @@ pub fn si_units() -> Vec<Unit> {
             },
             vec![],
         ),
+        // Adaptation rates of ASMC's per-joint rho (eq. 4.35 per joint).
+        unit(
+            "N.m/s",
+            BaseUnit {
+                kg: Some(1),
+                m: Some(2),
+                s: Some(-3),
+                ..base()
+            },
+            vec![],
+        ),
         unit(
             "1/(kg.m2)",
             BaseUnit {
