@@ -4,7 +4,7 @@
 
 use robofmu::control::gain_rule::{ArmScales, DesignSpec, GainRule, LAYER_STEP_GAIN, inverse_inertia};
 use robofmu::control::{Asmc, AsmcGains, ControlInput, Controller, Gains, Law, Rfbl, RfblGains};
-use robofmu::dynamics::{ArmState, JointVector, Workspace, rr, scara, ur10};
+use robofmu::dynamics::{ArmState, Workspace, rr, scara, ur10};
 use robofmu::trajectory::thesis_ur10;
 
 fn value(list: &[robofmu::control::ParameterInfo], name: &str) -> f64 {
@@ -130,7 +130,10 @@ fn asmc_rho_stays_under_its_sampled_loop_ceiling() {
     let trajectory = thesis_ur10();
     let mut ws = Workspace::new();
     let mut state = ArmState::<6>::zeros();
-    let d = JointVector::<6>::from_column_slice(&[10.0, 20.0, 10.0, 2.0, 2.0, 1.0]);
+    // The tables' constant disturbance, scaled per joint (src/scenarios.rs): a 1 N·m
+    // disturbance on the 0.0018 kg·m² wrist is beyond what any sampled-loop-safe ρ₆ at
+    // ε = 0.5 can hold (ρ̄₆ ≈ 0.45 N·m, docs/control.md §6).
+    let d = robofmu::scenarios::ur10_uncertainty().disturbance_amplitude;
     let h = 1e-3;
     let mut worst_ratio: f64 = 0.0;
     for k in 0..3000 {

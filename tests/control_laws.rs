@@ -164,17 +164,18 @@ fn print_rmse_table() {
     }
 }
 
-/// Measured aggregate RMSE (rad/m, 10 s, nominal arm, q(0) = 0, defaults), rounded up by
-/// about 1.5×: rr, scara, ur10.
+/// Measured aggregate RMSE (rad/m, 10 s, nominal arm, q(0) = 0, defaults: the gain rule
+/// of docs/control.md since issue 11, which replaced the thesis-gain defaults these bounds
+/// were first measured with), rounded up by about 1.5×: rr, scara, ur10.
 const RMSE_BOUNDS: [(Law, [f64; 3]); 8] = [
-    (Law::Fbl, [0.036, 0.029, 0.042]),     // measured 0.0237, 0.0191, 0.0279
-    (Law::Rfbl, [0.041, 0.029, 0.042]),    // 0.0271, 0.0194, 0.0282
-    (Law::Arfbl, [0.036, 0.029, 0.042]),   // 0.0237, 0.0191, 0.0279
-    (Law::Marfbl, [0.036, 0.029, 0.042]),  // 0.0237, 0.0191, 0.0279
-    (Law::Smc, [0.022, 0.044, 0.041]),     // 0.0148, 0.0291, 0.0274
-    (Law::SmcErl, [0.033, 0.033, 0.048]),  // 0.0218, 0.0217, 0.0322
-    (Law::SmcMerl, [0.033, 0.033, 0.050]), // 0.0219, 0.0219, 0.0332
-    (Law::Asmc, [0.021, 0.037, 0.040]),    // 0.0138, 0.0248, 0.0268
+    (Law::Fbl, [0.030, 0.030, 0.044]),     // measured 0.0199, 0.0199, 0.0293
+    (Law::Rfbl, [0.024, 0.023, 0.032]),    // 0.0160, 0.0151, 0.0214
+    (Law::Arfbl, [0.030, 0.030, 0.044]),   // 0.0199, 0.0199, 0.0293 (ρ stays 0: V never grows)
+    (Law::Marfbl, [0.030, 0.030, 0.044]),  // 0.0199, 0.0199, 0.0293
+    (Law::Smc, [0.027, 0.123, 0.069]),     // 0.0180, 0.0820, 0.0456 (constant reaching law)
+    (Law::SmcErl, [0.025, 0.023, 0.035]),  // 0.0161, 0.0151, 0.0228
+    (Law::SmcMerl, [0.025, 0.023, 0.035]), // 0.016, 0.015, 0.023
+    (Law::Asmc, [0.027, 0.116, 0.067]),    // 0.0181, 0.0769, 0.0444
 ];
 
 #[test]

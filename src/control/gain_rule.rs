@@ -188,7 +188,7 @@ pub struct ArmScales<const N: usize> {
 /// [−π, π) (revolute) or [−0.3, 0.3) m (prismatic). Deterministic, platform independent.
 pub fn sample_configuration<const N: usize>(arm: &Arm<N>, k: usize) -> JointVector<N> {
     const ROOTS: [f64; 8] = [
-        1.414_213_562_373_095,
+        std::f64::consts::SQRT_2,
         1.732_050_807_568_877,
         2.236_067_977_499_79,
         2.645_751_311_064_591,

@@ -17,7 +17,8 @@
 //!   e δ^{r−1} (continuous at δ), and a_i is its slope δ^{r−1}: s and a stay consistent
 //!   (a ė is exactly d/dt of the surface terms), so the reaching law 4.38 holds
 //!   everywhere; only inside δ the surface is linear instead of finite-time. δ = 1e-3,
-//!   k/l = 3/5: slope ≤ 15.8 μ₂.
+//!   k/l = 3/5: slope ≤ 15.8 μ₂ (the preset; the gain rule takes δ ≈ 5.5e-3, slope 4ω).
+//!
 //! Diagnostics: s, V = ½ sᵀs, V̇ its backward difference.
 
 use crate::dynamics::{Arm, JointVector};
@@ -71,16 +72,23 @@ impl<const N: usize> Gains<N> for SmcMerlGains<N> {
     }
 
     /// μ₁ = μ₂ = ω/2 (near e ~ 0.1 rad the surface's slope is then ≈ λ = ω), K₁ = ω,
-    /// K₂ = η and ε as SMC-ERL; m/p, k/l and δ as the preset.
+    /// K₂ = η and ε as SMC-ERL; m/p, k/l as the preset; the error floor where the k/l
+    /// term's slope μ₂ δ^{k/l−1} is 4ω (δ = 8^{−5/2} ≈ 5.5e-3 rad): the surface is at most
+    /// four times as stiff as the linear one near e = 0, so the a ė term's torque stays
+    /// smooth at 1 kHz (with δ = 1e-3 the UR10 base joints' mean |Δτ| exceeded 1 N·m).
     fn from_rule(rule: &GainRule<N>) -> Self {
         let k2 = rule.acceleration_bound;
+        let preset = Self::for_arm("");
+        let mu2 = 0.5 * rule.lambda;
+        let exponent = preset.k / preset.l;
         Self {
             mu1: JointVector::repeat(0.5 * rule.lambda),
-            mu2: JointVector::repeat(0.5 * rule.lambda),
+            mu2: JointVector::repeat(mu2),
             k1: JointVector::repeat(rule.lambda),
             k2,
             epsilon: rule.reaching_layer(rule.lambda, &k2),
-            ..Self::for_arm("")
+            error_floor: libm::pow(4.0 * rule.lambda / mu2, 1.0 / (exponent - 1.0)),
+            ..preset
         }
     }
 
