@@ -144,6 +144,8 @@ class Unit:
 SCENARIO_PARAMS = REPO_ROOT / "target/release/examples/scenario_params"
 # The disturbance table of each arm (src/scenarios.rs) and its rows by disturbance_kind.
 TABLES = {"rr": "5_3", "scara": "5_6", "ur10": "5_10"}
+# A law of each table (any: every cell of a row has the same plant).
+TABLE_LAW = {"rr": "fbl", "scara": "fbl", "ur10": "rfbl"}
 ROWS = {0: "none", 1: "constant", 2: "sinusoidal"}
 
 
@@ -166,7 +168,7 @@ def plant_params(arm: str, disturbance_kind: int, seed: int | None = None) -> di
     """The plant start values of the tables' uncertain plant of `arm` (src/scenarios.rs:
     seeded perturbation, payload, friction, per-joint scaled disturbance) with the
     disturbance of `disturbance_kind` (0 none, 1 constant, 2 sinusoidal)."""
-    name = f"{arm}.{TABLES[arm]}.{ROWS[disturbance_kind]}.fbl"
+    name = f"{arm}.{TABLES[arm]}.{ROWS[disturbance_kind]}.{TABLE_LAW[arm]}"
     return scenario(name, seed)["plant"]
 
 

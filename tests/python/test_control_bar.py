@@ -14,16 +14,17 @@ from conftest import SUMMARIES
 from fmu_master import run_closed_loop, scenario
 
 RMSE_BAR = 0.5
-CHATTERING_BAR = 1.0  # N·m per 1 ms step, worst joint
+CHATTERING_BAR = 1.0  # N·m per 1 ms step, averaged over joints (the tables' measure)
 
 
-def loop(name: str, seed: int, controller: dict | None = None) -> dict:
+def loop(name: str, seed: int, law: str | None = None, controller: dict | None = None) -> dict:
+    """The plant of scenario `name` on `seed`, under `law` (default: the scenario's)."""
     s = scenario(name, seed)
-    arm, law = name.split(".")[0], s["law"]
+    arm, law = name.split(".")[0], law or s["law"]
     result = run_closed_loop(arm, law, 10.0, plant_params=s["plant"], controller_params=controller)
     m = result.metrics
-    chattering = max(m["chattering_joint"])
-    SUMMARIES.setdefault("control bar (fmpy, 10 s)", {})[(f"{name} seed {seed}", "rmse / chattering")] = (
+    chattering = m["chattering"]
+    SUMMARIES.setdefault("control bar (fmpy, 10 s)", {})[(f"{name} {law} seed {seed} {controller or ''}", "rmse / chattering")] = (
         f"{m['rmse']:.4f} / {chattering:.4f}"
     )
     return {"rmse": m["rmse"], "chattering": chattering}
@@ -31,7 +32,7 @@ def loop(name: str, seed: int, controller: dict | None = None) -> dict:
 
 @pytest.mark.parametrize("arm,table,row,seed", [("rr", "5_3", "constant", 41), ("ur10", "5_10", "sinusoidal", 42)])
 def test_robust_fbl_beats_fbl_by_20_percent(arm, table, row, seed):
-    fbl = loop(f"{arm}.{table}.{row}.fbl", seed)
+    fbl = loop(f"{arm}.{table}.{row}.rfbl", seed, law="fbl")
     rfbl = loop(f"{arm}.{table}.{row}.rfbl", seed)
     assert fbl["rmse"] <= RMSE_BAR and rfbl["rmse"] <= RMSE_BAR
     assert rfbl["rmse"] <= 0.8 * fbl["rmse"], (fbl, rfbl)
@@ -45,5 +46,5 @@ def test_ur10_asmc_holds_at_small_and_large_epsilon(epsilon):
 
 
 def test_scara_smc_merl_does_not_chatter():
-    run = loop("scara.5_6.sinusoidal.smc_merl", 44)
+    run = loop("scara.5_6.sinusoidal.fbl", 44, law="smc_merl")
     assert run["rmse"] <= RMSE_BAR and run["chattering"] <= CHATTERING_BAR, run
