@@ -930,6 +930,20 @@ fn worst<'a>(study: &'a Study, table: &str, row: &str, laws: &[Law]) -> Option<(
         .max_by(|a, b| a.1.mean.total_cmp(&b.1.mean))
 }
 
+/// Why the sliding laws trail on RR (finding 5.3).
+const SLIDING_REACHING: &str = "Both sliding laws use the constant reaching law: off the surface s moves at most \
+     at ρ/D, so the initial error takes longer to remove than under the PD-like laws (the thesis' own \
+     explanation). With the rule's reaching margin and per-joint ρ the gap is small on RR; ASMC starts \
+     from SMC's ρ, so the two are close.";
+
+/// Why one ε per row of table 5.9 is not one layer (finding 5.9).
+const EPSILON_UNITS: &str = "Where it differs: table 5.9 gives every law the same ε, but ε is in units of s \
+     for the sliding laws (rad/s) and of z for RFBL (rad, z = (ė + ζω e)/k_d with our P), so one number is a \
+     different layer per law; ASMC's ρ adapts (eq. 4.35) under its sampled-loop ceiling instead of climbing \
+     to a cap; and SMC-MERL's finite-time surface is stiffer than SMC-ERL's linear one near e = 0 (slope up \
+     to 4ω = 80 1/s at its error floor against λ = 20 1/s), so where it is lowest its surface, not its \
+     reaching law, is why.";
+
 fn seed_section(out: &mut String, study: &Study, disturbance_rows: &[String], epsilon_rows: &[String]) {
     let _ = writeln!(
         out,
@@ -1019,10 +1033,7 @@ fn seed_section(out: &mut String, study: &Study, disturbance_rows: &[String], ep
             law_label(l),
             interval_text(Some(i))
         )),
-        "Both sliding laws use the constant reaching law: off the surface s moves at most at ρ/D, so \
-         the initial error takes longer to remove than under the PD-like laws (the thesis' own \
-         explanation). With the rule's reaching margin and per-joint ρ the gap is small on RR; ASMC \
-         starts from SMC's ρ, so the two are close."
+        SLIDING_REACHING
     );
     if !asmc_worst_constant {
         let _ = writeln!(
@@ -1109,12 +1120,7 @@ fn seed_section(out: &mut String, study: &Study, disturbance_rows: &[String], ep
         "- **5.9: SMC-ERL lowest and ASMC highest at every ε** — {}: {}. {}",
         verdict(order_holds),
         order.join("; "),
-        "Where it differs: table 5.9 gives every law the same ε, but ε is in units of s for the \
-         sliding laws (rad/s) and of z for RFBL (rad, z = (ė + ζω e)/k_d with our P), so one number is \
-         a different layer per law; ASMC's ρ adapts (eq. 4.35) under its sampled-loop ceiling \
-         instead of climbing to a cap; and SMC-MERL's finite-time surface is stiffer near e = 0 (slope \
-         up to 15.8 μ₂ = 158 1/s at its error floor, against SMC-ERL's λ = 20 1/s), so where it is \
-         lowest its surface, not its reaching law, is why."
+        EPSILON_UNITS
     );
     // 5.10: SMC-ERL best without disturbance; RFBL best with; ASMC worst everywhere.
     let none = cell(study, "5.10", "No Error", Law::SmcErl)

@@ -19,6 +19,11 @@ const RMSE_BAR: f64 = 0.5;
 const CHATTERING_BAR: f64 = 1.0;
 const ASMC_UR10_BAR: f64 = 0.15;
 
+/// `value ≤ bar`, false for NaN (a failed run must not pass).
+fn within(value: f64, bar: f64) -> bool {
+    value <= bar
+}
+
 fn seeds() -> Vec<(u64, f64)> {
     match std::env::var("ROBOFMU_BAR_SEEDS") {
         Ok(list) => list
@@ -126,13 +131,13 @@ fn every_law_holds_the_bar_on_unseen_plants() {
             "{label}: rmse {:.4}, chattering {:.4} N·m (worst joint {:.4})",
             o.rmse, o.chattering, o.worst_joint_chattering
         );
-        if !(o.rmse <= RMSE_BAR) {
+        if !within(o.rmse, RMSE_BAR) {
             failures.push(format!("{label}: rmse {} > {RMSE_BAR}", o.rmse));
         }
-        if o.law != Law::Fbl && !(o.chattering <= CHATTERING_BAR) {
+        if o.law != Law::Fbl && !within(o.chattering, CHATTERING_BAR) {
             failures.push(format!("{label}: chattering {} > {CHATTERING_BAR} N·m", o.chattering));
         }
-        if o.arm == "ur10" && o.law == Law::Asmc && !(o.rmse <= ASMC_UR10_BAR) {
+        if o.arm == "ur10" && o.law == Law::Asmc && !within(o.rmse, ASMC_UR10_BAR) {
             failures.push(format!("{label}: rmse {} > {ASMC_UR10_BAR}", o.rmse));
         }
     }
@@ -159,7 +164,7 @@ fn every_law_holds_the_bar_on_unseen_plants() {
             o.rmse,
             100.0 * (best / o.rmse - 1.0)
         );
-        if !(best <= bound) {
+        if !within(best, bound) {
             failures.push(format!(
                 "{} {} seed {}: best robust FBL {best} > {bound} (FBL {})",
                 o.arm, o.row, o.seed, o.rmse
