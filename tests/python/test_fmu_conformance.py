@@ -47,8 +47,12 @@ CAPABILITIES = {
 }
 REQUIRED_UNITS = {"rad", "m", "rad/s", "m/s", "rad/s2", "N.m", "N", "kg", "kg.m2", "s"}
 # Units of controller gains: K_P (1/s2), K_D and lambda (1/s), adaptation rates of rho
-# (rad/s3) and the inverse-inertia bound D_M of eq. 4.22.
-GAIN_UNITS = {"1/s", "1/s2", "rad/s3", "1/(kg.m2)"}
+# (rad/s3; N.m/s for ASMC's per-joint rho) and the inverse-inertia bound D_M of eq. 4.22.
+GAIN_UNITS = {"1/s", "1/s2", "rad/s3", "N.m/s", "1/(kg.m2)"}
+# FMI 2.0 structured names (§2.2.9): B-names joined by "." (e.g. design.bandwidth), the
+# last one optionally indexed (design.disturbance[2]).
+B_NAME = r"[A-Za-z_][A-Za-z0-9_]*"
+STRUCTURED = rf"{B_NAME}(?:\.{B_NAME})*"
 
 
 def arm_of(name: str) -> str:
@@ -154,11 +158,11 @@ def test_model_description_follows_spec(name):
     # Structured names: name[i] blocks are 1-based and contiguous.
     blocks: dict[str, list[int]] = {}
     for v in md.modelVariables:
-        m = re.fullmatch(r"([A-Za-z_][A-Za-z0-9_]*)\[(\d+)\]", v.name)
+        m = re.fullmatch(rf"({STRUCTURED})\[(\d+)\]", v.name)
         if m:
             blocks.setdefault(m.group(1), []).append(int(m.group(2)))
         else:
-            assert re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", v.name), f"{v.name} is not a structured name"
+            assert re.fullmatch(STRUCTURED, v.name), f"{v.name} is not a structured name"
     for base, idx in blocks.items():
         assert sorted(idx) == list(range(1, len(idx) + 1)), f"{base}[...] indices {sorted(idx)}"
 
