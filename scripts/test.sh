@@ -9,8 +9,9 @@
 #     (Rust and Python) load them. The first build also writes the SSP packages, fmus/ssp/.
 #  4. nextest (or cargo test) over the workspace, importer-tests included; doctests; the
 #     shipped library under valgrind memcheck (scripts/memcheck.sh).
-#  5. Artefacts the Python tests use: the dynamics, closed-loop and URDF dumps; the study
-#     files of examples/studies/ checked against robofmu::scenarios.
+#  5. Artefacts the Python tests use: the dynamics, closed-loop and URDF dumps, the scenario
+#     parameters (robofmu.master takes the tables' plants from them); the study files
+#     of examples/studies/ checked against robofmu::scenarios.
 #  6. pytest over tests/python (the robofmu Python package of python/ included: its batch
 #     studies start local and real Dask clusters on 127.0.0.1); "no tests collected"
 #     (exit 5) is a failure.
@@ -71,8 +72,8 @@ bash scripts/memcheck.sh
 # --- 5. Artefacts for the Python tests ---------------------------------------------------
 # The Pinocchio oracle and the FMU-vs-native tests run these examples themselves; building
 # them here keeps compile errors in this log and compile time out of pytest's.
-step "cargo build --release --example dynamics_dump --example closed_loop_dump"
-cargo build --release --example dynamics_dump --example closed_loop_dump
+step "cargo build --release --example dynamics_dump --example closed_loop_dump --example scenario_params"
+cargo build --release --example dynamics_dump --example closed_loop_dump --example scenario_params
 # The study files of examples/studies/ are written from robofmu::scenarios: stale ones fail.
 step "cargo run --release --example thesis_studies -- --check"
 cargo run --release --example thesis_studies -- --check

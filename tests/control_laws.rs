@@ -164,17 +164,18 @@ fn print_rmse_table() {
     }
 }
 
-/// Measured aggregate RMSE (rad/m, 10 s, nominal arm, q(0) = 0, defaults), rounded up by
-/// about 1.5×: rr, scara, ur10.
+/// Measured aggregate RMSE (rad/m, 10 s, nominal arm, q(0) = 0, defaults: the gain rule
+/// of docs/control.md since issue 11, which replaced the thesis-gain defaults these bounds
+/// were first measured with), rounded up by about 1.5×: rr, scara, ur10.
 const RMSE_BOUNDS: [(Law, [f64; 3]); 8] = [
-    (Law::Fbl, [0.036, 0.029, 0.042]),     // measured 0.0237, 0.0191, 0.0279
-    (Law::Rfbl, [0.041, 0.029, 0.042]),    // 0.0271, 0.0194, 0.0282
-    (Law::Arfbl, [0.036, 0.029, 0.042]),   // 0.0237, 0.0191, 0.0279
-    (Law::Marfbl, [0.036, 0.029, 0.042]),  // 0.0237, 0.0191, 0.0279
-    (Law::Smc, [0.022, 0.044, 0.041]),     // 0.0148, 0.0291, 0.0274
-    (Law::SmcErl, [0.033, 0.033, 0.048]),  // 0.0218, 0.0217, 0.0322
-    (Law::SmcMerl, [0.033, 0.033, 0.050]), // 0.0219, 0.0219, 0.0332
-    (Law::Asmc, [0.021, 0.037, 0.040]),    // 0.0138, 0.0248, 0.0268
+    (Law::Fbl, [0.030, 0.030, 0.044]),     // measured 0.0199, 0.0199, 0.0293
+    (Law::Rfbl, [0.024, 0.023, 0.032]),    // 0.0160, 0.0151, 0.0214
+    (Law::Arfbl, [0.030, 0.030, 0.044]),   // 0.0199, 0.0199, 0.0293 (ρ stays 0: V never grows)
+    (Law::Marfbl, [0.030, 0.030, 0.044]),  // 0.0199, 0.0199, 0.0293
+    (Law::Smc, [0.027, 0.123, 0.069]),     // 0.0180, 0.0820, 0.0456 (constant reaching law)
+    (Law::SmcErl, [0.025, 0.023, 0.035]),  // 0.0161, 0.0151, 0.0228
+    (Law::SmcMerl, [0.025, 0.023, 0.035]), // 0.016, 0.015, 0.023
+    (Law::Asmc, [0.027, 0.116, 0.067]),    // 0.0181, 0.0769, 0.0444
 ];
 
 #[test]
@@ -211,15 +212,16 @@ fn every_feedback_law_tracks_every_nominal_arm() {
 
 #[test]
 fn boundary_layer_removes_the_chattering_of_the_sign_law() {
-    for (law, epsilon) in [
-        (Law::Rfbl, 0.01),
-        (Law::Smc, 1.0),
-        (Law::SmcErl, 0.5),
-        (Law::SmcMerl, 0.5),
-        (Law::Asmc, 1.0),
-    ] {
+    // The layer is the gain rule's default ε of each law (docs/control.md §3).
+    for law in [Law::Rfbl, Law::Smc, Law::SmcErl, Law::SmcMerl, Law::Asmc] {
+        let epsilon = law
+            .parameters::<2>("rr")
+            .into_iter()
+            .find(|p| p.name == "epsilon")
+            .unwrap()
+            .default;
         let sign = run_law(law, rr(), &thesis_rr(), &[("epsilon", 0.0)]);
-        let layer = run_law(law, rr(), &thesis_rr(), &[("epsilon", epsilon)]);
+        let layer = run_law(law, rr(), &thesis_rr(), &[]);
         println!(
             "{} rr chattering: sign law {:.3e}, epsilon {epsilon} {:.3e} (rmse {:.3e} vs {:.3e})",
             law.name(),
@@ -251,15 +253,19 @@ fn heavier_rr() -> Arm<2> {
 
 #[test]
 fn arfbl_rho_never_decreases_and_marfbl_rho_moves_both_ways() {
+    // The update laws 4.34 and 4.35 on the thesis' gains (preset: P = I, ρ(0) = 0,
+    // k_ρ = k_a = 5); with the rule's P = diag(K_P, I) V̇_id is far more negative and
+    // MARFBL's ρ does not come down within 10 s on this plant.
     let plant = heavier_rr();
-    let mut arfbl = Law::Arfbl.build(rr(), &[]).unwrap();
+    let preset = [("design.preset", 1.0)];
+    let mut arfbl = Law::Arfbl.build(rr(), &preset).unwrap();
     let run = simulate(&plant, &thesis_rr(), arfbl.as_mut(), 10.0);
     assert!(run.all_finite);
     assert!(run.rho_history.windows(2).all(|w| w[1] >= w[0]), "ARFBL rho decreased");
     let arfbl_final = *run.rho_history.last().unwrap();
     assert!(arfbl_final > 0.0, "ARFBL rho never grew");
 
-    let mut marfbl = Law::Marfbl.build(rr(), &[]).unwrap();
+    let mut marfbl = Law::Marfbl.build(rr(), &preset).unwrap();
     let run = simulate(&plant, &thesis_rr(), marfbl.as_mut(), 10.0);
     assert!(run.all_finite);
     let rises = run.rho_history.windows(2).any(|w| w[1] > w[0]);
@@ -272,7 +278,9 @@ fn arfbl_rho_never_decreases_and_marfbl_rho_moves_both_ways() {
 
 #[test]
 fn asmc_rho_grows_from_rho0_and_settles() {
-    let mut asmc = Law::Asmc.build(scara(), &[]).unwrap();
+    // The thesis' SCARA ASMC (preset: ρ₀ = 10 on every joint, ε = 3, fig. 5.20): ρ₀ is far
+    // below joint 3's 147 N load, so ρ must grow, then settle.
+    let mut asmc = Law::Asmc.build(scara(), &[("design.preset", 1.0)]).unwrap();
     let run = simulate(&scara(), &thesis_scara(), asmc.as_mut(), 10.0);
     let at = |t: f64| run.rho_history[(t / STEP) as usize];
     println!(

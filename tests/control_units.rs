@@ -114,10 +114,12 @@ fn smc_merl_is_finite_at_exactly_zero_error() {
     let gains = SmcMerlGains::<2>::for_arm("rr");
     let controller = SmcMerl::new(rr(), gains).unwrap();
     let slope = controller.surface_slope(&JointVector::zeros());
-    // μ₁ (5/3)·0 + μ₂ (3/5) δ^{−2/5} with δ = 1e-3.
-    let expected = 10.0 * 0.6 * 1e-3f64.powf(-0.4);
+    // μ₁ (5/3)·0 + μ₂ δ^{−2/5} with δ = 1e-3: inside the floor the k/l term is the line
+    // e δ^{k/l − 1}, so its slope is δ^{−2/5} (it was (k/l) δ^{−2/5} when only the slope,
+    // not the surface, was floored; src/control/smc_merl.rs says why).
+    let expected = 10.0 * 1e-3f64.powf(-0.4);
     assert!(slope.iter().all(|a| (a - expected).abs() < 1e-9), "{slope:?}");
-    // Continuous at the floor, exact above it.
+    // Exact above the floor.
     let above = controller.surface_slope(&JointVector::from([0.1, -0.1]));
     let exact = 10.0 * (5.0 / 3.0) * 0.1f64.powf(2.0 / 3.0) + 10.0 * 0.6 * 0.1f64.powf(-0.4);
     assert!((above[0] - exact).abs() < 1e-12 && (above[1] - exact).abs() < 1e-12);
@@ -162,11 +164,13 @@ fn parameter_api_is_one_source_of_truth() {
                 || values.is_empty()
         );
     }
+    // The thesis' printed gains are the preset `design.preset = 1` (the defaults come
+    // from the gain rule, checked in tests/control_gain_rule.rs).
     let value = |law: Law, arm: &str, name: &str| -> f64 {
         let list = match arm {
-            "rr" => law.parameters::<2>(arm),
-            "scara" => law.parameters::<4>(arm),
-            _ => law.parameters::<6>(arm),
+            "rr" => law.thesis_parameters::<2>(arm),
+            "scara" => law.thesis_parameters::<4>(arm),
+            _ => law.thesis_parameters::<6>(arm),
         };
         list.iter()
             .find(|p| p.name == name)
@@ -217,7 +221,10 @@ fn parameter_api_is_one_source_of_truth() {
 
 #[test]
 fn rho_from_the_bound_4_28_grows_with_the_error() {
-    let mut c = Law::Rfbl.build(rr(), &[("rho_from_bound", 1.0)]).unwrap();
+    // The preset's illustrative bounds (α = 0.2, Φ = 5, φ_M = 2.3, D_M = 30).
+    let mut c = Law::Rfbl
+        .build(rr(), &[("design.preset", 1.0), ("rho_from_bound", 1.0)])
+        .unwrap();
     let mut input = zero_error_input(JointVector::zeros());
     c.torque(&input);
     let at_zero = c.diagnostics().rho;

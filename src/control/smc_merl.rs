@@ -10,13 +10,14 @@
 //!   lets m, p, k, l be any positive reals.
 //! * a ė is d/dt of the surface terms, so on the nominal plant ṡ = −K₁ s − K₂ sat(s/ε)
 //!   (4.38). D(q) in 4.41 is D̂ (the controller has only the nominal model).
-//! * The bound: with k/l < 1 the second term of a grows as |e|^{k/l−1} → ∞ at e = 0 (and
-//!   the first too if m/p < 1). We evaluate each term whose exponent is below 1 at
-//!   max(|e_i|, δ), δ = `error_floor`: a_i is exact for |e_i| ≥ δ, continuous, and capped
-//!   at μ₂ (k/l) δ^{k/l−1} below (δ = 1e-3, k/l = 3/5: 15.8 μ₂·0.6 ≈ 95 1/s for μ₂ = 10,
-//!   well inside what the 1 kHz loop tolerates). Inside |e_i| < δ the reaching law holds
-//!   only approximately, which a boundary layer does anyway. At e = 0 exactly, a is
-//!   finite and s = ė.
+//! * The bound: with k/l < 1 the term's slope (k/l)|e|^{k/l−1} → ∞ at e = 0, and so does
+//!   the stiffness of the loop on the surface: sampled at h, a stiffness above ~1/h²
+//!   turns into a limit cycle of large torque steps (2.6 N·m per step measured on SCARA).
+//!   Inside |e_i| < δ = `error_floor` each term with exponent r < 1 is therefore the line
+//!   e δ^{r−1} (continuous at δ), and a_i is its slope δ^{r−1}: s and a stay consistent
+//!   (a ė is exactly d/dt of the surface terms), so the reaching law 4.38 holds
+//!   everywhere; only inside δ the surface is linear instead of finite-time. δ = 1e-3,
+//!   k/l = 3/5: slope ≤ 15.8 μ₂ (the preset; the gain rule takes δ ≈ 5.5e-3, slope 4ω).
 //!
 //! Diagnostics: s, V = ½ sᵀs, V̇ its backward difference.
 
@@ -25,9 +26,10 @@ use crate::dynamics::{Arm, JointVector};
 use super::common::{
     LyapunovMonitor, NominalModel, check_non_negative, check_non_negative_vector, check_positive, sat_vector, sign,
 };
+use super::gain_rule::GainRule;
 use super::params::{GainError, Gains, ParameterVisitor};
 use super::smc::sliding_lyapunov;
-use super::{ControlInput, Controller, ControllerSnapshot, Diagnostics};
+use super::{ControlInput, Controller, ControllerSnapshot, Diagnostics, SampledLoop};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SmcMerlGains<const N: usize> {
@@ -69,6 +71,27 @@ impl<const N: usize> Gains<N> for SmcMerlGains<N> {
         }
     }
 
+    /// μ₁ = μ₂ = ω/2 (near e ~ 0.1 rad the surface's slope is then ≈ λ = ω), K₁ = ω,
+    /// K₂ = η and ε as SMC-ERL; m/p, k/l as the preset; the error floor where the k/l
+    /// term's slope μ₂ δ^{k/l−1} is 4ω (δ = 8^{−5/2} ≈ 5.5e-3 rad): the surface is at most
+    /// four times as stiff as the linear one near e = 0, so the a ė term's torque stays
+    /// smooth at 1 kHz (with δ = 1e-3 the UR10 base joints' mean |Δτ| exceeded 1 N·m).
+    fn from_rule(rule: &GainRule<N>) -> Self {
+        let k2 = rule.acceleration_bound;
+        let preset = Self::for_arm("");
+        let mu2 = 0.5 * rule.lambda;
+        let exponent = preset.k / preset.l;
+        Self {
+            mu1: JointVector::repeat(0.5 * rule.lambda),
+            mu2: JointVector::repeat(mu2),
+            k1: JointVector::repeat(rule.lambda),
+            k2,
+            epsilon: rule.reaching_layer(rule.lambda, &k2),
+            error_floor: libm::pow(4.0 * rule.lambda / mu2, 1.0 / (exponent - 1.0)),
+            ..preset
+        }
+    }
+
     fn visit(&mut self, visitor: &mut ParameterVisitor<'_>) {
         visitor.vector("mu1", "", "surface gain mu1 of sig(e)^(m/p), eq. 4.37", &mut self.mu1);
         visitor.vector("mu2", "", "surface gain mu2 of sig(e)^(k/l), eq. 4.37", &mut self.mu2);
@@ -107,18 +130,27 @@ pub struct SmcMerl<const N: usize> {
     monitor: LyapunovMonitor<N>,
 }
 
-/// sign(x)|x|^r: the real odd root, sign preserved.
-fn signed_power(x: f64, r: f64) -> f64 {
-    sign(x) * libm::pow(x.abs(), r)
+/// sign(x)|x|^r: the real odd root, sign preserved; for r < 1 linear inside |x| < floor
+/// (x floor^{r−1}, continuous at the floor and with the slope [`power_slope`] holds there).
+/// Why: the finite-time term's stiffness r|x|^{r−1} grows without bound as x → 0, and a
+/// loop sampled at h turns any stiffness above ~1/h² into a limit cycle (measured: 2.6 N·m
+/// of torque change per step on SCARA before this floor).
+fn signed_power(x: f64, r: f64, floor: f64) -> f64 {
+    if r < 1.0 && x.abs() < floor {
+        x * libm::pow(floor, r - 1.0)
+    } else {
+        sign(x) * libm::pow(x.abs(), r)
+    }
 }
 
-/// r |x|^{r−1}, with |x| held at `floor` when r < 1 (where it would diverge at 0).
+/// d/dx of [`signed_power`]: r |x|^{r−1}, and floor^{r−1} inside the floor when r < 1.
 fn power_slope(x: f64, r: f64, floor: f64) -> f64 {
-    let magnitude = if r < 1.0 { x.abs().max(floor) } else { x.abs() };
     if r == 1.0 {
         1.0
+    } else if r < 1.0 && x.abs() < floor {
+        libm::pow(floor, r - 1.0)
     } else {
-        r * libm::pow(magnitude, r - 1.0)
+        r * libm::pow(x.abs(), r - 1.0)
     }
 }
 
@@ -151,7 +183,8 @@ impl<const N: usize> SmcMerl<N> {
         let e = input.position_error();
         let g = &self.gains;
         JointVector::from_fn(|i, _| {
-            g.mu1[i] * signed_power(e[i], self.first_exponent) + g.mu2[i] * signed_power(e[i], self.second_exponent)
+            g.mu1[i] * signed_power(e[i], self.first_exponent, g.error_floor)
+                + g.mu2[i] * signed_power(e[i], self.second_exponent, g.error_floor)
         }) + input.velocity_error()
     }
 
@@ -203,5 +236,16 @@ impl<const N: usize> Controller<N> for SmcMerl<N> {
 
     fn restore(&mut self, snapshot: &ControllerSnapshot<N>) {
         self.monitor.restore(snapshot);
+    }
+
+    /// Inside the layer ṡ = −(K₁ + K₂/ε) s; on the surface the slope a (bounded at the
+    /// error floor) plays λ's part.
+    fn sampled_loop(&mut self, input: &ControlInput<N>, step: f64) -> Option<SampledLoop> {
+        let g = self.gains;
+        let slope = self.surface_slope(&input.position_error());
+        (0..N).find_map(|i| {
+            let rate = g.k1[i] + if g.epsilon > 0.0 { g.k2[i] / g.epsilon } else { 0.0 };
+            SampledLoop::check_surface("mu2", i, slope[i], rate, step)
+        })
     }
 }
