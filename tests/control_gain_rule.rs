@@ -81,7 +81,7 @@ fn robust_fbl_p_makes_a_plane_of_slope_zeta_omega_and_rho_exceeds_eta() {
 fn an_unseen_arm_gets_a_stable_loop() {
     // The UR10 with every link twice as heavy and a new name: no table of ours knows it.
     let mut arm = ur10();
-    arm.name = "heavy_ur10";
+    arm.name = "heavy_ur10".into();
     for link in arm.links.iter_mut() {
         link.mass *= 2.0;
         link.inertia *= 2.0;

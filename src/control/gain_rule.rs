@@ -203,7 +203,7 @@ pub fn sample_configuration<const N: usize>(arm: &Arm<N>, k: usize) -> JointVect
         }
         let root = ROOTS[j % ROOTS.len()] + (j / ROOTS.len()) as f64;
         let u = (k as f64 * root).fract() * 2.0 - 1.0;
-        match arm.joints[j].kind {
+        match arm.joints[j].kind() {
             JointKind::Revolute => u * std::f64::consts::PI,
             JointKind::Prismatic => u * PRISMATIC_SAMPLE_RANGE,
         }

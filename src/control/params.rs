@@ -210,9 +210,9 @@ impl<const N: usize, G: Gains<N>> Tuned<N, G> {
     /// parameter set.
     fn resolve(&self, nominal: &Arm<N>, defaults: &Self) -> Result<G, GainError> {
         let base = match self.design {
-            Some(design) if design.thesis_preset => G::for_arm(nominal.name),
+            Some(design) if design.thesis_preset => G::for_arm(&nominal.name),
             Some(design) => G::from_rule(&GainRule::new(nominal, design)?),
-            None => G::for_arm(nominal.name),
+            None => G::for_arm(&nominal.name),
         };
         let set = values_of(&self.gains);
         let untouched = values_of(&defaults.gains);
@@ -320,7 +320,7 @@ impl Law {
         fn list<const N: usize, G: Gains<N>>(nominal: &Arm<N>, feedback: bool) -> Vec<ParameterInfo> {
             match Tuned::<N, G>::defaults(nominal, feedback) {
                 Ok(mut tuned) => list_of(&mut |v| tuned.visit(v)),
-                Err(_) => G::for_arm(nominal.name).parameter_list(),
+                Err(_) => G::for_arm(&nominal.name).parameter_list(),
             }
         }
         let f = self.is_feedback();
