@@ -248,11 +248,17 @@ fn epsilon_table<const N: usize>(
     Ok(out)
 }
 
+fn without_nominal_row<const N: usize>(table: Vec<Scenario<N>>) -> Vec<Scenario<N>> {
+    table.into_iter().filter(|s| s.row != scenarios::NOMINAL_ROW).collect()
+}
+
 fn studies() -> Result<Vec<(&'static str, String)>, String> {
-    let t53 = scenarios::table_5_3();
-    let t56 = scenarios::table_5_6();
+    // The nominal row (plant = model) has no plant seed to vary: the Monte Carlo studies
+    // cover the three disturbance rows, whose plant is the table's perturbed arm.
+    let t53 = without_nominal_row(scenarios::table_5_3());
+    let t56 = without_nominal_row(scenarios::table_5_6());
     let t59 = scenarios::table_5_9();
-    let t510 = scenarios::table_5_10();
+    let t510 = without_nominal_row(scenarios::table_5_10());
     let t53_laws = laws_of(&t53);
     let mut files = vec![
         (
