@@ -6,7 +6,7 @@
 //!     [--step 1e-3] [--param plant.NAME=VALUE] [--param controller.NAME=VALUE] ...
 //! ```
 //!
-//! `--param` names are the FMU variable names (SPEC.md §4), prefixed by the FMU they belong
+//! `--param` names are the FMU variable names (docs/interface.md), prefixed by the FMU they belong
 //! to, so that a test passes the same dictionary to the FMUs (as start values) and here:
 //! - `controller.*`: any gain of [`Law::parameters`] (the controller FMU exposes that list);
 //! - `plant.*`: `q0[i]`, `qd0[i]`, `internal_step` and the uncertainty of [`PLANT_NAMES`].

@@ -3,7 +3,7 @@
     .venv/bin/python examples/fmpy_closed_loop.py                       # UR10 + SMC-ERL, 10 s
     .venv/bin/python examples/fmpy_closed_loop.py --arm rr --law rfbl --uncertain
 
-Couples <arm>_trajectory → <arm>_<law> → <arm>_plant from fmus/ with the SPEC.md §4 master
+Couples <arm>_trajectory → <arm>_<law> → <arm>_plant from fmus/ with the docs/interface.md master
 of robofmu.master (python/robofmu/master.py) and saves docs/img/<arm>_<law>[_uncertain].png: joint
 tracking (q and q_ref), tracking error, torque τ and the robust gain ρ (or, for a law
 without ρ, its Lyapunov function V). Build the FMUs first:

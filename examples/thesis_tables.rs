@@ -1177,7 +1177,7 @@ fn main() {
     );
     let _ = writeln!(
         out,
-        "Setup (SPEC.md §3): t ∈ [0, 10] s, q(0) = q̇(0) = 0, communication step h = 1 ms with τ held, \
+        "Setup (docs/conventions.md): t ∈ [0, 10] s, q(0) = q̇(0) = 0, communication step h = 1 ms with τ held, \
          plant RK4 sub-steps of 1 ms, the thesis' reference sinusoids. Every table number is the \
          aggregate RMSE `sqrt(mean_k mean_i e_ki²)`, e = q_d − q at the 10 001 communication points \
          (t = 0 and t = 10 s included). The controller holds the nominal arm; the plant simulates the \

@@ -1,7 +1,7 @@
 //! Every experiment behind the thesis' tables 5.3, 5.6, 5.9 and 5.10, defined here and
 //! nowhere else.
 //!
-//! Common to all (SPEC.md §3): t ∈ [0, 10] s, q(0) = q̇(0) = 0, communication step
+//! Common to all (docs/conventions.md): t ∈ [0, 10] s, q(0) = q̇(0) = 0, communication step
 //! h = 1 ms, plant RK4 sub-steps of at most 1 ms, the thesis' sinusoids (§5.1.2, §5.2.2,
 //! §5.3.2). Every table reports the **aggregate** RMSE `sqrt(mean_k mean_i e_ki²)` over
 //! the 10 001 communication points, t = 0 and t = 10 s included; so do we.
@@ -280,7 +280,7 @@ impl<const N: usize> Scenario<N> {
     }
 }
 
-/// The default experiment of SPEC.md §3: 10 s, h = 1 ms, internal step 1 ms.
+/// The default experiment of docs/conventions.md: 10 s, h = 1 ms, internal step 1 ms.
 pub fn thesis_config() -> SimulationConfig {
     SimulationConfig::default()
 }

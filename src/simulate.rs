@@ -1,6 +1,6 @@
 //! The native closed-loop simulator: the oracle that FMU co-simulations must reproduce.
 //!
-//! Semantics (SPEC.md §4), for communication points t_k = k·h, k = 0, 1, …, n with
+//! Semantics (docs/interface.md), for communication points t_k = k·h, k = 0, 1, …, n with
 //! n = T / h (an integer):
 //!
 //! 1. read the plant outputs q(t_k), q̇(t_k) and the trajectory outputs q_d, q̇_d, q̈_d at t_k;
@@ -16,7 +16,7 @@
 //! t_k up to the last bit), so FMU runs reproduce this loop exactly. The controller's advance happens after the plant
 //! step; both see only the held inputs, so the order does not change any number.
 //!
-//! Metrics over the n + 1 communication points, t = 0 and t = T included (SPEC.md §3):
+//! Metrics over the n + 1 communication points, t = 0 and t = T included (docs/conventions.md):
 //! e_k = q_d(t_k) − q(t_k); RMSE per joint `sqrt(mean_k e_ki²)`, aggregate
 //! `sqrt(mean_k mean_i e_ki²)`; max |τ| per joint and overall; chattering = mean |Δτ|
 //! over the n steps, Δτ_k = τ_k − τ_{k−1}, per joint and aggregate (mean over joints).
@@ -31,7 +31,7 @@ use crate::uncertainty::PlantModel;
 /// How one closed-loop run is set up.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SimulationConfig {
-    /// Final time T, s (SPEC.md §3 default 10 s).
+    /// Final time T, s (docs/conventions.md default 10 s).
     pub duration: f64,
     /// Communication step h, s (default 1 ms).
     pub step: f64,

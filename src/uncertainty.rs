@@ -1,4 +1,4 @@
-//! The plant's side of uncertainty (SPEC.md §4): the "true" arm that a plant simulates
+//! The plant's side of uncertainty (docs/interface.md): the "true" arm that a plant simulates
 //! and the controller never sees, and the external disturbance torque.
 //!
 //! An [`Uncertainty`] is a plain description (what a plant FMU's parameters hold); its
@@ -237,7 +237,7 @@ impl<const N: usize> Disturbance<N> {
 }
 
 /// Everything in which the true plant differs from the nominal arm. The default is the
-/// nominal arm itself (SPEC.md §4: every such parameter defaults to nominal).
+/// nominal arm itself (docs/interface.md: every such parameter defaults to nominal).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Uncertainty<const N: usize> {
     /// Seeded perturbation of every link (applied first).
@@ -328,7 +328,7 @@ impl<const N: usize> PlantModel<N> {
         tau + self.disturbance.at(t)
     }
 
-    /// One communication step of the plant (SPEC.md §4): from `state` at `t`, integrate
+    /// One communication step of the plant (docs/interface.md): from `state` at `t`, integrate
     /// over [t, t + step] with τ held and d evaluated at every RK4 stage time, in
     /// ceil(step / internal_step) equal RK4 sub-steps. This is the plant FMU's
     /// `fmi2DoStep` and the native simulator's plant step.

@@ -1,4 +1,4 @@
-//! Closed loops of every feedback law on the three nominal arms (SPEC.md §3 semantics:
+//! Closed loops of every feedback law on the three nominal arms (docs/conventions.md semantics:
 //! h = 1 ms, τ held over the step, RK4 plant, controller `advance` every step).
 //! About 40 closed loops of 10 s: run with `cargo test --release` (a few seconds; the
 //! unoptimised build takes minutes).

@@ -177,7 +177,7 @@ fn parameter_api_is_one_source_of_truth() {
             .unwrap_or_else(|| panic!("{name}"))
             .default
     };
-    // SPEC.md §4.
+    // docs/interface.md.
     assert_eq!(
         (value(Law::Fbl, "rr", "kp[2]"), value(Law::Fbl, "rr", "kd[1]")),
         (120.0, 15.0)

@@ -1,8 +1,8 @@
-//! SPEC.md §2 check values and the RR closed forms.
+//! docs/conventions.md check values and the RR closed forms.
 
 use robofmu::dynamics::{JointVector, Workspace, rr, scara, ur10};
 
-/// `actual` rounds to the value as SPEC.md prints it (every printed digit reproduced).
+/// `actual` rounds to the value as docs/conventions.md prints it (every printed digit reproduced).
 fn assert_printed(actual: f64, printed: &str, what: &str) {
     let expected: f64 = printed.parse().unwrap();
     let decimals = printed.split('.').nth(1).map_or(0, str::len) as i32;

@@ -1,5 +1,5 @@
 //! Properties every correct rigid-body model has, checked on the three thesis arms over
-//! many random states, plus the RR closed forms of SPEC.md §2.
+//! many random states, plus the RR closed forms of docs/conventions.md.
 
 use nalgebra::{Matrix2, Matrix4, SMatrix, Vector2};
 use rand::{RngExt, SeedableRng};
@@ -28,7 +28,7 @@ fn worst_over_states<const N: usize>(
         .fold(0.0, f64::max)
 }
 
-/// The standard two-link closed forms, SPEC.md §2 (the printed eq. 3.23–3.25 are garbled).
+/// The standard two-link closed forms, docs/conventions.md (the printed eq. 3.23–3.25 are garbled).
 struct RrClosedForm {
     d: Matrix2<f64>,
     c: Matrix2<f64>,

@@ -1,4 +1,4 @@
-//! The native closed-loop simulator: SPEC.md §4 semantics, metrics (SPEC.md §3),
+//! The native closed-loop simulator: docs/interface.md semantics, metrics (docs/conventions.md),
 //! determinism, divergence reporting. Uses a computed-torque law local to this test.
 
 use robofmu::control::{ControlInput, Controller, Diagnostics};
@@ -202,7 +202,7 @@ fn semantics_hold_tau_over_each_step_and_sub_step_with_internal_step() {
     };
     let mut law = ComputedTorque::new(ur10(), 1000.0, 100.0);
     let result = simulate(&plant, &mut law, &trajectory, ArmState::zeros(), &config).unwrap();
-    // The master loop of SPEC.md §4 written out by hand.
+    // The master loop of docs/interface.md written out by hand.
     let mut reference_law = ComputedTorque::new(ur10(), 1000.0, 100.0);
     let mut ws = Workspace::new();
     let mut state = ArmState::<6>::zeros();

@@ -2,7 +2,7 @@
 //
 //   ur10_fd MODEL.txt --q a,b,.. --qd .. --tau .. [--iterations N] [--repeats R]
 //
-// MODEL.txt is the pinocchio::Model that tests/python/pinocchio_arms.py builds from SPEC's
+// MODEL.txt is the pinocchio::Model that tests/python/pinocchio_arms.py builds from docs/conventions.md's
 // DH table, saved by benches/pinocchio/ur10_pinocchio.py, so this program and the Python
 // oracle use the very same model. Pinocchio is used header-only (without
 // PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION), so every algorithm is compiled here with the

@@ -1,7 +1,7 @@
 """Pinocchio's side of ``scripts/bench_pinocchio.sh``: the UR10 model and state, and the
 Python-package route.
 
-``export DIR`` builds the UR10 with ``tests/python/pinocchio_arms.py`` (SPEC §2's DH table,
+``export DIR`` builds the UR10 with ``tests/python/pinocchio_arms.py`` (the DH table of docs/conventions.md,
 independent of our Rust code), saves it with Pinocchio's own serialization for
 ``ur10_fd.cpp`` to load, and writes the benchmark state: ``benches/dynamics.rs``' q and q̇,
 and τ = ID(q, q̇, q̈) by Pinocchio's RNEA, so every route must give back that q̈.

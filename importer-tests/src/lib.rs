@@ -2,7 +2,7 @@
 //! `tests/`: robofmu's `.fmu` files in `fmus/` are imported (unzipped, their
 //! modelDescription.xml parsed, their library loaded) and instantiated by a third-party
 //! importer, and a closed loop trajectory → controller → plant runs with the semantics of
-//! SPEC.md §4, call for call as the `"spec"` schedule of `python/robofmu/master.py`:
+//! docs/interface.md, call for call as the `"spec"` schedule of `python/robofmu/master.py`:
 //!
 //! - each FMU: `fmi2Instantiate`, its start values (`fmi2SetReal`, or `fmi2SetInteger` for
 //!   Integer variables), `fmi2SetupExperiment(start 0, no stop time)`; then

@@ -268,7 +268,7 @@ pub fn default_log_categories() -> Vec<Category> {
 
 impl ModelDeclaration {
     /// A declaration with robofmu's defaults: modelName = modelIdentifier, the capabilities of
-    /// [`CoSimulation::robofmu`], the default log categories, the SPEC §3 default experiment,
+    /// [`CoSimulation::robofmu`], the default log categories, the docs/conventions.md default experiment,
     /// `generationTool = "robofmu modeldesc <version>"`, the SI unit and robot type catalogues.
     pub fn new(model_identifier: impl Into<String>) -> Self {
         let model_identifier = model_identifier.into();

@@ -62,7 +62,7 @@ pub struct FmiModelDescription {
 #[serde(rename_all = "camelCase")]
 pub enum VariableNamingConvention {
     Flat,
-    /// `q[1]`, `a.b`: what robofmu uses (SPEC §4).
+    /// `q[1]`, `a.b`: what robofmu uses (docs/interface.md).
     Structured,
 }
 
@@ -99,7 +99,7 @@ pub struct CoSimulation {
 
 impl CoSimulation {
     /// The capabilities of a robofmu FMU: variable step size yes (each `fmi2DoStep` splits
-    /// its step into RK4 sub-steps), inputs held constant over a step (SPEC §3, so no
+    /// its step into RK4 sub-steps), inputs held constant over a step (docs/conventions.md, so no
     /// interpolation and no output derivatives), no execution tool, any number of instances
     /// per process, Rust's allocator instead of the environment's callbacks, no FMU state
     /// save/restore and no directional derivatives. The FMU layer must flip a flag here if
@@ -244,7 +244,7 @@ pub struct DefaultExperiment {
 }
 
 impl Default for DefaultExperiment {
-    /// SPEC §3: t ∈ [0, 10] s, communication step 1 ms.
+    /// docs/conventions.md: t ∈ [0, 10] s, communication step 1 ms.
     fn default() -> Self {
         Self {
             start_time: Some(0.0),

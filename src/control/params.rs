@@ -240,7 +240,7 @@ pub fn builtin_arm<const N: usize>(name: &str) -> Option<Arm<N>> {
     arm.downcast::<Arm<N>>().ok().map(|arm| *arm)
 }
 
-/// The laws of chapter 4, by their FMU names (SPEC.md §4).
+/// The laws of chapter 4, by their FMU names (docs/interface.md).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Law {
     InverseDynamics,

@@ -1,4 +1,4 @@
-//! The thesis' three arms, exactly as SPEC.md §2 fixes them.
+//! The thesis' three arms, exactly as docs/conventions.md fixes them.
 
 use std::borrow::Cow;
 use std::f64::consts::FRAC_PI_2;

@@ -1,5 +1,5 @@
 //! Fixed-step RK4 integration of the arm's state, and the sub-stepping a plant FMU uses
-//! over one communication step (SPEC.md §3).
+//! over one communication step (docs/conventions.md).
 
 use super::forward::DynamicsError;
 use super::model::{Arm, JointVector};
@@ -69,7 +69,7 @@ impl<const N: usize> Arm<N> {
     }
 
     /// Integrates over `[t, t + interval]` in `ceil(interval / max_step)` equal RK4
-    /// sub-steps (SPEC.md §3: a step of h is split into ceil(h / internal_step) equal
+    /// sub-steps (docs/conventions.md: a step of h is split into ceil(h / internal_step) equal
     /// sub-steps). Returns the state at the end, or the error of the first failing stage.
     pub fn integrate<F>(
         &self,

@@ -1,4 +1,4 @@
-//! The catalogue of SPEC.md §4, in one place: 3 plants, 3 trajectories and 9 laws × 3 arms
+//! The catalogue of docs/interface.md, in one place: 3 plants, 3 trajectories and 9 laws × 3 arms
 //! controllers (laws from [`crate::control::Law`]), 33 FMUs. [`FmuKind::definition`] says which of them exist yet.
 
 use std::fmt;
@@ -62,7 +62,7 @@ pub enum FmuKind {
 }
 
 impl FmuKind {
-    /// All 33 FMUs of SPEC.md §4: per arm its plant, its trajectory, then its controllers.
+    /// All 33 FMUs of docs/interface.md: per arm its plant, its trajectory, then its controllers.
     pub fn all() -> Vec<FmuKind> {
         let mut kinds = Vec::with_capacity(33);
         for robot in Robot::ALL {

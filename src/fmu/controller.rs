@@ -1,6 +1,6 @@
 //! The controller FMUs `<robot>_<law>`: one control law of chapter 4 on the nominal arm.
 //! Inputs `q[i]`, `qd[i]`, `q_ref[i]`, `qd_ref[i]`, `qdd_ref[i]`; output `tau[i]`, a direct
-//! feedthrough of the inputs (SPEC.md §4: after `fmi2SetReal` of the inputs,
+//! feedthrough of the inputs (docs/interface.md: after `fmi2SetReal` of the inputs,
 //! `fmi2GetReal(tau)` is the law at the current time and those inputs); diagnostics `rho`,
 //! `V`, `Vdot`, `s[i]`; every gain of [`Law::parameters`] as a parameter. Adaptive states
 //! advance in `fmi2DoStep`.

@@ -1,6 +1,6 @@
-"""The three arms of SPEC.md §2 built in Pinocchio, independently of our Rust code.
+"""The three arms of docs/conventions.md built in Pinocchio, independently of our Rust code.
 
-Everything here is taken from SPEC.md §1–2 and the thesis' tables 5.1–5.8, never from
+Everything here is taken from docs/conventions.md and the thesis' tables 5.1–5.8, never from
 ``src/dynamics``: it is the oracle the Rust dynamics are checked against.
 
 Standard DH (eq. 3.1): ``T(i-1, i) = Rz(θi) Tz(di) Tx(ai) Rx(αi)``. Joint i moves about, or
@@ -63,13 +63,13 @@ class ArmSpec:
 
 
 def cylinder(m: float, r: float, length: float) -> np.ndarray:
-    """SPEC §1: I = diag(m(3r²+l²)/12, m(3r²+l²)/12, m r²/2), axis z_i, in frame i."""
+    """docs/conventions.md: I = diag(m(3r²+l²)/12, m(3r²+l²)/12, m r²/2), axis z_i, in frame i."""
     side = m * (3.0 * r * r + length * length) / 12.0
     return np.diag([side, side, m * r * r / 2.0])
 
 
 def rr_spec() -> ArmSpec:
-    """Tables 5.1, 5.2 and SPEC §2: COM at x = −(a_i − lc_i) in frame i, I_i about z."""
+    """Tables 5.1, 5.2 and docs/conventions.md: COM at x = −(a_i − lc_i) in frame i, I_i about z."""
     l1, l2 = 0.3, 0.15
     m1, m2 = 7.848, 4.49
     lc1, lc2 = 0.1554, 0.0411
@@ -107,7 +107,7 @@ def scara_spec() -> ArmSpec:
 
 
 def ur10_spec() -> ArmSpec:
-    """Table 5.7 with d5 = 0.1157 (SPEC §2), table 5.8 as printed."""
+    """Table 5.7 with d5 = 0.1157 (docs/conventions.md), table 5.8 as printed."""
     rows = [  # m, px, py, pz, r, l
         (7.1, 0.021, 0.0, 0.027, 0.2, 0.1273),
         (12.7, 0.382, 0.0, 0.158, 0.15, 0.612),

@@ -1,7 +1,7 @@
 """Our Rust dynamics against Pinocchio, an independent rigid-body library.
 
-The Pinocchio arms (``pinocchio_arms.py``) are built from SPEC.md §1–2 alone. First they
-are checked on their own: SPEC's check values, SPEC's RR closed forms, and a plain-numpy
+The Pinocchio arms (``pinocchio_arms.py``) are built from docs/conventions.md alone. First they
+are checked on their own: the check values and RR closed forms of docs/conventions.md, and a plain-numpy
 product of DH transforms. Then ``examples/dynamics_dump.rs`` prints our quantities at 50
 random states per arm and each one is compared with Pinocchio's.
 
@@ -37,11 +37,11 @@ def _decimals(text: str) -> int:
 
 
 def _assert_printed(actual: np.ndarray, printed: list[str], what: str) -> None:
-    """Agreement to every digit SPEC prints: within half a unit of the last printed digit."""
+    """Agreement to every digit docs/conventions.md prints: within half a unit of the last printed digit."""
     for k, (x, text) in enumerate(zip(np.ravel(actual), printed, strict=True)):
         value = float(text)
         tol = 1e-9 if value == 0.0 else 0.5 * 10.0 ** (-_decimals(text)) + 1e-12
-        assert abs(x - value) <= tol, f"{what}[{k}] = {x!r}, SPEC prints {text}"
+        assert abs(x - value) <= tol, f"{what}[{k}] = {x!r}, docs/conventions.md prints {text}"
 
 
 def test_pinocchio_rr_check_values():
@@ -64,7 +64,7 @@ def test_pinocchio_ur10_check_values():
 
 
 def test_pinocchio_rr_matches_spec_closed_forms():
-    """SPEC §2's corrected two-link closed forms, D, C and g, at random states."""
+    """docs/conventions.md's corrected two-link closed forms, D, C and g, at random states."""
     m1, m2, l1, lc1, lc2, i1, i2, g = 7.848, 4.49, 0.3, 0.1554, 0.0411, 0.176, 0.0411, 9.81
     a = P.arm("rr")
     rng = np.random.default_rng(1)

@@ -1,6 +1,6 @@
 """Every arm × law closed loop of FMUs under the fmpy master reproduces the native simulator.
 
-The FMU side is `robofmu.master.run_closed_loop` (SPEC.md §4 schedule, fmpy's FMU2Slave); the
+The FMU side is `robofmu.master.run_closed_loop` (docs/interface.md schedule, fmpy's FMU2Slave); the
 native side is `examples/closed_loop_dump.rs`, i.e. `robofmu::simulate::simulate` with the
 same law, gains, uncertainty and disturbance. Both receive the same parameter dictionary:
 as start values on the FMUs, as `--param plant.NAME=VALUE` / `--param controller.NAME=VALUE`

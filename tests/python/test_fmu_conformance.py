@@ -1,4 +1,4 @@
-"""Every .fmu in fmus/ against FMI 2.0 and SPEC.md §4 (issue 4, items 3 and 6).
+"""Every .fmu in fmus/ against FMI 2.0 and docs/interface.md (issue 4, items 3 and 6).
 
 For each FMU: `fmpy.validate_fmu` finds no problem; `fmpy.simulate_fmu` runs it standalone
 on its DefaultExperiment (0–10 s, step 1e-3: the full default, each FMU takes well under a
@@ -8,7 +8,7 @@ ModelStructure whose dependencies are true (plant and trajectory outputs
 `dependencies=""`, a controller's tau on its inputs).
 
 The set of FMUs must be exactly what the catalogue implements (`robofmu list`), all 33 of
-SPEC.md §4 once it is complete; an empty fmus/ fails with the build command to run.
+docs/interface.md once it is complete; an empty fmus/ fails with the build command to run.
 """
 
 from __future__ import annotations
@@ -65,7 +65,7 @@ def kind_of(name: str) -> str:
 
 
 def prismatic(arm: str, joint: int) -> bool:
-    """1-based joint; SCARA's joint 3 slides (SPEC.md §2)."""
+    """1-based joint; SCARA's joint 3 slides (docs/conventions.md)."""
     return arm == "scara" and joint == 3
 
 
@@ -97,7 +97,7 @@ def catalogue_listing() -> list[tuple[str, bool]]:
 def test_fmus_match_the_catalogue():
     assert FOUND, f"fmus/ holds no .fmu: {BUILD_HINT}"
     listing = catalogue_listing()
-    assert sorted(name for name, _ in listing) == CATALOGUE, "robofmu list differs from SPEC.md §4's 33 FMUs"
+    assert sorted(name for name, _ in listing) == CATALOGUE, "robofmu list differs from docs/interface.md's 33 FMUs"
     implemented = sorted(name for name, done in listing if done)
     # Until the catalogue is complete, fmus/ must hold exactly what it implements; then all 33.
     assert FOUND == implemented, f"fmus/ has {len(FOUND)} FMUs, the catalogue implements {len(implemented)}"
@@ -114,7 +114,7 @@ def test_validate_fmu_reports_no_problem(name):
 @pytest.mark.parametrize("name", PARAMS)
 def test_model_description_follows_spec(name):
     path = path_of(name)
-    assert name in CATALOGUE, f"{name} is not an FMU of SPEC.md §4"
+    assert name in CATALOGUE, f"{name} is not an FMU of docs/interface.md"
     md = read_model_description(str(path))
     root = raw_xml(path)
     assert md.fmiVersion == "2.0"
@@ -202,7 +202,7 @@ def test_model_description_follows_spec(name):
         if v.causality == "parameter":
             assert v.variability in ("fixed", "tunable"), f"{v.name}: variability {v.variability}"
 
-    # ModelStructure: Outputs are exactly the outputs; dependencies as SPEC.md §4 says.
+    # ModelStructure: Outputs are exactly the outputs; dependencies as docs/interface.md says.
     ms = root.find("ModelStructure")
     listed = ms.findall("Outputs/Unknown")
     variables = list(md.modelVariables)

@@ -9,11 +9,11 @@ How libcosim exchanges values (libcosim's `fixed_step_algorithm` and `slave_simu
 * Initialization: enter initialization mode; N iterations (N = number of slaves) of
   set inputs / get outputs on every slave followed by a transfer of every connection; exit
   initialization mode, get outputs, transfer. With no algebraic loop this settles to the
-  SPEC.md §4 values at t = 0: the controller sees q(0) and q_ref(0), the plant gets τ(0).
+  docs/interface.md values at t = 0: the controller sees q(0) and q_ref(0), the plant gets τ(0).
 * Each step: every slave (in parallel) sets its queued inputs and steps [t_k, t_k+1];
   only *after all steps* are outputs transferred to the connected inputs.
 
-So, unlike SPEC.md §4's schedule (read plant → set controller → read τ → set plant τ →
+So, unlike docs/interface.md's schedule (read plant → set controller → read τ → set plant τ →
 step), the controller's τ is read after its own step, from the inputs it held over the
 previous interval: the plant integrates [t_k, t_k+1] with τ evaluated from the plant
 outputs at t_k−1 (a one-step measurement delay; zero delay for the first step thanks to the
@@ -22,8 +22,8 @@ passed to fmi2DoStep is t_k+1 − t_k in double, which can differ from h by an u
 
 Like with like: `robofmu.master.ClosedLoop(..., schedule="libcosim")` reproduces that call
 sequence with fmpy, and the libcosim run must agree with it to ≤ 1e-9 relative (τ, q, RMSE).
-The fmpy SPEC.md §4 schedule is tied to the native simulator in test_fmu_closed_loop.py.
-We also check that libcosim's result differs measurably from the SPEC.md §4 schedule,
+The fmpy docs/interface.md schedule is tied to the native simulator in test_fmu_closed_loop.py.
+We also check that libcosim's result differs measurably from the docs/interface.md schedule,
 so this comparison would catch a master that silently ignored the delay.
 
 libcosimpy 0.0.6 API used: `CosimExecution.from_step_size(ns)`, `CosimLocalSlave`,
@@ -139,7 +139,7 @@ def test_libcosim_with_uncertainty_and_disturbance(arm, law):
 
 
 def test_libcosim_schedule_is_not_the_spec_schedule():
-    """The one-step delay is real: the SPEC.md §4 loop differs from libcosim's (and both
+    """The one-step delay is real: the docs/interface.md loop differs from libcosim's (and both
     track: the delay costs little at 1 ms)."""
     lc = run_libcosim("ur10", "fbl", 1.0)
     spec = run_closed_loop("ur10", "fbl", 1.0)

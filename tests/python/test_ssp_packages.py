@@ -8,9 +8,9 @@
   (`CosimExecution.from_ssp_file`), with the default (nominal) and a scenario parameter set,
   equals our master replaying that importer's exchange (ssp_replay.py, robofmu.master) to
   ≤ 1e-9 relative per signal. One 10 s loop per arm prints the RMSE of each importer
-  against the SPEC (Gauss–Seidel) schedule.
+  against the Gauss–Seidel schedule of docs/interface.md.
 * OMSimulator, when an `OMSimulator` binary is on PATH: runs a package from its SSD alone
-  and reproduces the SPEC run; skipped otherwise.
+  and reproduces the Gauss–Seidel run; skipped otherwise.
 * Open to other FMUs: a plant built here with pythonfmu replaces ours inside an `.ssp`.
 * Bad input: `robofmu check-ssp` accepts the packages and refuses broken ones by name.
 """
@@ -256,7 +256,7 @@ def rmse(q_ref, q):
 
 @pytest.mark.parametrize("arm,law", [("rr", "fbl"), ("scara", "arfbl"), ("ur10", "smc_erl")])
 def test_importer_rmse_against_the_spec_schedule(arm, law):
-    """10 s (the default experiment) with the scenario set: RMSE under SPEC (Gauss–Seidel),
+    """10 s (the default experiment) with the scenario set: RMSE under the Gauss–Seidel schedule,
     fmpy simulate_ssp and libcosim, all three from the package's parameters."""
     ssp = ssp_path(arm, law)
     params = component_parameters(ssp, SCENARIO)
@@ -268,13 +268,13 @@ def test_importer_rmse_against_the_spec_schedule(arm, law):
     got_lc, _ = compare_libcosim(arm, law, SCENARIO, 10.0)
     r_spec, r_fmpy, r_lc = spec.metrics["rmse"], rmse(got_fmpy["q_ref"], got_fmpy["q"]), rmse(got_lc["q_ref"], got_lc["q"])
     assert len(got_fmpy["time"]) == 10_001  # accumulated time: one step past 10 s
-    table = SUMMARIES.setdefault(f"RMSE over 10 s ({SCENARIO}): SPEC schedule, fmpy simulate_ssp, libcosim", {})
+    table = SUMMARIES.setdefault(f"RMSE over 10 s ({SCENARIO}): Gauss–Seidel schedule, fmpy simulate_ssp, libcosim", {})
     table[(arm, "law")] = law
-    table[(arm, "SPEC")] = f"{r_spec:.6g}"
+    table[(arm, "Gauss–Seidel")] = f"{r_spec:.6g}"
     table[(arm, "fmpy")] = f"{r_fmpy:.6g}"
-    table[(arm, "fmpy/SPEC - 1")] = f"{r_fmpy / r_spec - 1:+.1e}"
+    table[(arm, "fmpy/GS - 1")] = f"{r_fmpy / r_spec - 1:+.1e}"
     table[(arm, "libcosim")] = f"{r_lc:.6g}"
-    table[(arm, "libcosim/SPEC - 1")] = f"{r_lc / r_spec - 1:+.1e}"
+    table[(arm, "libcosim/GS - 1")] = f"{r_lc / r_spec - 1:+.1e}"
     # A one-step delay at 1 ms moves the RMSE, but not by much: both still track.
     assert r_fmpy != r_spec and r_lc != r_spec
     assert abs(r_fmpy - r_spec) < 0.1 * r_spec and abs(r_lc - r_spec) < 0.1 * r_spec
@@ -285,7 +285,7 @@ def test_importer_rmse_against_the_spec_schedule(arm, law):
 
 def test_omsimulator_reproduces_the_spec_run(tmp_path):
     """OMSimulator's dependency-sorted fixed-step master ("oms-ma", from the SSD's
-    org.openmodelica annotation) follows SPEC's order: controller after plant and
+    org.openmodelica annotation) follows the Gauss–Seidel order: controller after plant and
     trajectory, τ handed over in the same step. Runs only where OMSimulator is installed."""
     binary = shutil.which("OMSimulator")
     if binary is None:
@@ -323,8 +323,8 @@ def test_omsimulator_reproduces_the_spec_run(tmp_path):
         assert worst <= tol, f"OMSimulator {name}: worst relative difference {worst:.2e} > {tol:.0e} (CSV digits {digits})"
     if len(np.unique(k)) == len(spec.time):
         r = rmse(q_ref, q)
-        assert abs(r - spec.metrics["rmse"]) <= tol * spec.metrics["rmse"], f"RMSE {r!r} vs SPEC {spec.metrics['rmse']!r}"
-        SUMMARIES.setdefault("OMSimulator vs SPEC schedule, RMSE over 2 s", {})[(arm, law)] = f"{r:.9g} vs {spec.metrics['rmse']:.9g}"
+        assert abs(r - spec.metrics["rmse"]) <= tol * spec.metrics["rmse"], f"RMSE {r!r} vs Gauss–Seidel {spec.metrics['rmse']!r}"
+        SUMMARIES.setdefault("OMSimulator vs Gauss–Seidel schedule, RMSE over 2 s", {})[(arm, law)] = f"{r:.9g} vs {spec.metrics['rmse']:.9g}"
 
 
 # --- another exporter's plant ------------------------------------------------------------------

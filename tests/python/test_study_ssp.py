@@ -1,6 +1,6 @@
 """Study files that name an SSP package (`ssp = "…/rr_fbl.ssp"`, `parameter_set = "…"`)
 instead of robot/law/fmus (python/robofmu/study.py, python/robofmu/ssp.py): the rows equal
-the equivalent robot/law study's bit for bit (both the SPEC, Gauss–Seidel, schedule); a list
+the equivalent robot/law study's bit for bit (both the Gauss–Seidel schedule of docs/interface.md); a list
 of packages on a local 2-worker Dask cluster equals the serial runs; bad input (a missing
 package, an unknown parameter set, a key no component declares, a wrong type, broken SSDs
 and parameter sets inside the package) is refused before anything runs, naming the element.

@@ -1,5 +1,5 @@
 //! Sample declarations shared by the integration tests: an RR plant and an RR controller,
-//! shaped like SPEC §4's interface.
+//! shaped like the interface of docs/interface.md.
 
 #![allow(dead_code)] // each test binary uses its own subset
 
