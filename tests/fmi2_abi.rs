@@ -639,20 +639,52 @@ fn status_functions() {
     }
 }
 
-#[test]
-fn resource_locations_are_decoded() {
-    let uri = "file:///tmp/with%20space/umlaut_%C3%BC/hash%23pct%2541/resources";
+/// The resource directory `fmi2Instantiate` decoded from `uri`, as its trace shows it
+/// (Debug-formatted, with `%` and `#` doubled by the logger's escaping).
+fn decoded_resources(uri: &str) -> String {
     let fmu = Instance::with("rr_trajectory", &guid("rr_trajectory"), CO_SIMULATION, Some(uri), true).unwrap();
     let trace = fmu
         .messages()
         .into_iter()
         .find(|m| m.text.starts_with("fmi2Instantiate"))
         .unwrap();
-    assert!(
-        trace.text.contains("/tmp/with space/umlaut_ü/hash##pct%%41/resources"),
-        "{}",
-        trace.text
-    );
+    let resources = trace.text.split("resources ").nth(1).unwrap();
+    resources.split(", model ").next().unwrap().to_owned()
+}
+
+#[test]
+fn resource_locations_are_decoded() {
+    #[cfg(unix)]
+    for (uri, path) in [
+        (
+            "file:///tmp/with%20space/umlaut_%C3%BC/hash%23pct%2541/resources",
+            r#"Some("/tmp/with space/umlaut_ü/hash##pct%%41/resources")"#,
+        ),
+        ("file:///tmp/raw space/resources", r#"Some("/tmp/raw space/resources")"#),
+        ("file://localhost/tmp/r", r#"Some("/tmp/r")"#),
+        ("file:/tmp/r", r#"Some("/tmp/r")"#),
+    ] {
+        assert_eq!(decoded_resources(uri), path, "{uri}");
+    }
+    // As Windows importers pass them: drive letters, spaces raw and as %20, UNC shares.
+    #[cfg(windows)]
+    for (uri, path) in [
+        (
+            "file:///C:/with%20space/umlaut_%C3%BC/hash%23pct%2541/resources",
+            r#"Some("C:\\with space\\umlaut_ü\\hash##pct%%41\\resources")"#,
+        ),
+        (
+            "file:///D:/Program Files/Models/rr/resources/",
+            r#"Some("D:\\Program Files\\Models\\rr\\resources\\")"#,
+        ),
+        ("file:/C:/x/resources", r#"Some("C:\\x\\resources")"#),
+        (
+            "file://fileserver/share/fmu%20unpacked/resources",
+            r#"Some("\\\\fileserver\\share\\fmu unpacked\\resources")"#,
+        ),
+    ] {
+        assert_eq!(decoded_resources(uri), path, "{uri}");
+    }
     // A URI that is no file URI is a warning, not a failure.
     let fmu = Instance::with(
         "rr_trajectory",
@@ -695,7 +727,7 @@ fn a_noop_marker_in_the_resources_gives_the_noop_model_behind_the_same_checks() 
     let dir = std::env::temp_dir().join(format!("robofmu-noop-abi-{}", std::process::id()));
     let resources = dir.join("resources");
     std::fs::create_dir_all(&resources).unwrap();
-    let uri = format!("file://{}", resources.display());
+    let uri = directory_uri(&resources);
     let start = |uri: &str| {
         let fmu = Instance::with("ur10_plant", &guid("ur10_plant"), CO_SIMULATION, Some(uri), true).unwrap();
         assert_eq!(fmu.set("q0[2]", 0.5), OK);

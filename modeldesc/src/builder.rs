@@ -235,6 +235,7 @@ pub struct ModelDeclaration {
     pub author: Option<String>,
     pub version: Option<String>,
     pub license: Option<String>,
+    pub copyright: Option<String>,
     pub generation_tool: Option<String>,
     /// `None`: [`generation_date_and_time`] (from `SOURCE_DATE_EPOCH`) at build time.
     pub generation_date_and_time: Option<String>,
@@ -278,6 +279,7 @@ impl ModelDeclaration {
             author: None,
             version: None,
             license: None,
+            copyright: None,
             generation_tool: Some(format!("robofmu modeldesc {}", env!("CARGO_PKG_VERSION"))),
             generation_date_and_time: None,
             co_simulation: CoSimulation::robofmu(model_identifier),
@@ -306,6 +308,11 @@ impl ModelDeclaration {
 
     pub fn license(mut self, license: impl Into<String>) -> Self {
         self.license = Some(license.into());
+        self
+    }
+
+    pub fn copyright(mut self, copyright: impl Into<String>) -> Self {
+        self.copyright = Some(copyright.into());
         self
     }
 
@@ -339,7 +346,7 @@ impl ModelDeclaration {
             description: self.description.clone(),
             author: self.author.clone(),
             version: self.version.clone(),
-            copyright: None,
+            copyright: self.copyright.clone(),
             license: self.license.clone(),
             generation_tool: self.generation_tool.clone(),
             generation_date_and_time: Some(generation_date_and_time),

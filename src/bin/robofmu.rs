@@ -1,32 +1,56 @@
 //! `robofmu`: build, list and describe the FMUs.
 //!
 //! ```text
-//! cargo run --release --bin robofmu -- build [--library PATH] [--out DIR] [--noop]
+//! cargo run --release --bin robofmu -- build [--platforms linux64,win64] [--library PATH]...
+//!                                             [--out DIR] [--noop]
 //! cargo run --release --bin robofmu -- list
 //! cargo run --release --bin robofmu -- info <modelIdentifier> [--xml]
 //! ```
 //!
-//! `build` packages the library this executable was built with: cargo builds the crate's
-//! `cdylib` (`librobofmu.so`) next to the executable (e.g. `target/release/`) whenever it
-//! builds the executable, so `cargo run --release --bin robofmu -- build` always ships a
-//! fresh, stripped release library. `--library` picks another one.
+//! `build` ships one library per platform in every FMU, built fresh by cargo for the
+//! platform's Rust target with this executable's profile (a no-op when up to date):
+//! - `linux64`: `cargo zigbuild --lib --target x86_64-unknown-linux-gnu.2.17`, linked by
+//!   zig against glibc 2.17's symbol versions (manylinux2014), so that the `.so` loads on
+//!   RHEL/Rocky 7 and 8, Ubuntu 18.04 and newer. `cargo-zigbuild` and zig come from the
+//!   pinned `requirements.txt` (`source scripts/venv.sh`; found in `.venv/bin` or on PATH).
+//! - `win64`: `cargo build --lib --target x86_64-pc-windows-gnu` (`rustup target add
+//!   x86_64-pc-windows-gnu`; Debian's `gcc-mingw-w64-x86-64` links it).
+//! - `darwin64` is known to the packaging ([`Platform::Darwin64`]) but needs a macOS SDK;
+//!   pass a built `.dylib` with `--library` (README, "Platforms").
+//!
+//! `--library PATH` (repeatable) ships that file instead of building; its platform is read
+//! from its header (ELF, PE or Mach-O x86-64). Without `--platforms`, the libraries given
+//! are all that is shipped.
+//!
+//! `generationDateAndTime` is `SOURCE_DATE_EPOCH` when set, else the commit time of the
+//! source tree's HEAD (`git log -1 --format=%ct`), so two builds of one commit are
+//! byte-identical; outside a git checkout, the time of the build.
 //!
 //! `build --noop` writes the no-op variant of every FMU (default into `fmus/noop/`): the
-//! same modelDescription.xml and library plus `resources/noop`, which makes every instance
-//! run a model that computes nothing (`robofmu::fmu::noop`); the floor of
+//! same modelDescription.xml and libraries plus `resources/noop`, which makes every
+//! instance run a model that computes nothing (`robofmu::fmu::noop`); the floor of
 //! `scripts/bench_fmpy_master.py`.
 
-use std::path::PathBuf;
-use std::process::ExitCode;
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
 
+use robofmu::fmu::package::{Contents, Platform};
 use robofmu::fmu::{FmuDefinition, FmuKind, ModelVariant, package, runtime_description};
 
 const USAGE: &str = "usage:
-  robofmu build [--library PATH] [--out DIR] [--noop]
-                                               write every implemented FMU into DIR (default fmus/);
+  robofmu build [--platforms LIST] [--library PATH]... [--out DIR] [--noop]
+                                               write every implemented FMU into DIR (default fmus/),
+                                               with a library per platform of LIST (default
+                                               linux64,win64), or the given libraries;
                                                --noop: their no-op variants (default DIR fmus/noop/)
   robofmu list                                 the 33 FMUs of the catalogue and their GUIDs
   robofmu info <modelIdentifier> [--xml]       variables of one FMU (or its modelDescription.xml)";
+
+/// The platforms `build` ships when neither `--platforms` nor `--library` says otherwise.
+const DEFAULT_PLATFORMS: [Platform; 2] = [Platform::Linux64, Platform::Win64];
+
+/// The oldest glibc whose symbol versions the linux64 library may need (manylinux2014).
+const LINUX64_GLIBC: &str = "2.17";
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -49,52 +73,187 @@ fn main() -> ExitCode {
     }
 }
 
-/// `librobofmu.so` beside this executable: where cargo puts the crate's cdylib.
-///
-/// `cargo run --bin robofmu` compiles the cdylib but only copies it there when the library
-/// target is asked for, so under cargo (`CARGO` set) this first runs
-/// `cargo build --lib` with the executable's profile: a no-op when it is up to date, and
-/// never a stale `.so` in the FMUs.
-fn default_library() -> Result<PathBuf, String> {
+/// Where this executable's cargo build lives: `target/` and the profile's name.
+fn target_dir_and_profile() -> Result<(PathBuf, String), String> {
     let exe = std::env::current_exe().map_err(|e| format!("cannot locate myself: {e}"))?;
     let dir = exe.parent().ok_or("the executable has no directory")?;
-    if let Some(cargo) = std::env::var_os("CARGO") {
-        let manifest = concat!(env!("CARGO_MANIFEST_DIR"), "/Cargo.toml");
-        let mut command = std::process::Command::new(cargo);
-        command.args(["build", "--lib", "--manifest-path", manifest]);
-        if dir.file_name().is_some_and(|name| name == "release") {
-            command.arg("--release");
+    let profile = dir
+        .file_name()
+        .and_then(|name| name.to_str())
+        .ok_or("the executable's directory has no name")?
+        .to_owned();
+    let target = dir.parent().ok_or("the executable's directory has no parent")?;
+    Ok((target.to_path_buf(), profile))
+}
+
+/// `cargo-zigbuild` (and `python3 -m ziglang`, which it runs to find zig): the repo's
+/// `.venv/bin` first, then PATH.
+fn path_with_venv() -> std::ffi::OsString {
+    let venv_bin = Path::new(env!("CARGO_MANIFEST_DIR")).join(".venv/bin");
+    let mut paths = vec![venv_bin];
+    if let Some(path) = std::env::var_os("PATH") {
+        paths.extend(std::env::split_paths(&path));
+    }
+    std::env::join_paths(paths).unwrap_or_default()
+}
+
+/// Build the cdylib for `platform` with cargo (when run under cargo) and return its path.
+fn platform_library(platform: Platform) -> Result<PathBuf, String> {
+    let (target_dir, profile) = target_dir_and_profile()?;
+    let path = target_dir
+        .join(platform.rust_target())
+        .join(&profile)
+        .join(platform.cdylib_file_name());
+    let Some(cargo) = std::env::var_os("CARGO") else {
+        // Not under cargo (an installed executable): ship what the last build left there.
+        return Ok(path);
+    };
+    let manifest = concat!(env!("CARGO_MANIFEST_DIR"), "/Cargo.toml");
+    let mut command = Command::new(&cargo);
+    let zig_target = format!("{}.{LINUX64_GLIBC}", platform.rust_target());
+    let (subcommand, target, hint) = match platform {
+        Platform::Linux64 => (
+            "zigbuild",
+            zig_target.as_str(),
+            "cargo-zigbuild and zig come from requirements.txt: run `source scripts/venv.sh` first",
+        ),
+        Platform::Win64 => (
+            "build",
+            platform.rust_target(),
+            "needs `rustup target add x86_64-pc-windows-gnu` and a mingw-w64 linker \
+             (Debian: apt-get install gcc-mingw-w64-x86-64)",
+        ),
+        Platform::Darwin64 => {
+            return Err("darwin64 cannot be built here (no macOS SDK): build the .dylib on a Mac \
+                        and pass it with --library (README, \"Platforms\")"
+                .to_owned());
         }
-        let status = command
-            .status()
-            .map_err(|e| format!("cannot run cargo to build the library: {e}"))?;
-        if !status.success() {
-            return Err(format!("building the library failed ({status})"));
+    };
+    command
+        .args([subcommand, "--lib", "--manifest-path", manifest, "--target", target])
+        .env("PATH", path_with_venv());
+    if profile == "release" {
+        command.arg("--release");
+    } else if profile != "debug" {
+        command.args(["--profile", &profile]);
+    }
+    let status = command
+        .status()
+        .map_err(|e| format!("cannot run cargo {subcommand} for {platform}: {e}"))?;
+    if !status.success() {
+        return Err(format!(
+            "building the {platform} library with cargo {subcommand} failed ({status}); {hint}"
+        ));
+    }
+    Ok(path)
+}
+
+fn option_values<'a>(args: &'a [String], name: &str) -> Result<Vec<&'a str>, String> {
+    let mut values = Vec::new();
+    for (i, arg) in args.iter().enumerate() {
+        if arg == name {
+            let value = args.get(i + 1).ok_or(format!("{name} needs a value"))?;
+            values.push(value.as_str());
         }
     }
-    Ok(dir.join("librobofmu.so"))
+    Ok(values)
 }
 
 fn option_value<'a>(args: &'a [String], name: &str) -> Result<Option<&'a str>, String> {
-    match args.iter().position(|arg| arg == name) {
-        None => Ok(None),
-        Some(i) => args
-            .get(i + 1)
-            .map(|value| Some(value.as_str()))
-            .ok_or(format!("{name} needs a value")),
+    let values = option_values(args, name)?;
+    match values[..] {
+        [] => Ok(None),
+        [value] => Ok(Some(value)),
+        _ => Err(format!("{name} given more than once")),
     }
+}
+
+fn parse_platforms(list: &str) -> Result<Vec<Platform>, String> {
+    let mut platforms = Vec::new();
+    for name in list.split(',').map(str::trim).filter(|name| !name.is_empty()) {
+        let platform = Platform::ALL
+            .into_iter()
+            .find(|platform| platform.folder() == name)
+            .ok_or(format!("unknown platform {name:?} (known: linux64, win64, darwin64)"))?;
+        if !platforms.contains(&platform) {
+            platforms.push(platform);
+        }
+    }
+    if platforms.is_empty() {
+        return Err("--platforms names no platform".to_owned());
+    }
+    Ok(platforms)
+}
+
+fn read_library(path: &Path) -> Result<(Platform, Vec<u8>), String> {
+    let bytes = std::fs::read(path).map_err(|e| format!("cannot read the library {}: {e}", path.display()))?;
+    let platform = Platform::of_library(&bytes).ok_or(format!(
+        "{} is not an x86-64 shared library (ELF, PE or Mach-O)",
+        path.display()
+    ))?;
+    Ok((platform, bytes))
+}
+
+/// `generationDateAndTime`: `SOURCE_DATE_EPOCH`, else HEAD's commit time, else now.
+fn generation_date_and_time() -> Result<String, String> {
+    if std::env::var_os("SOURCE_DATE_EPOCH").is_some() {
+        return modeldesc::generation_date_and_time().map_err(|e| e.to_string());
+    }
+    let commit_time = Command::new("git")
+        .args(["-C", env!("CARGO_MANIFEST_DIR"), "log", "-1", "--format=%ct"])
+        .output()
+        .ok()
+        .filter(|output| output.status.success())
+        .and_then(|output| String::from_utf8(output.stdout).ok()?.trim().parse::<i64>().ok());
+    let seconds = match commit_time {
+        Some(seconds) => seconds,
+        None => std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_err(|e| format!("the clock is before 1970: {e}"))?
+            .as_secs() as i64,
+    };
+    Ok(modeldesc::format_utc(seconds))
 }
 
 fn build(args: &[String]) -> Result<(), String> {
     for arg in args.iter().filter(|arg| arg.starts_with("--")) {
-        if !matches!(arg.as_str(), "--library" | "--out" | "--noop") {
+        if !matches!(arg.as_str(), "--library" | "--out" | "--noop" | "--platforms") {
             return Err(format!("unknown option {arg}\n{USAGE}"));
         }
     }
-    let library_path = match option_value(args, "--library")? {
-        Some(path) => PathBuf::from(path),
-        None => default_library()?,
+    let given = option_values(args, "--library")?;
+    let platforms = match option_value(args, "--platforms")? {
+        Some(list) => parse_platforms(list)?,
+        None if given.is_empty() => DEFAULT_PLATFORMS.to_vec(),
+        None => Vec::new(),
     };
+    let mut libraries: Vec<(Platform, Vec<u8>)> = Vec::new();
+    for path in given.iter().map(PathBuf::from) {
+        let (platform, bytes) = read_library(&path)?;
+        if libraries.iter().any(|(known, _)| *known == platform) {
+            return Err(format!("two {platform} libraries given (--library {})", path.display()));
+        }
+        if path.components().any(|c| c.as_os_str() == "debug") {
+            eprintln!(
+                "robofmu: note: packaging a debug build ({}); use --release for the real FMUs",
+                path.display()
+            );
+        }
+        libraries.push((platform, bytes));
+    }
+    for platform in platforms {
+        if libraries.iter().any(|(known, _)| *known == platform) {
+            continue;
+        }
+        let path = platform_library(platform)?;
+        let (found, bytes) = read_library(&path).map_err(|e| {
+            format!("{e}\n(run `cargo run --release --bin robofmu -- build`, which builds it)")
+        })?;
+        if found != platform {
+            return Err(format!("{} is a {found} library, not {platform}", path.display()));
+        }
+        libraries.push((platform, bytes));
+    }
     let variant = if args.iter().any(|arg| arg == "--noop") {
         ModelVariant::Noop
     } else {
@@ -105,30 +264,18 @@ fn build(args: &[String]) -> Result<(), String> {
         ModelVariant::Noop => "fmus/noop",
     };
     let out_dir = PathBuf::from(option_value(args, "--out")?.unwrap_or(default_out));
-    let library = std::fs::read(&library_path).map_err(|e| {
-        format!(
-            "cannot read the library {}: {e}\n(build it with `cargo build --release`, or \
-             run `cargo run --release --bin robofmu -- build`)",
-            library_path.display()
-        )
-    })?;
-    if !library.starts_with(b"\x7fELF") {
-        return Err(format!("{} is not an ELF shared library", library_path.display()));
-    }
-    if library_path.components().any(|c| c.as_os_str() == "debug") {
-        eprintln!(
-            "robofmu: note: packaging a debug build ({}); use --release for the real FMUs",
-            library_path.display()
-        );
-    }
     std::fs::create_dir_all(&out_dir).map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
+    let contents = Contents {
+        libraries,
+        generation_date_and_time: Some(generation_date_and_time()?),
+    };
 
     let mut written = 0;
     for kind in FmuKind::all() {
         let Some(definition) = kind.definition() else {
             continue;
         };
-        let path = package::write_fmu_as(definition.as_ref(), &library, &out_dir, variant)
+        let path = package::write_fmu_as(definition.as_ref(), &contents, &out_dir, variant)
             .map_err(|e| format!("{kind}: {e}"))?;
         println!("{}", path.display());
         written += 1;
@@ -138,11 +285,17 @@ fn build(args: &[String]) -> Result<(), String> {
         ModelVariant::Real => "FMUs",
         ModelVariant::Noop => "no-op FMUs",
     };
+    let shipped: Vec<String> = contents
+        .libraries
+        .iter()
+        .map(|(platform, bytes)| format!("{platform} {} KiB", bytes.len() / 1024))
+        .collect();
     println!(
-        "{written} {what} written to {} ({} KiB library each); {planned} of the catalogue not \
-         implemented yet",
+        "{written} {what} written to {} (libraries: {}; generated {}); {planned} of the catalogue \
+         not implemented yet",
         out_dir.display(),
-        library.len() / 1024
+        shipped.join(", "),
+        contents.generation_date_and_time.as_deref().unwrap_or("")
     );
     Ok(())
 }

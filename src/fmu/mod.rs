@@ -75,6 +75,7 @@
 
 pub mod catalogue;
 pub mod controller;
+pub mod icon;
 mod instance;
 mod model;
 pub mod noop;
@@ -119,10 +120,25 @@ pub const LOG_CATEGORIES: [(&str, &str); 6] = [
     ("logCalls", "A trace of every FMI function call"),
 ];
 
+/// `author` of every model description (and the copyright holder).
+pub const AUTHOR: &str = "the robofmu contributors";
+
 /// A declaration with what every robofmu FMU shares: the capabilities this ABI really
-/// implements and the log categories it really honours.
+/// implements, the log categories it really honours, and version, author, license and
+/// copyright as tools show them (`fmpy info`). These feed the content GUID like the rest of
+/// the written interface; the year is left out of the copyright so that the GUID does not
+/// change with the calendar.
 pub fn base_declaration(model_identifier: &str, summary: &str) -> ModelDeclaration {
-    let mut declaration = ModelDeclaration::new(model_identifier).description(summary);
+    let mut declaration = ModelDeclaration::new(model_identifier)
+        .description(summary)
+        .version(env!("CARGO_PKG_VERSION"))
+        .author(AUTHOR)
+        .license(env!("CARGO_PKG_LICENSE"))
+        .copyright(format!(
+            "Copyright (c) {AUTHOR}; {} license. Models from the master thesis \"Robotic \
+             Manipulator Control in the Presence of Uncertainty\"",
+            env!("CARGO_PKG_LICENSE")
+        ));
     declaration.co_simulation.can_get_and_set_fmu_state = true;
     declaration.co_simulation.can_serialize_fmu_state = true;
     declaration.co_simulation.provides_directional_derivative = false;

@@ -1,5 +1,7 @@
 //! Packaging: one `.fmu` (a zip) per FMU kind, holding `modelDescription.xml`,
-//! `binaries/linux64/<modelIdentifier>.so` (a copy of the one library) and
+//! `model.png` (its icon, [`super::icon`]), one copy of the library per platform
+//! (`binaries/linux64/<modelIdentifier>.so`, `binaries/win64/<modelIdentifier>.dll`; the
+//! code knows `darwin64/….dylib` too, which is not built here) and
 //! `documentation/index.html`; a no-op FMU also `resources/noop`.
 
 use std::fmt::Write as _;
@@ -11,8 +13,105 @@ use modeldesc::{Causality, FmiModelDescription, ScalarVariable, VariableValue};
 use zip::CompressionMethod;
 use zip::write::{SimpleFileOptions, ZipWriter};
 
-use super::FmuDefinition;
 use super::noop::{ModelVariant, NOOP_MARKER, NOOP_MARKER_TEXT};
+use super::{FmuDefinition, FmuKind, icon};
+
+/// A platform folder of `binaries/` (FMI 2.0 section 2.1: `win64`, `linux64`, `darwin64`
+/// for 64-bit x86 Windows, Linux and macOS).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Platform {
+    Linux64,
+    Win64,
+    Darwin64,
+}
+
+impl Platform {
+    pub const ALL: [Platform; 3] = [Platform::Linux64, Platform::Win64, Platform::Darwin64];
+
+    /// The folder name under `binaries/`.
+    pub fn folder(self) -> &'static str {
+        match self {
+            Platform::Linux64 => "linux64",
+            Platform::Win64 => "win64",
+            Platform::Darwin64 => "darwin64",
+        }
+    }
+
+    /// The file name extension of a shared library there.
+    pub fn library_extension(self) -> &'static str {
+        match self {
+            Platform::Linux64 => "so",
+            Platform::Win64 => "dll",
+            Platform::Darwin64 => "dylib",
+        }
+    }
+
+    /// The Rust target whose `cdylib` goes into this folder.
+    pub fn rust_target(self) -> &'static str {
+        match self {
+            Platform::Linux64 => "x86_64-unknown-linux-gnu",
+            Platform::Win64 => "x86_64-pc-windows-gnu",
+            Platform::Darwin64 => "x86_64-apple-darwin",
+        }
+    }
+
+    /// The name cargo gives this crate's `cdylib` on this platform.
+    pub fn cdylib_file_name(self) -> &'static str {
+        match self {
+            Platform::Linux64 => "librobofmu.so",
+            Platform::Win64 => "robofmu.dll",
+            Platform::Darwin64 => "librobofmu.dylib",
+        }
+    }
+
+    /// The platform a shared library is for, read from its header: a 64-bit x86-64 ELF,
+    /// PE or Mach-O file. `None` for anything else (32-bit, another CPU, not a library).
+    pub fn of_library(bytes: &[u8]) -> Option<Platform> {
+        let u16_at = |at: usize| Some(u16::from_le_bytes(bytes.get(at..at + 2)?.try_into().ok()?));
+        let u32_at = |at: usize| Some(u32::from_le_bytes(bytes.get(at..at + 4)?.try_into().ok()?));
+        const ELF_CLASS_64: u8 = 2;
+        const ELF_MACHINE_X86_64: u16 = 0x3e;
+        const PE_MACHINE_AMD64: u16 = 0x8664;
+        const MACH_O_64_MAGIC: u32 = 0xfeed_facf;
+        const MACH_O_CPU_X86_64: u32 = 0x0100_0007;
+        if bytes.starts_with(b"\x7fELF") {
+            return (bytes.get(4) == Some(&ELF_CLASS_64) && u16_at(18)? == ELF_MACHINE_X86_64)
+                .then_some(Platform::Linux64);
+        }
+        if bytes.starts_with(b"MZ") {
+            let pe = usize::try_from(u32_at(0x3c)?).ok()?;
+            return (bytes.get(pe..pe + 4)? == b"PE\0\0" && u16_at(pe + 4)? == PE_MACHINE_AMD64)
+                .then_some(Platform::Win64);
+        }
+        (u32_at(0)? == MACH_O_64_MAGIC && u32_at(4)? == MACH_O_CPU_X86_64).then_some(Platform::Darwin64)
+    }
+}
+
+impl std::fmt::Display for Platform {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.folder())
+    }
+}
+
+/// What a build puts into every FMU besides its own model description: the library for
+/// each platform (one per platform, in the order given) and the generation date.
+#[derive(Clone, Debug)]
+pub struct Contents {
+    pub libraries: Vec<(Platform, Vec<u8>)>,
+    /// `generationDateAndTime` (ISO 8601 UTC); `None`: what [`modeldesc`] takes by default
+    /// (`SOURCE_DATE_EPOCH`, else the Unix epoch).
+    pub generation_date_and_time: Option<String>,
+}
+
+impl Contents {
+    /// One linux64 library, the default date: what the tests of the packaging need.
+    pub fn linux64(library: &[u8]) -> Self {
+        Self {
+            libraries: vec![(Platform::Linux64, library.to_vec())],
+            generation_date_and_time: None,
+        }
+    }
+}
 
 /// Anything that stops a `.fmu` from being written.
 #[derive(Debug)]
@@ -52,9 +151,9 @@ impl From<modeldesc::Error> for PackageError {
     }
 }
 
-/// Write `<out_dir>/<modelIdentifier>.fmu` with `library` (the cdylib's bytes) inside.
-pub fn write_fmu(definition: &dyn FmuDefinition, library: &[u8], out_dir: &Path) -> Result<PathBuf, PackageError> {
-    write_fmu_as(definition, library, out_dir, ModelVariant::Real)
+/// Write `<out_dir>/<modelIdentifier>.fmu` with `contents` (the cdylibs' bytes) inside.
+pub fn write_fmu(definition: &dyn FmuDefinition, contents: &Contents, out_dir: &Path) -> Result<PathBuf, PackageError> {
+    write_fmu_as(definition, contents, out_dir, ModelVariant::Real)
 }
 
 /// [`write_fmu`] for either model: a [`ModelVariant::Noop`] FMU has the same
@@ -62,11 +161,13 @@ pub fn write_fmu(definition: &dyn FmuDefinition, library: &[u8], out_dir: &Path)
 /// note saying so at the top of its documentation.
 pub fn write_fmu_as(
     definition: &dyn FmuDefinition,
-    library: &[u8],
+    contents: &Contents,
     out_dir: &Path,
     variant: ModelVariant,
 ) -> Result<PathBuf, PackageError> {
-    let description = definition.declaration().build()?;
+    let mut declaration = definition.declaration();
+    declaration.generation_date_and_time = contents.generation_date_and_time.clone();
+    let description = declaration.build()?;
     let xml = description.to_xml()?;
     let mut html = documentation_html(definition, &description);
     if variant == ModelVariant::Noop {
@@ -88,9 +189,20 @@ pub fn write_fmu_as(
         .last_modified_time(zip::DateTime::default());
     zip.start_file("modelDescription.xml", options)?;
     zip.write_all(xml.as_bytes())?;
-    zip.add_directory("binaries/linux64/", options)?;
-    zip.start_file(format!("binaries/linux64/{id}.so"), options)?;
-    zip.write_all(library)?;
+    let kind = FmuKind::all().into_iter().find(|kind| kind.model_identifier() == id);
+    if let Some(kind) = kind {
+        zip.start_file("model.png", options.compression_method(CompressionMethod::Stored))?;
+        zip.write_all(&icon::model_png(kind))?;
+    }
+    for (platform, library) in &contents.libraries {
+        let folder = platform.folder();
+        zip.add_directory(format!("binaries/{folder}/"), options)?;
+        zip.start_file(
+            format!("binaries/{folder}/{id}.{}", platform.library_extension()),
+            options,
+        )?;
+        zip.write_all(library)?;
+    }
     if variant == ModelVariant::Noop {
         zip.add_directory("resources/", options)?;
         zip.start_file(format!("resources/{NOOP_MARKER}"), options)?;

@@ -139,14 +139,24 @@ api! {
     fmi2GetStringStatus: fn(Component, c_int, *mut *const c_char) -> Status;
 }
 
-/// The cdylib under test: `$ROBOFMU_LIBRARY`, else the `librobofmu.so` that cargo built
-/// next to this test executable (`target/<profile>/deps/`) for this very test run.
+/// The cdylib under test: `$ROBOFMU_LIBRARY`, else the one cargo built next to this test
+/// executable (`target/[<triple>/]<profile>/deps/`) for this very test run:
+/// `librobofmu.so` on Linux, `robofmu.dll` when the tests run for the Windows target.
 pub fn library_path() -> PathBuf {
     if let Some(path) = std::env::var_os("ROBOFMU_LIBRARY") {
         return PathBuf::from(path);
     }
     let exe = std::env::current_exe().unwrap();
-    exe.parent().unwrap().join("librobofmu.so")
+    let name = format!("{}robofmu{}", std::env::consts::DLL_PREFIX, std::env::consts::DLL_SUFFIX);
+    exe.parent().unwrap().join(name)
+}
+
+/// The `file:` URI of a local directory, as an importer passes `fmuResourceLocation`
+/// (`file:///C:/...` on Windows).
+pub fn directory_uri(path: &std::path::Path) -> String {
+    url::Url::from_directory_path(path)
+        .unwrap_or_else(|()| panic!("{} is not an absolute path", path.display()))
+        .to_string()
 }
 
 pub fn api() -> &'static Api {
