@@ -8,7 +8,8 @@
 #  3. Every FMU into fmus/ (and their no-op variants into fmus/noop/): the importer tests
 #     (Rust and Python) load them.
 #  4. nextest (or cargo test) over the workspace, importer-tests included; doctests; the
-#     shipped library under valgrind memcheck (scripts/memcheck.sh).
+#     shipped library under valgrind memcheck (scripts/memcheck.sh); the shipped linux64
+#     and win64 libraries on their platforms, win64 under Wine (scripts/platforms.sh).
 #  5. Artefacts the Python tests use: the dynamics and closed-loop dumps.
 #  6. pytest over tests/python; "no tests collected" (exit 5) is a failure.
 set -euo pipefail
@@ -25,6 +26,9 @@ step() { printf '\n==> %s\n' "$*"; }
 missing=()
 dpkg -s libclang-dev >/dev/null 2>&1 || missing+=(libclang-dev)
 dpkg -s qemu-user >/dev/null 2>&1 || missing+=(qemu-user)
+# The win64 library: mingw-w64 links it, Wine runs its tests (scripts/platforms.sh).
+dpkg -s gcc-mingw-w64-x86-64 >/dev/null 2>&1 || missing+=(gcc-mingw-w64-x86-64)
+dpkg -s wine64 >/dev/null 2>&1 || missing+=(wine64)
 if [ "${#missing[@]}" -gt 0 ]; then
     step "apt-get install ${missing[*]}"
     sudo=""
@@ -34,6 +38,9 @@ if [ "${#missing[@]}" -gt 0 ]; then
 fi
 
 source scripts/venv.sh
+if command -v rustup >/dev/null 2>&1; then
+    rustup target list --installed | grep -qx x86_64-pc-windows-gnu || rustup target add x86_64-pc-windows-gnu
+fi
 
 # --- 2. Rust static checks ---------------------------------------------------------------
 step "cargo fmt --all -- --check"
@@ -64,6 +71,11 @@ cargo test --doc --workspace
 # The shipped library under valgrind memcheck: leaks and invalid accesses fail the run.
 step "bash scripts/memcheck.sh"
 bash scripts/memcheck.sh
+
+# linux64: glibc <= 2.17 and the FMI 2.0 exports; win64: imports, exports, the ABI tests
+# under Wine and closed loops bit-identical to linux64.
+step "bash scripts/platforms.sh"
+bash scripts/platforms.sh
 
 # --- 5. Artefacts for the Python tests ---------------------------------------------------
 # The Pinocchio oracle and the FMU-vs-native tests run these examples themselves; building

@@ -66,15 +66,29 @@ fn every_implemented_fmu_packages_with_matching_description_and_binary() {
         assert_eq!(categories, expected);
 
         // As tools show the package: date, version, author, license, copyright, icon.
-        assert_eq!(description.generation_date_and_time.as_deref(), Some("2026-12-15T21:00:00Z"));
+        assert_eq!(
+            description.generation_date_and_time.as_deref(),
+            Some("2026-12-15T21:00:00Z")
+        );
         assert_eq!(description.version.as_deref(), Some(env!("CARGO_PKG_VERSION")));
         assert_eq!(description.license.as_deref(), Some("MIT"));
         assert!(description.author.as_deref().is_some_and(|a| a.contains("robofmu")));
-        assert!(description.copyright.as_deref().is_some_and(|c| c.starts_with("Copyright")));
+        assert!(
+            description
+                .copyright
+                .as_deref()
+                .is_some_and(|c| c.starts_with("Copyright"))
+        );
         assert!(entry(&mut archive, "model.png").starts_with(b"\x89PNG\r\n\x1a\n"));
 
-        assert_eq!(entry(&mut archive, &format!("binaries/linux64/{id}.so")), contents.libraries[0].1);
-        assert_eq!(entry(&mut archive, &format!("binaries/win64/{id}.dll")), contents.libraries[1].1);
+        assert_eq!(
+            entry(&mut archive, &format!("binaries/linux64/{id}.so")),
+            contents.libraries[0].1
+        );
+        assert_eq!(
+            entry(&mut archive, &format!("binaries/win64/{id}.dll")),
+            contents.libraries[1].1
+        );
 
         let html = String::from_utf8(entry(&mut archive, "documentation/index.html")).unwrap();
         for variable in &runtime.model_variables.variables {

@@ -124,9 +124,11 @@ fn platform_library(platform: Platform) -> Result<PathBuf, String> {
              (Debian: apt-get install gcc-mingw-w64-x86-64)",
         ),
         Platform::Darwin64 => {
-            return Err("darwin64 cannot be built here (no macOS SDK): build the .dylib on a Mac \
+            return Err(
+                "darwin64 cannot be built here (no macOS SDK): build the .dylib on a Mac \
                         and pass it with --library (README, \"Platforms\")"
-                .to_owned());
+                    .to_owned(),
+            );
         }
     };
     command
@@ -246,9 +248,8 @@ fn build(args: &[String]) -> Result<(), String> {
             continue;
         }
         let path = platform_library(platform)?;
-        let (found, bytes) = read_library(&path).map_err(|e| {
-            format!("{e}\n(run `cargo run --release --bin robofmu -- build`, which builds it)")
-        })?;
+        let (found, bytes) = read_library(&path)
+            .map_err(|e| format!("{e}\n(run `cargo run --release --bin robofmu -- build`, which builds it)"))?;
         if found != platform {
             return Err(format!("{} is a {found} library, not {platform}", path.display()));
         }

@@ -90,10 +90,16 @@ mod tests {
     #[cfg(windows)]
     #[test]
     fn drive_letters_and_unc_shares() {
-        assert_eq!(decoded("file:///C:/Program%20Files/x/resources"), Ok(r"C:\Program Files\x\resources".into()));
+        assert_eq!(
+            decoded("file:///C:/Program%20Files/x/resources"),
+            Ok(r"C:\Program Files\x\resources".into())
+        );
         assert_eq!(decoded("file:///c:/with space/ü"), Ok(r"c:\with space\ü".into()));
         assert_eq!(decoded("file:/C:/a/b"), Ok(r"C:\a\b".into()));
-        assert_eq!(decoded("file://server/share/fmu%20x/resources"), Ok(r"\\server\share\fmu x\resources".into()));
+        assert_eq!(
+            decoded("file://server/share/fmu%20x/resources"),
+            Ok(r"\\server\share\fmu x\resources".into())
+        );
     }
 
     #[test]

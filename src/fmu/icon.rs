@@ -93,7 +93,12 @@ fn fit_to_icon(joints: &[Vector3<f64>], size: f64) -> ([f64; 2], Vec<[f64; 2]>) 
     let scale = (size - 2.0 * margin) / (max_x - min_x).max(max_y - min_y).max(1e-9);
     let offset_x = (size - (max_x - min_x) * scale) / 2.0;
     let offset_y = (size - (max_y - min_y) * scale) / 2.0;
-    let to_pixel = |p: &[f64; 2]| [offset_x + (p[0] - min_x) * scale, size - offset_y - (p[1] - min_y) * scale];
+    let to_pixel = |p: &[f64; 2]| {
+        [
+            offset_x + (p[0] - min_x) * scale,
+            size - offset_y - (p[1] - min_y) * scale,
+        ]
+    };
     let figure: Vec<[f64; 2]> = points.iter().map(to_pixel).collect();
     (figure[0], figure)
 }

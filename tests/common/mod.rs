@@ -147,7 +147,11 @@ pub fn library_path() -> PathBuf {
         return PathBuf::from(path);
     }
     let exe = std::env::current_exe().unwrap();
-    let name = format!("{}robofmu{}", std::env::consts::DLL_PREFIX, std::env::consts::DLL_SUFFIX);
+    let name = format!(
+        "{}robofmu{}",
+        std::env::consts::DLL_PREFIX,
+        std::env::consts::DLL_SUFFIX
+    );
     exe.parent().unwrap().join(name)
 }
 
@@ -306,5 +310,121 @@ impl Instance {
 impl Drop for Instance {
     fn drop(&mut self) {
         unsafe { (api().fmi2FreeInstance)(self.c) };
+    }
+}
+
+/// One closed loop of three FMUs: `<arm>_trajectory` → `<arm>_<law>` → `<arm>_plant`, the
+/// plant perturbed (±30 %, seeded), loaded, with friction and a sinusoidal disturbance, so
+/// that every part of the models (the PRNG, `sin`, the adaptive laws' state) is exercised.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LoopSpec {
+    pub arm: &'static str,
+    pub dof: usize,
+    pub law: &'static str,
+}
+
+/// The loops of the cross-platform and concurrency checks: every arm, three law families.
+pub const LOOPS: [LoopSpec; 6] = [
+    LoopSpec {
+        arm: "rr",
+        dof: 2,
+        law: "fbl",
+    },
+    LoopSpec {
+        arm: "rr",
+        dof: 2,
+        law: "arfbl",
+    },
+    LoopSpec {
+        arm: "scara",
+        dof: 4,
+        law: "smc_erl",
+    },
+    LoopSpec {
+        arm: "scara",
+        dof: 4,
+        law: "asmc",
+    },
+    LoopSpec {
+        arm: "ur10",
+        dof: 6,
+        law: "marfbl",
+    },
+    LoopSpec {
+        arm: "ur10",
+        dof: 6,
+        law: "smc_merl",
+    },
+];
+
+impl LoopSpec {
+    pub fn name(&self) -> String {
+        format!("{}_{}", self.arm, self.law)
+    }
+
+    /// Run `steps` communication steps of h = 1 ms with the master of the README (read
+    /// plant and trajectory outputs → set controller inputs → read `tau` → set plant `tau`
+    /// → `fmi2DoStep` on every FMU) and return, per step, the bits of `tau` and then `q`.
+    pub fn history(&self, steps: usize) -> Vec<u64> {
+        let n = self.dof;
+        let joints = |name: &str| (1..=n).map(|i| format!("{name}[{i}]")).collect::<Vec<_>>();
+        let trajectory = Instance::new(&format!("{}_trajectory", self.arm));
+        let controller = Instance::new(&format!("{}_{}", self.arm, self.law));
+        let plant = Instance::new(&format!("{}_plant", self.arm));
+        for (name, value) in [
+            ("uncertainty", 0.3),
+            ("seed", 7.0),
+            ("payload_mass", 0.5),
+            ("disturbance_kind", 2.0),
+        ] {
+            assert_eq!(plant.set(name, value), OK, "{name}");
+        }
+        for i in 1..=n {
+            for (name, value) in [
+                ("friction", 0.05),
+                ("disturbance_amplitude", 0.5),
+                ("disturbance_omega", 2.0 + i as f64),
+                ("disturbance_phase", 0.1 * i as f64),
+            ] {
+                assert_eq!(plant.set(&format!("{name}[{i}]"), value), OK, "{name}[{i}]");
+            }
+        }
+        for fmu in [&trajectory, &controller, &plant] {
+            fmu.initialize(0.0, None);
+        }
+        let names = |list: &[String]| list.iter().map(String::as_str).collect::<Vec<_>>();
+        let (q, qd, tau) = (joints("q"), joints("qd"), joints("tau"));
+        let references: Vec<String> = ["q_ref", "qd_ref", "qdd_ref"].iter().flat_map(|r| joints(r)).collect();
+        let plant_outputs: Vec<String> = q.iter().chain(&qd).cloned().collect();
+        let h = 1e-3;
+        let mut history = Vec::with_capacity(steps * 2 * n);
+        for k in 0..steps {
+            let measured = plant.get(&names(&plant_outputs));
+            let reference = trajectory.get(&names(&references));
+            for (name, value) in plant_outputs
+                .iter()
+                .chain(&references)
+                .zip(measured.iter().chain(&reference))
+            {
+                assert_eq!(controller.set(name, *value), OK, "{name}");
+            }
+            let effort = controller.get(&names(&tau));
+            for (name, value) in tau.iter().zip(&effort) {
+                assert_eq!(plant.set(name, *value), OK, "{name}");
+            }
+            history.extend(effort.iter().map(|value| value.to_bits()));
+            history.extend(measured[..n].iter().map(|value| value.to_bits()));
+            let t = k as f64 * h;
+            for fmu in [&trajectory, &controller, &plant] {
+                assert_eq!(
+                    fmu.step(t, h),
+                    OK,
+                    "{} at t = {t}: {:?}",
+                    fmu.model,
+                    fmu.messages().last()
+                );
+            }
+        }
+        history
     }
 }
