@@ -392,7 +392,9 @@ impl LoopSpec {
         for fmu in [&trajectory, &controller, &plant] {
             fmu.initialize(0.0, None);
         }
-        let names = |list: &[String]| list.iter().map(String::as_str).collect::<Vec<_>>();
+        fn names(list: &[String]) -> Vec<&str> {
+            list.iter().map(String::as_str).collect()
+        }
         let (q, qd, tau) = (joints("q"), joints("qd"), joints("tau"));
         let references: Vec<String> = ["q_ref", "qd_ref", "qdd_ref"].iter().flat_map(|r| joints(r)).collect();
         let plant_outputs: Vec<String> = q.iter().chain(&qd).cloned().collect();

@@ -121,7 +121,14 @@ def test_model_description_follows_spec(name):
     with zipfile.ZipFile(path) as z:
         files = set(z.namelist())
     assert f"binaries/linux64/{name}.so" in files
+    assert f"binaries/win64/{name}.dll" in files
     assert "documentation/index.html" in files
+    # As tools show the package (issue 14 item 7): an icon, a real date, who made it.
+    with zipfile.ZipFile(path) as z:
+        assert z.read("model.png").startswith(b"\x89PNG\r\n\x1a\n")
+    assert md.generationDateAndTime and not md.generationDateAndTime.startswith("1970")
+    assert md.version and md.author and md.license == "MIT"
+    assert md.copyright and md.copyright.startswith("Copyright")
 
     # Every capability flag declared explicitly and truthfully (issue 4 item 3, issue 5 item 6).
     cs = root.find("CoSimulation")
