@@ -279,6 +279,11 @@ impl Instance {
         unsafe { (api().fmi2SetReal)(self.c, &vr, 1, &value) }
     }
 
+    pub fn set_integer(&self, name: &str, value: c_int) -> Status {
+        let vr = self.vr(name);
+        unsafe { (api().fmi2SetInteger)(self.c, &vr, 1, &value) }
+    }
+
     pub fn step(&self, t: f64, h: f64) -> Status {
         unsafe { (api().fmi2DoStep)(self.c, t, h, 1) }
     }
@@ -371,13 +376,11 @@ impl LoopSpec {
         let trajectory = Instance::new(&format!("{}_trajectory", self.arm));
         let controller = Instance::new(&format!("{}_{}", self.arm, self.law));
         let plant = Instance::new(&format!("{}_plant", self.arm));
-        for (name, value) in [
-            ("uncertainty", 0.3),
-            ("seed", 7.0),
-            ("payload_mass", 0.5),
-            ("disturbance_kind", 2.0),
-        ] {
+        for (name, value) in [("uncertainty", 0.3), ("payload_mass", 0.5)] {
             assert_eq!(plant.set(name, value), OK, "{name}");
+        }
+        for (name, value) in [("seed", 7), ("disturbance_kind", 2)] {
+            assert_eq!(plant.set_integer(name, value), OK, "{name}");
         }
         for i in 1..=n {
             for (name, value) in [
