@@ -12,7 +12,8 @@
 #   - under Wine, the ABI, numerics, fuzz and concurrency tests (tests/fmi2_*.rs, built for
 #     x86_64-pc-windows-gnu, Wine as cargo's runner) run against this very DLL;
 #   - closed loops of all three arms (examples/fmu_loop_dump.rs) give the same bits for τ
-#     and q through the DLL under Wine as through the linux64 .so natively.
+#     and q through the DLL under Wine as through the linux64 .so natively, and as through
+#     the .so on an emulated CPU without AVX (qemu-user; the dispatch's baseline build).
 #
 # Wine 8.0 has no bcryptprimitives.dll (ProcessPrng, which Rust's std imports; Windows 10
 # and later have it): the test prefix (target/wine) gets a stand-in built here from
@@ -112,4 +113,15 @@ if ! cmp "$OUT/loops_linux64.txt" "$OUT/loops_win64.txt"; then
     fail "the closed loops differ between win64 under Wine and linux64"
 fi
 awk '{ printf "%s: %d values equal\n", $1, NF - 1 }' "$OUT/loops_linux64.txt"
+
+# The CPU dispatch survives the zig link: on an emulated CPU without AVX (where the AVX2
+# build would crash) the shipped .so takes its baseline build and gives the same bits.
+if command -v qemu-x86_64 >/dev/null 2>&1; then
+    step "closed loops: the linux64 .so on an emulated CPU without AVX (qemu -cpu Westmere)"
+    ROBOFMU_LIBRARY="$(realpath "$SO")" qemu-x86_64 -cpu Westmere target/debug/examples/fmu_loop_dump \
+        > "$OUT/loops_linux64_baseline.txt"
+    cmp "$OUT/loops_linux64.txt" "$OUT/loops_linux64_baseline.txt" \
+        || fail "the baseline-CPU run of the linux64 library differs from the native one"
+    echo "baseline CPU: the same bits"
+fi
 step "platforms: all checks passed"
