@@ -19,13 +19,13 @@ fn scratch(name: &str) -> PathBuf {
 
 /// rr_arfbl.ssp in a fresh directory.
 fn package_in(dir: &Path) -> PathBuf {
-    let library = b"\x7fELF stand-in: check_ssp never loads it";
+    let library = package::Contents::linux64(b"\x7fELF stand-in: check_ssp never loads it");
     for kind in [
         FmuKind::Trajectory(Robot::Rr),
         FmuKind::Controller(Robot::Rr, Law::Arfbl),
         FmuKind::Plant(Robot::Rr),
     ] {
-        package::write_fmu(kind.definition().unwrap().as_ref(), library, dir).unwrap();
+        package::write_fmu(kind.definition().unwrap().as_ref(), &library, dir).unwrap();
     }
     write_closed_loop(Robot::Rr, Law::Arfbl, dir, dir).unwrap()
 }
