@@ -1,0 +1,119 @@
+//! The data behind `examples/plots.py`, as CSV files in a directory (default
+//! `target/plot_data`):
+//!
+//! - `rmse_seeds.csv`: `arm,table,row,law,seed,rmse`, every cell of the disturbance tables
+//!   (5.3 RR, 5.6 SCARA, 5.10 UR10) on the interval study's plant seeds 1001–1030 (the
+//!   nominal row, which has no perturbation, once with seed 0), as in `thesis_tables`;
+//! - `trace_<law>.csv`: `t,q_ref1..,q1..,tau1..,rho` of one RR run on the time-varying
+//!   disturbance row of table 5.3, for every law (laws outside that table run on the same
+//!   plant, disturbance and reference with their default gains), and
+//!   `trace_inverse_dynamics_nominal.csv` on the nominal row (plant = model).
+//!
+//! `cargo run --release --example plot_data [-- OUT_DIR]`
+
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+use robofmu::control::Law;
+use robofmu::scenarios::{self, Scenario};
+
+/// The interval study's plant seeds (the same as `thesis_tables`' `STUDY_SEEDS`).
+const STUDY_SEEDS: std::ops::RangeInclusive<u64> = 1001..=1030;
+/// The row of table 5.3 the per-law figures show.
+const TRACE_ROW: &str = "Time-varying Error";
+/// Every n-th communication point in the traces (1 ms step: 2 ms resolution).
+const TRACE_STRIDE: usize = 2;
+
+fn jobs<const N: usize>(arm: &'static str, list: &[Scenario<N>]) -> Vec<(&'static str, Scenario<N>, u64)> {
+    list.iter()
+        .flat_map(|s| {
+            let seeds: Vec<u64> = if s.uncertainty.perturbation.relative_size > 0.0 {
+                STUDY_SEEDS.collect()
+            } else {
+                vec![0]
+            };
+            seeds.into_iter().map(move |seed| {
+                let mut c = s.with_seed(seed);
+                c.config.record_history = false;
+                (arm, c, seed)
+            })
+        })
+        .collect()
+}
+
+/// Runs `jobs` on every core; one CSV line per run.
+fn run_parallel<const N: usize>(jobs: Vec<(&'static str, Scenario<N>, u64)>) -> Vec<String> {
+    let queue = std::sync::Mutex::new(jobs);
+    let lines = std::sync::Mutex::new(Vec::new());
+    std::thread::scope(|scope| {
+        for _ in 0..std::thread::available_parallelism().map_or(2, |n| n.get()) {
+            scope.spawn(|| {
+                loop {
+                    let Some((arm, s, seed)) = queue.lock().unwrap().pop() else {
+                        break;
+                    };
+                    let rmse = s.run().map_or(f64::NAN, |r| r.metrics.rmse);
+                    let line = format!("{arm},{},{},{},{seed},{rmse:?}", s.table, s.row, s.law.name());
+                    lines.lock().unwrap().push(line);
+                }
+            });
+        }
+    });
+    let mut lines = lines.into_inner().unwrap();
+    lines.sort();
+    lines
+}
+
+fn write(path: &Path, text: &str) {
+    let mut f = std::fs::File::create(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    f.write_all(text.as_bytes()).unwrap();
+}
+
+fn trace(out: &Path, law: Law, row: &str, file: &str) {
+    let base = scenarios::table_5_3()
+        .into_iter()
+        .find(|s| s.row == row)
+        .expect("table 5.3 has the time-varying row");
+    let mut s = base.clone();
+    if let Some(cell) = scenarios::table_5_3()
+        .into_iter()
+        .find(|c| c.row == row && c.law == law)
+    {
+        s = cell;
+    } else {
+        s.law = law;
+        s.gains = Vec::new();
+        s.thesis_rmse = None;
+    }
+    let r = s.run().unwrap_or_else(|e| panic!("{}: {e}", s.name()));
+    let h = &r.history;
+    let mut text = String::from("t,q_ref1,q_ref2,q1,q2,tau1,tau2,rho\n");
+    for k in (0..h.len()).step_by(TRACE_STRIDE) {
+        let _ = writeln!(
+            text,
+            "{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?}",
+            h.time[k], h.q_ref[k][0], h.q_ref[k][1], h.q[k][0], h.q[k][1], h.tau[k][0], h.tau[k][1], h.rho[k]
+        );
+    }
+    write(&out.join(file), &text);
+    eprintln!("{}: rmse {:.5}", s.name(), r.metrics.rmse);
+}
+
+fn main() {
+    let out = PathBuf::from(std::env::args().nth(1).unwrap_or_else(|| "target/plot_data".into()));
+    std::fs::create_dir_all(&out).unwrap();
+    for law in Law::ALL {
+        trace(&out, law, TRACE_ROW, &format!("trace_{}.csv", law.name()));
+    }
+    // Open-loop inverse dynamics drifts away on the perturbed plant: also on the exact one.
+    trace(&out, Law::InverseDynamics, scenarios::NOMINAL_ROW, "trace_inverse_dynamics_nominal.csv");
+    let mut lines = vec!["arm,table,row,law,seed,rmse".to_owned()];
+    lines.extend(run_parallel(jobs("rr", &scenarios::table_5_3())));
+    eprintln!("rr done");
+    lines.extend(run_parallel(jobs("scara", &scenarios::table_5_6())));
+    eprintln!("scara done");
+    lines.extend(run_parallel(jobs("ur10", &scenarios::table_5_10())));
+    eprintln!("ur10 done");
+    write(&out.join("rmse_seeds.csv"), &(lines.join("\n") + "\n"));
+}
