@@ -4,7 +4,7 @@
 //! - `rmse_seeds.csv`: `arm,table,row,law,seed,rmse`, every cell of the disturbance tables
 //!   (5.3 RR, 5.6 SCARA, 5.10 UR10) on the interval study's plant seeds 1001–1030 (the
 //!   nominal row, which has no perturbation, once with seed 0), as in `thesis_tables`;
-//! - `trace_<law>.csv`: `t,q_ref1..,q1..,tau1..,rho` of one RR run on the time-varying
+//! - `trace_<law>.csv`: `t,q_ref1..,q1..,tau1..,rho1..` (ρ per joint) of one RR run on the time-varying
 //!   disturbance row of table 5.3, for every law (laws outside that table run on the same
 //!   plant, disturbance and reference with their default gains), and
 //!   `trace_inverse_dynamics_nominal.csv` on the nominal row (plant = model).
@@ -88,12 +88,20 @@ fn trace(out: &Path, law: Law, row: &str, file: &str) {
     }
     let r = s.run().unwrap_or_else(|e| panic!("{}: {e}", s.name()));
     let h = &r.history;
-    let mut text = String::from("t,q_ref1,q_ref2,q1,q2,tau1,tau2,rho\n");
+    let mut text = String::from("t,q_ref1,q_ref2,q1,q2,tau1,tau2,rho1,rho2\n");
     for k in (0..h.len()).step_by(TRACE_STRIDE) {
         let _ = writeln!(
             text,
-            "{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?}",
-            h.time[k], h.q_ref[k][0], h.q_ref[k][1], h.q[k][0], h.q[k][1], h.tau[k][0], h.tau[k][1], h.rho[k]
+            "{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?}",
+            h.time[k],
+            h.q_ref[k][0],
+            h.q_ref[k][1],
+            h.q[k][0],
+            h.q[k][1],
+            h.tau[k][0],
+            h.tau[k][1],
+            h.rho_joint[k][0],
+            h.rho_joint[k][1]
         );
     }
     write(&out.join(file), &text);
@@ -106,8 +114,13 @@ fn main() {
     for law in Law::ALL {
         trace(&out, law, TRACE_ROW, &format!("trace_{}.csv", law.name()));
     }
-    // Open-loop inverse dynamics drifts away on the perturbed plant: also on the exact one.
-    trace(&out, Law::InverseDynamics, scenarios::NOMINAL_ROW, "trace_inverse_dynamics_nominal.csv");
+    // Open-loop inverse dynamics drifts away on the perturbed plant; run it on the exact one too.
+    trace(
+        &out,
+        Law::InverseDynamics,
+        scenarios::NOMINAL_ROW,
+        "trace_inverse_dynamics_nominal.csv",
+    );
     let mut lines = vec!["arm,table,row,law,seed,rmse".to_owned()];
     lines.extend(run_parallel(jobs("rr", &scenarios::table_5_3())));
     eprintln!("rr done");

@@ -116,7 +116,7 @@ def family_figure(file: str, title: str, runs: list[tuple[str, str]], tmax: floa
     traces = [(label, read_trace(name)) for label, name in runs]
     if tmax is not None:
         traces = [(label, {k: [v for v, t in zip(col, tr["t"]) if t <= tmax] for k, col in tr.items()}) for label, tr in traces]
-    has_rho = any(max(abs(v) for v in tr["rho"]) > 0 for _, tr in traces)
+    has_rho = any(max(abs(v) for v in tr["rho1"] + tr["rho2"]) > 0 for _, tr in traces)
     nrows = 4 if has_rho else 3
     fig, axes = plt.subplots(nrows, 2, figsize=(11, 2.5 * nrows + 0.6), sharex=True)
     for j in range(2):
@@ -129,30 +129,18 @@ def family_figure(file: str, title: str, runs: list[tuple[str, str]], tmax: floa
             axes[0][j].plot(t, q, color=COLORS[c], lw=1, label=label)
             axes[1][j].plot(t, e, color=COLORS[c], lw=1, label=label)
             axes[2][j].plot(t, tr[f"tau{j + 1}"], color=COLORS[c], lw=0.8, label=label)
+            if has_rho and max(abs(v) for v in tr[f"rho{j + 1}"]) > 0:
+                axes[3][j].plot(t, tr[f"rho{j + 1}"], color=COLORS[c], lw=1, label=label)
         axes[0][j].set_title(f"joint {j + 1}")
         axes[0][j].set_ylabel(f"$q_{j + 1}$ (rad)")
         axes[1][j].set_ylabel(f"$e_{j + 1} = q_{{ref}} - q$ (rad)")
         axes[2][j].set_ylabel(f"$\\tau_{j + 1}$ (N·m)")
-    if has_rho:
-        gs = axes[3][0].get_gridspec()
-        for ax in axes[3]:
-            ax.remove()
-        ax = fig.add_subplot(gs[3, :], sharex=axes[0][0])
-        for c, (label, tr) in enumerate(traces):
-            if max(abs(v) for v in tr["rho"]) > 0:
-                ax.plot(tr["t"], tr["rho"], color=COLORS[c], lw=1, label=label)
-        ax.set_ylabel("ρ (robust gain)")
-        ax.set_xlabel("t (s)")
-        ax.grid(alpha=0.3)
-    for row in axes[: (3 if has_rho else nrows)]:
+        if has_rho:
+            axes[3][j].set_ylabel(f"$\\rho_{j + 1}$ (robust gain)")
+        axes[-1][j].set_xlabel("t (s)")
+    for row in axes:
         for ax in row:
             ax.grid(alpha=0.3)
-    if not has_rho:
-        for ax in axes[-1]:
-            ax.set_xlabel("t (s)")
-    else:
-        for ax in axes[2]:
-            ax.tick_params(labelbottom=True)
     handles, labels = axes[0][0].get_legend_handles_labels()
     fig.suptitle(title, fontsize=11, y=0.995)
     below_title = 0.985 - 0.028 * (title.count("\n") + 1)
