@@ -18,8 +18,6 @@ use std::path::{Path, PathBuf};
 use robofmu::control::Law;
 use robofmu::scenarios::{self, Scenario};
 
-/// The interval study's plant seeds (the same as `thesis_tables`' `STUDY_SEEDS`).
-const STUDY_SEEDS: std::ops::RangeInclusive<u64> = 1001..=1030;
 /// The row of table 5.3 the per-law figures show.
 const TRACE_ROW: &str = "Time-varying Error";
 /// Every n-th communication point in the traces (1 ms step: 2 ms resolution).
@@ -29,7 +27,7 @@ fn jobs<const N: usize>(arm: &'static str, list: &[Scenario<N>]) -> Vec<(&'stati
     list.iter()
         .flat_map(|s| {
             let seeds: Vec<u64> = if s.uncertainty.perturbation.relative_size > 0.0 {
-                STUDY_SEEDS.collect()
+                scenarios::STUDY_SEEDS.collect()
             } else {
                 vec![0]
             };

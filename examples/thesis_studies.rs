@@ -28,9 +28,10 @@ use robofmu::scenarios::{self, Scenario, TABLE_5_9_EPSILONS};
 use robofmu::uncertainty::Disturbance;
 
 const OUT: &str = "examples/studies";
-/// Plant seeds of the table studies: 30 per cell, none of them a table's own (1, 2, 3).
+/// Plant seeds of the table studies: the interval study's ([`scenarios::STUDY_SEEDS`]), so
+/// that every run equals its cell's run in docs/thesis_tables.md.
 const TABLE_SAMPLES: u32 = 30;
-const TABLE_SEED0: u64 = 1000;
+const TABLE_SEED0: u64 = *scenarios::STUDY_SEEDS.start();
 const SWEEP_SAMPLES: u32 = 10;
 const SWEEP_SEED0: u64 = 2000;
 /// The sweep over the rows of tables 5.3, 5.6 and 5.10.

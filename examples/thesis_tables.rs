@@ -12,8 +12,8 @@ use std::fmt::Write as _;
 use robofmu::control::Law;
 use robofmu::dynamics::{JointVector, Workspace, rr, ur10};
 use robofmu::scenarios::{
-    self, DISTURBANCE_OMEGA, DISTURBANCE_ROWS, PlantUncertainty, Scenario, TABLE_5_3_LAWS, TABLE_5_3_THESIS,
-    TABLE_5_6_LAWS, TABLE_5_9_EPSILONS, TABLE_5_9_LAWS, TABLE_5_10_LAWS,
+    self, DISTURBANCE_OMEGA, DISTURBANCE_ROWS, PlantUncertainty, STUDY_SEEDS, Scenario, TABLE_5_3_LAWS,
+    TABLE_5_3_THESIS, TABLE_5_6_LAWS, TABLE_5_9_EPSILONS, TABLE_5_9_LAWS, TABLE_5_10_LAWS,
 };
 use robofmu::simulate::SimulationResult;
 
@@ -810,8 +810,6 @@ fn ur10_explanations(out: &mut String, outcomes: &[Outcome]) {
     out.push('\n');
 }
 
-/// Plant seeds of the interval study: none of the tables' (1–3) nor the bar test's (7, 8).
-const STUDY_SEEDS: std::ops::RangeInclusive<u64> = 1001..=1030;
 /// Student's t, 97.5 % quantile, 29 degrees of freedom: the 95 % interval of a mean of 30.
 const T_975_29: f64 = 2.045;
 

@@ -331,6 +331,11 @@ pub const TABLE_5_6_THESIS: [[f64; 4]; 3] = [
 /// rows the boundary-layer width ε of eq. 4.33 / 4.42.
 pub const TABLE_5_9_LAWS: [Law; 4] = [Law::Asmc, Law::Rfbl, Law::SmcErl, Law::SmcMerl];
 pub const TABLE_5_9_EPSILONS: [f64; 4] = [0.5, 1.0, 3.0, 5.0];
+
+/// Plant seeds of the 30-seed interval study of every table cell (docs/thesis_tables.md,
+/// the plots, the Monte Carlo study files of `examples/studies/`): none of the tables' own
+/// seeds (1–3) nor the bar test's (7, 8).
+pub const STUDY_SEEDS: std::ops::RangeInclusive<u64> = 1001..=1030;
 pub const TABLE_5_9_THESIS: [[f64; 4]; 4] = [
     [0.3005, 0.1326, 0.0264, 0.1133],
     [0.3002, 0.1332, 0.0288, 0.1297],
