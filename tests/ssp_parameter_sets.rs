@@ -41,6 +41,7 @@ fn plant_uncertainty<const N: usize>(values: &LoopValues) -> Uncertainty<N> {
 
 fn set_of_row(row: &str) -> ParameterSetName {
     match row {
+        scenarios::NOMINAL_ROW => ParameterSetName::Nominal,
         "No Error" => ParameterSetName::Perturbed,
         "Constant Error" => ParameterSetName::ConstantDisturbance,
         "Time-varying Error" => ParameterSetName::TimeVaryingDisturbance,
@@ -94,7 +95,8 @@ fn every_table_cell_is_a_parameter_set() {
     let cells = check_table(Robot::Rr, scenarios::table_5_3())
         + check_table(Robot::Scara, scenarios::table_5_6())
         + check_table(Robot::Ur10, scenarios::table_5_10());
-    assert_eq!(cells, 18 + 12 + 9);
+    // Four rows per table: the nominal row and the three disturbance rows.
+    assert_eq!(cells, 24 + 16 + 12);
 }
 
 #[test]
