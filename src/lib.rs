@@ -19,6 +19,7 @@ pub mod control;
 pub mod dynamics;
 pub mod fmi2;
 pub mod fmu;
+pub mod imperfection;
 pub mod scenarios;
 pub mod simulate;
 pub mod ssp;

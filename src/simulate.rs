@@ -25,6 +25,7 @@
 
 use crate::control::{ControlInput, Controller, Diagnostics};
 use crate::dynamics::{ArmState, DynamicsError, JointVector, Workspace};
+use crate::imperfection::{DelayLine, Imperfections, NoiseRng, saturate};
 use crate::trajectory::Trajectory;
 use crate::uncertainty::PlantModel;
 
@@ -294,7 +295,42 @@ pub fn simulate<const N: usize, C>(
 where
     C: Controller<N> + ?Sized,
 {
+    simulate_imperfect(plant, &Imperfections::none(), controller, trajectory, initial, config)
+}
+
+/// [`simulate`] with actuator saturation, measurement noise and delay
+/// ([`crate::imperfection`]), as the plant FMU (`torque_limit`, `noise_*`) and the
+/// controller FMU (`delay_steps`) model them. At point k: the plant's outputs are the
+/// state plus the noise of point k (drawn at point k, in increasing k); the controller sees
+/// those outputs of point max(k − d, 0) with the reference of point k; the error in the
+/// metrics is q_d(t_k) − q(t_k) of the true (noise-free) state; the recorded τ is the
+/// commanded one; the plant integrates with τ clamped to the limits. With
+/// [`Imperfections::none`] this is [`simulate`] bit for bit (no draws, no clamping, no
+/// delay line). Allocates the history and a delay line of d + 1 samples, once.
+pub fn simulate_imperfect<const N: usize, C>(
+    plant: &PlantModel<N>,
+    imperfections: &Imperfections<N>,
+    controller: &mut C,
+    trajectory: &Trajectory<N>,
+    initial: ArmState<N>,
+    config: &SimulationConfig,
+) -> Result<SimulationResult<N>, SimulationError>
+where
+    C: Controller<N> + ?Sized,
+{
+    imperfections
+        .check()
+        .map_err(|_| SimulationError::InvalidConfig("invalid torque limit, noise or delay"))?;
     let steps = config.step_count()?;
+    let noisy = imperfections.has_noise();
+    let mut noise = NoiseRng::new(imperfections.noise_seed);
+    let mut delay_line = (imperfections.delay_steps > 0).then(|| {
+        DelayLine::new(
+            imperfections.delay_steps,
+            (JointVector::<N>::zeros(), JointVector::<N>::zeros()),
+        )
+    });
+    let limited = imperfections.torque_limit.iter().any(|l| *l > 0.0);
     let mut history = if config.record_history {
         History::with_capacity(steps + 1)
     } else {
@@ -313,14 +349,32 @@ where
         } else {
             (k - 1) as f64 * config.step + config.step
         };
-        let (input, tau) = communication_point(controller, trajectory, &state, model_time, config.divergence_limit)?;
-        metrics.push(&input.position_error(), &tau);
+        let mut measured = state;
+        if noisy {
+            let (nq, nqd) = noise.sample(&imperfections.noise_q_std, &imperfections.noise_qd_std);
+            measured.q += nq;
+            measured.qd += nqd;
+        }
+        if let Some(line) = delay_line.as_mut() {
+            let (q, qd) = line.push((measured.q, measured.qd));
+            measured = ArmState::new(q, qd);
+        }
+        // The true state decides divergence; the law sees the measurement.
+        check_state(&state, model_time, config.divergence_limit)?;
+        let (input, tau) = communication_point(controller, trajectory, &measured, model_time, config.divergence_limit)?;
+        // The tracking error is that of the true state, not of the measurement.
+        metrics.push(&(input.q_ref - state.q), &tau);
         if config.record_history {
             history.push(time, &state, &input.q_ref, &tau, &controller.diagnostics());
         }
         if k < steps {
+            let applied = if limited {
+                saturate(&tau, &imperfections.torque_limit)
+            } else {
+                tau
+            };
             state = plant
-                .advance(time, &state, config.step, config.internal_step, &tau, &mut ws)
+                .advance(time, &state, config.step, config.internal_step, &applied, &mut ws)
                 .map_err(|cause| SimulationError::Diverged { time, cause })?;
             controller.advance(&input, config.step);
         }
@@ -345,15 +399,7 @@ fn communication_point<const N: usize, C>(
 where
     C: Controller<N> + ?Sized,
 {
-    if !state.is_finite() {
-        return Err(SimulationError::Diverged {
-            time,
-            cause: DynamicsError::NonFinite,
-        });
-    }
-    if state.q.amax() > limit || state.qd.amax() > limit {
-        return Err(SimulationError::StateOutOfBounds { time, limit });
-    }
+    check_state(state, time, limit)?;
     let reference = trajectory.sample(time);
     let input = ControlInput {
         time,
@@ -369,4 +415,18 @@ where
     } else {
         Err(SimulationError::NonFiniteTorque { time })
     }
+}
+
+/// A non-finite state or one beyond the divergence limit ends the run.
+fn check_state<const N: usize>(state: &ArmState<N>, time: f64, limit: f64) -> Result<(), SimulationError> {
+    if !state.is_finite() {
+        return Err(SimulationError::Diverged {
+            time,
+            cause: DynamicsError::NonFinite,
+        });
+    }
+    if state.q.amax() > limit || state.qd.amax() > limit {
+        return Err(SimulationError::StateOutOfBounds { time, limit });
+    }
+    Ok(())
 }
