@@ -944,6 +944,74 @@ const EPSILON_UNITS: &str = "Where it differs: table 5.9 gives every law the sam
      to 4ω = 80 1/s at its error floor against λ = 20 1/s), so where it is lowest its surface, not its \
      reaching law, is why.";
 
+/// The rest of the thesis' uncertainty (§4): each table's "No Error" row again with the
+/// rated torque limit, measurement noise and a delay, over the same seeds.
+fn imperfection_section(out: &mut String, study: &Study, imperfect: &Study) {
+    let base = scenarios::DISTURBANCE_ROWS[0].1;
+    let rows = [scenarios::TORQUE_LIMIT_ROW, scenarios::NOISE_ROW, scenarios::DELAY_ROW];
+    let _ = writeln!(
+        out,
+        "## Actuator saturation, measurement noise and delay (§4), over the same seeds\n\n\
+         The \"{base}\" row of tables 5.3, 5.6 and 5.10 again, with one imperfection switched on each \
+         (src/scenarios.rs): the rated torque limit (UR10: {:?} N·m; RR and SCARA: {}× the peak nominal \
+         effort along the reference), Gaussian noise on the measured q and q̇ (σ = {} rad, {} rad/s on \
+         every joint, seed {}), and a measurement delay of k = {} communication steps. Aggregate RMSE, \
+         mean ± 95 % interval over the plant seeds; the first row repeats the one without imperfection.\n",
+        scenarios::UR10_RATED_TORQUE,
+        scenarios::RATED_EFFORT_FACTOR,
+        scenarios::NOISE_Q_STD,
+        scenarios::NOISE_QD_STD,
+        scenarios::NOISE_SEED,
+        scenarios::DELAY_STEPS,
+    );
+    let mut merged = study.clone();
+    merged.extend(imperfect.iter().map(|(k, v)| (k.clone(), *v)));
+    let all_rows: Vec<String> = std::iter::once(base).chain(rows).map(str::to_owned).collect();
+    for (table, title, laws) in [
+        ("5.3", "RR", &TABLE_5_3_LAWS[..]),
+        ("5.6", "SCARA", &TABLE_5_6_LAWS[..]),
+        ("5.10", "UR10", &TABLE_5_10_LAWS[..]),
+    ] {
+        let _ = writeln!(out, "### Table {table}: {title}\n");
+        interval_grid(out, &merged, table, &all_rows, laws);
+        for row in rows {
+            // Per law: the change against the row without imperfection; "copes" = the mean
+            // RMSE rises by at most 10 %.
+            let mut coping = Vec::new();
+            let mut suffering = Vec::new();
+            for law in laws {
+                if let (Some(b), Some(i)) = (cell(&merged, table, base, *law), cell(&merged, table, row, *law)) {
+                    let change = 100.0 * (i.mean / b.mean - 1.0);
+                    let text = format!("{} {:+.1} %", law_label(*law), change);
+                    if i.mean.is_finite() && change <= 10.0 {
+                        coping.push(text);
+                    } else {
+                        suffering.push(text);
+                    }
+                }
+            }
+            let lowest = best(&merged, table, row, laws).map_or("—".into(), |(l, i)| {
+                format!("{} {}", law_label(l), interval_text(Some(i)))
+            });
+            let _ = writeln!(
+                out,
+                "- {row}: copes (RMSE up ≤ 10 %): {}; suffers: {}; lowest: {lowest}.",
+                if coping.is_empty() {
+                    "none".into()
+                } else {
+                    coping.join(", ")
+                },
+                if suffering.is_empty() {
+                    "none".into()
+                } else {
+                    suffering.join(", ")
+                },
+            );
+        }
+        out.push('\n');
+    }
+}
+
 fn seed_section(out: &mut String, study: &Study, disturbance_rows: &[String], epsilon_rows: &[String]) {
     let _ = writeln!(
         out,
@@ -1245,6 +1313,11 @@ fn main() {
     study.extend(seed_study(&scenarios::table_5_9()));
     study.extend(seed_study(&scenarios::table_5_10()));
     seed_section(&mut out, &study, &disturbance_rows, &epsilon_rows);
+    let mut imperfect = BTreeMap::new();
+    imperfect.extend(seed_study(&scenarios::imperfection_rows(&scenarios::table_5_3())));
+    imperfect.extend(seed_study(&scenarios::imperfection_rows(&scenarios::table_5_6())));
+    imperfect.extend(seed_study(&scenarios::imperfection_rows(&scenarios::table_5_10())));
+    imperfection_section(&mut out, &study, &imperfect);
 
     if to_stdout {
         print!("{out}");

@@ -41,7 +41,8 @@
 
 use crate::control::{Controller, GainError, Law};
 use crate::dynamics::{Arm, ArmState, JointVector, Workspace, rr, scara, ur10};
-use crate::simulate::{SimulationConfig, SimulationError, SimulationResult, simulate};
+use crate::imperfection::Imperfections;
+use crate::simulate::{SimulationConfig, SimulationError, SimulationResult, simulate_imperfect};
 use crate::trajectory::{Trajectory, thesis_rr, thesis_scara, thesis_ur10};
 use crate::uncertainty::{Disturbance, DisturbanceKind, Perturbation, PlantModel, Uncertainty, UncertaintyError};
 
@@ -191,6 +192,8 @@ pub struct Scenario<const N: usize> {
     pub nominal: fn() -> Arm<N>,
     /// The true plant relative to `nominal`.
     pub uncertainty: Uncertainty<N>,
+    /// Torque limit, measurement noise and delay (none in the thesis' tables).
+    pub imperfections: Imperfections<N>,
     pub trajectory: Trajectory<N>,
     pub initial: ArmState<N>,
     pub config: SimulationConfig,
@@ -269,8 +272,9 @@ impl<const N: usize> Scenario<N> {
     pub fn run(&self) -> Result<SimulationResult<N>, ScenarioError> {
         let plant = self.plant().map_err(ScenarioError::Uncertainty)?;
         let mut controller = self.controller().map_err(ScenarioError::Gains)?;
-        simulate(
+        simulate_imperfect(
             &plant,
+            &self.imperfections,
             controller.as_mut(),
             &self.trajectory,
             self.initial,
@@ -303,6 +307,7 @@ fn scenario<const N: usize>(
         gains,
         nominal,
         uncertainty,
+        imperfections: Imperfections::none(),
         trajectory,
         initial: ArmState::zeros(),
         config: thesis_config(),
@@ -444,6 +449,67 @@ pub fn table_5_10() -> Vec<Scenario<6>> {
         thesis_ur10(),
         |_| Vec::new(),
     )
+}
+
+/// Rated joint torques of the UR10, N·m (Universal Robots' UR10 technical specification,
+/// joint sizes 4, 4, 3, 2, 2, 2: 330, 330, 150, 56, 56, 56 N·m).
+pub const UR10_RATED_TORQUE: [f64; 6] = [330.0, 330.0, 150.0, 56.0, 56.0, 56.0];
+
+/// For arms without a manufacturer (RR, SCARA): the rated effort is this multiple of the
+/// peak nominal effort along the thesis reference ([`peak_reference_effort`]).
+pub const RATED_EFFORT_FACTOR: f64 = 2.0;
+
+/// Standard deviation of the measurement noise on q (rad, or m on a prismatic joint): a
+/// coarse encoder, 0.06°.
+pub const NOISE_Q_STD: f64 = 1e-3;
+/// Standard deviation of the measurement noise on q̇ (rad/s or m/s): a velocity
+/// differentiated from that encoder and filtered.
+pub const NOISE_QD_STD: f64 = 1e-2;
+/// Seed of the measurement noise in the imperfection rows.
+pub const NOISE_SEED: u64 = 17;
+/// Measurement delay of the delay rows, communication steps (5 ms at h = 1 ms, a
+/// fieldbus-and-middleware latency).
+pub const DELAY_STEPS: usize = 5;
+
+/// Row labels of the imperfection rows, in order.
+pub const TORQUE_LIMIT_ROW: &str = "No Error + torque limit";
+pub const NOISE_ROW: &str = "No Error + noise";
+pub const DELAY_ROW: &str = "No Error + delay k=5";
+
+/// The rated effort per joint: [`UR10_RATED_TORQUE`] for the UR10, else
+/// [`RATED_EFFORT_FACTOR`] × the peak nominal effort along `trajectory`.
+pub fn rated_effort<const N: usize>(arm: &Arm<N>, trajectory: &Trajectory<N>) -> JointVector<N> {
+    if N == 6 && arm.name == "ur10" {
+        JointVector::from_iterator(UR10_RATED_TORQUE.iter().copied())
+    } else {
+        peak_reference_effort(arm, trajectory).0 * RATED_EFFORT_FACTOR
+    }
+}
+
+/// The three imperfection rows of a disturbance table: each of its "No Error" cells again
+/// with (a) the rated torque limit, (b) measurement noise σ_q = [`NOISE_Q_STD`],
+/// σ_q̇ = [`NOISE_QD_STD`] on every joint, (c) a delay of [`DELAY_STEPS`] steps.
+pub fn imperfection_rows<const N: usize>(table: &[Scenario<N>]) -> Vec<Scenario<N>> {
+    let base: Vec<&Scenario<N>> = table.iter().filter(|s| s.row == DISTURBANCE_ROWS[0].1).collect();
+    let mut rows = Vec::with_capacity(3 * base.len());
+    for (label, pick) in [(TORQUE_LIMIT_ROW, 0), (NOISE_ROW, 1), (DELAY_ROW, 2)] {
+        for s in &base {
+            let mut c = (*s).clone();
+            c.row = label.to_owned();
+            c.thesis_rmse = None;
+            match pick {
+                0 => c.imperfections.torque_limit = rated_effort(&(c.nominal)(), &c.trajectory),
+                1 => {
+                    c.imperfections.noise_q_std = JointVector::repeat(NOISE_Q_STD);
+                    c.imperfections.noise_qd_std = JointVector::repeat(NOISE_QD_STD);
+                    c.imperfections.noise_seed = NOISE_SEED;
+                }
+                _ => c.imperfections.delay_steps = DELAY_STEPS,
+            }
+            rows.push(c);
+        }
+    }
+    rows
 }
 
 /// Boundary-layer width of the chattering-free SMC run of the sign-law check: the
