@@ -43,6 +43,19 @@ CC="${CC:-cc}"
 mkdir -p "$OUT"
 "$CC" -std=c11 -O1 -g -Wall -Wextra -Werror -o "$OUT/memcheck_driver" scripts/memcheck_driver.c -ldl -lm
 
+# Debian 12's valgrind (3.19) cannot decode every VEX instruction that LLVM emits in the
+# AVX2 build of the hot calls (the first met: vmovq xmm, xmm in its 0xD6 form), so the
+# shipped library, which takes that build on an AVX2 CPU, stops under it with SIGILL. The
+# runs below therefore use the same source built once more with the AVX2 copies left out
+# (`--cfg robofmu_baseline_only`, src/dynamics/mod.rs): the baseline x86-64 build that the
+# shipped library itself runs on CPUs without AVX2, beside the FMU's own modelDescription.
+# Its own target folder, so that the other builds keep their flags and caches.
+BASELINE_TARGET=target/memcheck-build
+echo "memcheck: building the baseline-only library (--cfg robofmu_baseline_only)"
+RUSTFLAGS="-C llvm-args=-unroll-threshold=2000 --cfg robofmu_baseline_only" \
+    cargo build --quiet --release --lib --target-dir "$BASELINE_TARGET"
+BASELINE_LIBRARY="$BASELINE_TARGET/release/librobofmu.so"
+
 VALGRIND=(valgrind --tool=memcheck --leak-check=full --errors-for-leak-kinds=definite,indirect
           --error-exitcode=99 --track-origins=no)
 
@@ -67,6 +80,7 @@ def vrs(causality):
     return ",".join(found) or "-"
 print(root.get("guid"), vrs("input"), vrs("output"))
 EOF
+    cp "$BASELINE_LIBRARY" "$OUT/$id/binaries/linux64/$id.so"
 }
 
 # "<in use at exit bytes> <total bytes allocated>" from a valgrind log.
