@@ -11,7 +11,7 @@ from __future__ import annotations
 import pytest
 
 from conftest import SUMMARIES
-from fmu_master import run_closed_loop, scenario
+from robofmu.master import run_closed_loop, scenario
 
 RMSE_BAR = 0.5
 CHATTERING_BAR = 1.0  # N·m per 1 ms step, averaged over joints (the tables' measure)
