@@ -54,7 +54,12 @@ BASELINE_TARGET=target/memcheck-build
 echo "memcheck: building the baseline-only library (--cfg robofmu_baseline_only)"
 RUSTFLAGS="-C llvm-args=-unroll-threshold=2000 --cfg robofmu_baseline_only" \
     cargo build --quiet --release --lib --target-dir "$BASELINE_TARGET"
-BASELINE_LIBRARY="$BASELINE_TARGET/release/librobofmu.so"
+BASELINE_LIBRARY="$OUT/librobofmu_baseline.so"
+mkdir -p "$OUT"
+cp "$BASELINE_TARGET/release/librobofmu.so" "$BASELINE_LIBRARY"
+# Only the library is needed: its build folder (a second set of release dependencies) goes,
+# to keep the test command's disk use down.
+rm -rf "$BASELINE_TARGET"
 
 VALGRIND=(valgrind --tool=memcheck --leak-check=full --errors-for-leak-kinds=definite,indirect
           --error-exitcode=99 --track-origins=no)

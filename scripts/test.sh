@@ -20,7 +20,11 @@ set -euo pipefail
 
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
-step() { printf '\n==> %s\n' "$*"; }
+# Each step's heading says how much disk is left: a CI run once stopped on a full disk.
+step() { printf '\n==> %s  [%s free]\n' "$*" "$(df -h --output=avail . | tail -1 | tr -d ' ')"; }
+
+# One run from a fresh clone gains nothing from incremental caches; they cost disk.
+export CARGO_INCREMENTAL=0
 
 # --- 1. System packages and Python environment ------------------------------------------
 # importer-tests depends on the `fmi` crate, whose fmi-sys generates its bindings with
@@ -103,4 +107,5 @@ fi
 if [ "$rc" -ne 0 ]; then
     exit "$rc"
 fi
+du -sh target .venv 2>/dev/null || true
 step "all checks passed"
