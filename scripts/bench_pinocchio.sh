@@ -1,21 +1,25 @@
 #!/usr/bin/env bash
-# UR10 forward dynamics, Pinocchio's C++ core against ours, timed on the same machine in
-# the same minutes (issue 2): `bash scripts/bench_pinocchio.sh`. Not a test.
+# Forward dynamics, Pinocchio's C++ core against ours, timed on the same machine in the
+# same minutes (issues 2 and 15): `bash scripts/bench_pinocchio.sh`. Not a test.
 #
 #  1. .venv (scripts/venv.sh) plus Eigen's headers (benches/pinocchio/requirements.txt).
-#  2. Builds examples/fd_timing.rs (release) and benches/pinocchio/ur10_fd.cpp with
-#     g++ -O3 -march=native against the Pinocchio headers of the pinned `pin` wheel.
-#  3. Saves the UR10 as tests/python/pinocchio_arms.py builds it, and the state.
-#  4. ROUNDS rounds (default 5), pinned to CPU (default 1): Pinocchio C++ and ours, in
-#     alternating order, then pin.aba from Python. Each program times R repeats of N calls.
+#  2. Builds examples/fd_timing.rs (release) and benches/pinocchio/forward_dynamics.cpp
+#     with g++ -O3 -march=native against the Pinocchio headers of the pinned `pin` wheel.
+#  3. Per arm (benches/pinocchio/arms.py: the DH UR10 of tests/python/pinocchio_arms.py,
+#     and the UR5 and the Panda's arm chain from example-robot-data's URDFs, which both
+#     sides load), saves Pinocchio's model and the state.
+#  4. ROUNDS rounds (default 5), pinned to CPU (default 1); in each, per arm, Pinocchio
+#     C++ and ours in alternating order, then pin.aba from Python. Each program times R
+#     repeats of N calls.
 #  5. benches/pinocchio/report.py checks every route's q̈ and prints the Markdown table.
 #
-# Environment: ROUNDS, CPU, ITERATIONS (N, default 1000), REPEATS (R, default 201), CXX
-# (default g++).
+# Environment: ARMS (default "ur10 ur5 panda"), ROUNDS, CPU, ITERATIONS (N, default 1000),
+# REPEATS (R, default 201), CXX (default g++).
 set -euo pipefail
 
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
+read -r -a ARM_NAMES <<<"${ARMS:-ur10 ur5 panda}"
 ROUNDS="${ROUNDS:-5}"
 CPU="${CPU:-1}"
 ITERATIONS="${ITERATIONS:-1000}"
@@ -44,51 +48,68 @@ mkdir -p "$OUT"
 step "cargo build --release --example fd_timing"
 cargo build --release --example fd_timing || fail "cargo build --release --example fd_timing failed"
 
-step "$CXX -O3 -march=native benches/pinocchio/ur10_fd.cpp"
+step "$CXX -O3 -march=native benches/pinocchio/forward_dynamics.cpp"
 # Header-only Pinocchio: its algorithms are compiled here with these flags. The defines are
 # those the wheel's CMake target pinocchio::pinocchio_headers requires; Boost.Serialization
 # (for Model::loadFromText) is the wheel's library. -w: GCC 12 warns about Eigen's AVX-512
 # code inlined from the headers (-Warray-bounds, -Wstringop-overread), which -isystem
-# cannot silence; ur10_fd.cpp itself compiles clean with -Wall -Wextra.
+# cannot silence; forward_dynamics.cpp itself compiles clean with -Wall -Wextra.
 if ! "$CXX" -std=c++17 -O3 -march=native -DNDEBUG -w \
     -DBOOST_MPL_LIMIT_LIST_SIZE=30 -DBOOST_MPL_LIMIT_VECTOR_SIZE=30 \
     -DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS -DBOOST_FUSION_INVOKE_MAX_ARITY=12 \
     -isystem "$PREFIX/include" -isystem "$PREFIX/include/eigen3" \
-    benches/pinocchio/ur10_fd.cpp -o "$OUT/ur10_fd" \
+    benches/pinocchio/forward_dynamics.cpp -o "$OUT/forward_dynamics" \
     -L "$PREFIX/lib" -Wl,-rpath,"$(realpath "$PREFIX/lib")" -lboost_serialization \
     >"$OUT/compile.log" 2>&1; then
     tail -n 40 "$OUT/compile.log" >&2
-    fail "compiling benches/pinocchio/ur10_fd.cpp failed (full log: $OUT/compile.log)"
+    fail "compiling benches/pinocchio/forward_dynamics.cpp failed (full log: $OUT/compile.log)"
 fi
 
-# --- 3. Model and state ------------------------------------------------------------------
-step "UR10 model and state from tests/python/pinocchio_arms.py"
-.venv/bin/python benches/pinocchio/ur10_pinocchio.py export "$OUT" || fail "exporting the UR10 model failed"
-# shellcheck source=/dev/null
-source "$OUT/state.env" # Q, QD, TAU, QDD
-STATE=(--q "$Q" --qd "$QD" --tau "$TAU" --iterations "$ITERATIONS" --repeats "$REPEATS")
+# --- 3. Models and states ---------------------------------------------------------------
+for arm in "${ARM_NAMES[@]}"; do
+    step "$arm: Pinocchio's model and the state (benches/pinocchio/arms.py)"
+    rm -rf "${OUT:?}/$arm"
+    .venv/bin/python benches/pinocchio/arms.py export "$arm" "$OUT/$arm" || fail "exporting the $arm model failed"
+    mkdir -p "$OUT/$arm/rounds"
+done
 
 # --- 4. Interleaved rounds ---------------------------------------------------------------
-pinocchio_cpp() { taskset -c "$CPU" "$OUT/ur10_fd" "$OUT/ur10_model.txt" "${STATE[@]}"; }
-robofmu() { taskset -c "$CPU" target/release/examples/fd_timing "${STATE[@]}"; }
-pinocchio_python() { taskset -c "$CPU" .venv/bin/python benches/pinocchio/ur10_pinocchio.py time "${STATE[@]}"; }
+# Each reads the state of one arm ($OUT/$arm/state.env: CONFIG, Q, QD, TAU, TAU_ROBOFMU,
+# QDD and our side's --arm/--tip, ROBOFMU_ARM), sourced in a subshell.
+pinocchio_cpp() {
+    taskset -c "$CPU" "$OUT/forward_dynamics" "$OUT/$arm/model.txt" \
+        --q "$CONFIG" --qd "$QD" --tau "$TAU" --iterations "$ITERATIONS" --repeats "$REPEATS"
+}
+robofmu() {
+    taskset -c "$CPU" target/release/examples/fd_timing "${ROBOFMU_ARM[@]}" \
+        --q "$Q" --qd "$QD" --tau "$TAU_ROBOFMU" --iterations "$ITERATIONS" --repeats "$REPEATS"
+}
+pinocchio_python() {
+    taskset -c "$CPU" .venv/bin/python benches/pinocchio/arms.py time "$OUT/$arm/model.txt" \
+        --q "$CONFIG" --qd "$QD" --tau "$TAU" --iterations "$ITERATIONS" --repeats "$REPEATS"
+}
 
 LOAD_BEFORE="$(cut -d' ' -f1-3 /proc/loadavg)"
-rm -rf "$OUT/rounds"
-mkdir -p "$OUT/rounds"
 for round in $(seq 1 "$ROUNDS"); do
-    step "round $round of $ROUNDS (CPU $CPU, $REPEATS × $ITERATIONS calls per route)"
+    step "round $round of $ROUNDS (CPU $CPU, $REPEATS × $ITERATIONS calls per route and arm)"
     if [ $((round % 2)) -eq 1 ]; then order=(pinocchio_cpp robofmu); else order=(robofmu pinocchio_cpp); fi
-    for program in "${order[@]}" pinocchio_python; do
-        "$program" >"$OUT/rounds/round${round}_$program.txt" || fail "$program failed in round $round"
+    for arm in "${ARM_NAMES[@]}"; do
+        for program in "${order[@]}" pinocchio_python; do
+            (
+                # shellcheck source=/dev/null
+                source "$OUT/$arm/state.env"
+                "$program" >"$OUT/$arm/rounds/round${round}_$program.txt"
+            ) || fail "$program failed for $arm in round $round"
+        done
     done
 done
+LOAD_AFTER="$(cut -d' ' -f1-3 /proc/loadavg)"
 
 # --- 5. Check and table ------------------------------------------------------------------
 step "report"
 {
-    printf '%s, %s, %s rounds on CPU %s (load average before: %s)\n\n' \
+    printf '%s, %s, %s rounds on CPU %s (load average before: %s; after: %s)\n\n' \
         "$(date -u +%Y-%m-%d)" "$(lscpu | sed -n 's/^Model name: *//p' | head -n 1), $(nproc) CPUs" \
-        "$ROUNDS" "$CPU" "$LOAD_BEFORE"
-    .venv/bin/python benches/pinocchio/report.py "$QDD" "$OUT"/rounds/*.txt
+        "$ROUNDS" "$CPU" "$LOAD_BEFORE" "$LOAD_AFTER"
+    .venv/bin/python benches/pinocchio/report.py "$OUT" "${ARM_NAMES[@]}"
 } | tee "$OUT/table.md"

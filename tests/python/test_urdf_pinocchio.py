@@ -15,38 +15,20 @@ from __future__ import annotations
 
 import json
 from functools import cache
-from importlib.metadata import distribution
-from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
+import urdf_arms
 from conftest import SUMMARIES, cargo
+from urdf_arms import ARMS, ROBOTS_DIR, pin_configuration, urdf_path
 
 COUNT = 20
 SEED = 3
 TOL = 1e-9
 
-# The package ships no Python module, only the files, under its cmeel prefix.
-ROBOTS_DIR = Path(distribution("example-robot-data").locate_file("cmeel.prefix/share/example-robot-data/robots"))
-# (label, URDF under example-robot-data's robots/, tip link or None for the longest chain)
-ARMS = (
-    ("ur5", "ur_description/urdf/ur5_robot.urdf", None),
-    ("ur3", "ur_description/urdf/ur3_robot.urdf", None),
-    # The arm chain: the hand and both fingers (one a mimic joint) are locked and lumped.
-    ("panda", "panda_description/urdf/panda.urdf", "panda_link8"),
-    ("pendulum", "double_pendulum_description/urdf/double_pendulum.urdf", None),
-    # Continuous joints (Pinocchio: cos/sin coordinates); fingers locked.
-    ("kinova", "kinova_description/robots/kinova.urdf", "j2s6s200_end_effector"),
-    ("z1", "z1_description/urdf/z1.urdf", None),
-)
-
 SUMMARY = SUMMARIES.setdefault(f"URDF arms: max relative error vs Pinocchio ({COUNT} states)", {})
-
-
-def urdf_path(relative: str) -> Path:
-    return ROBOTS_DIR / relative
 
 
 def test_robots_dir_found():
@@ -66,26 +48,7 @@ def rust_dump(relative: str, tip: str | None) -> tuple[dict, tuple[dict, ...]]:
     return lines[0], tuple(lines[1:])
 
 
-@cache
-def reduced_model(relative: str, joints: tuple[str, ...]) -> pin.Model:
-    full = pin.buildModelFromUrdf(str(urdf_path(relative)))
-    locked = [full.getJointId(name) for name in full.names[1:] if name not in joints]
-    # Nothing to lock: the full model (buildReducedModel with an empty list trips over the
-    # Z1's fixed joint and link that share the name "gripperStator").
-    model = pin.buildReducedModel(full, locked, pin.neutral(full)) if locked else full
-    assert tuple(model.names[1:]) == joints, f"Pinocchio's chain {list(model.names[1:])} is not ours {joints}"
-    return model
-
-
-def pin_configuration(model: pin.Model, q: np.ndarray) -> np.ndarray:
-    """Our joint angles as Pinocchio's configuration: (cos, sin) for continuous joints."""
-    config = pin.neutral(model)
-    for k, joint in enumerate(model.joints[1:]):
-        if joint.nq == 2:
-            config[joint.idx_q : joint.idx_q + 2] = [np.cos(q[k]), np.sin(q[k])]
-        else:
-            config[joint.idx_q] = q[k]
-    return config
+reduced_model = cache(urdf_arms.reduced_model)
 
 
 def relative_error(ours, reference) -> float:

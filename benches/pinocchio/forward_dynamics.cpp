@@ -1,10 +1,11 @@
-// Pinocchio's forward dynamics of our UR10, time per call, for scripts/bench_pinocchio.sh.
+// Pinocchio's forward dynamics of one arm, time per call, for scripts/bench_pinocchio.sh.
 //
-//   ur10_fd MODEL.txt --q a,b,.. --qd .. --tau .. [--iterations N] [--repeats R]
+//   forward_dynamics MODEL.txt --q a,b,.. --qd .. --tau .. [--iterations N] [--repeats R]
 //
-// MODEL.txt is the pinocchio::Model that tests/python/pinocchio_arms.py builds from docs/conventions.md's
-// DH table, saved by benches/pinocchio/ur10_pinocchio.py, so this program and the Python
-// oracle use the very same model. Pinocchio is used header-only (without
+// MODEL.txt is the pinocchio::Model that benches/pinocchio/arms.py saves (the UR10 of
+// tests/python/pinocchio_arms.py, or Pinocchio's reading of a URDF that our side loads
+// too), so this program and the Python routes use the very same model; --q is Pinocchio's
+// configuration (nq values). Pinocchio is used header-only (without
 // PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION), so every algorithm is compiled here with the
 // script's flags (-O3 -march=native), not with the ones the wheel's library was built with.
 //
@@ -49,7 +50,7 @@ namespace
   {
     if (argc < 2)
       throw std::runtime_error(
-        "usage: ur10_fd MODEL.txt --q .. --qd .. --tau .. [--iterations N] [--repeats R]");
+        "usage: forward_dynamics MODEL.txt --q .. --qd .. --tau .. [--iterations N] [--repeats R]");
     Options options;
     options.model_path = argv[1];
     for (int k = 2; k < argc; k += 2)
@@ -180,6 +181,6 @@ try
 }
 catch (const std::exception & error)
 {
-  std::fprintf(stderr, "ur10_fd: %s\n", error.what());
+  std::fprintf(stderr, "forward_dynamics: %s\n", error.what());
   return EXIT_FAILURE;
 }
