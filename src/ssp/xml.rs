@@ -264,24 +264,12 @@ impl SystemStructure {
                 // OMSimulator builds a system from an SSD only with its own annotation:
                 // a weakly coupled system stepped by its fixed-step master "oms-ma".
                 let step = double(self.step_size);
-                w.create_element("ssd:Annotations").write_inner_content(|w| {
-                    w.create_element("ssc:Annotation")
-                        .with_attribute(("type", "org.openmodelica"))
-                        .write_inner_content(|w| {
-                            w.create_element("oms:Annotations").write_inner_content(|w| {
-                                w.create_element("oms:SimulationInformation").write_inner_content(|w| {
-                                    w.create_element("oms:FixedStepMaster")
-                                        .with_attributes([("description", "oms-ma"), ("stepSize", step.as_str())])
-                                        .write_empty()?;
-                                    Ok(())
-                                })?;
-                                Ok(())
-                            })?;
-                            Ok(())
-                        })?;
-                    Ok(())
-                })?;
-                Ok(())
+                write_tool_annotation(
+                    w,
+                    "org.openmodelica",
+                    &["oms:Annotations", "oms:SimulationInformation", "oms:FixedStepMaster"],
+                    &[("description", "oms-ma"), ("stepSize", step.as_str())],
+                )
             })?;
         Ok(())
     }
@@ -293,24 +281,51 @@ impl SystemStructure {
             .with_attributes([("startTime", start.as_str()), ("stopTime", stop.as_str())])
             .write_inner_content(|w| {
                 // libcosim reads its algorithm and base step from this annotation.
-                w.create_element("ssd:Annotations").write_inner_content(|w| {
-                    w.create_element("ssc:Annotation")
-                        .with_attribute(("type", "com.opensimulationplatform"))
-                        .write_inner_content(|w| {
-                            w.create_element("osp:Algorithm").write_inner_content(|w| {
-                                w.create_element("osp:FixedStepAlgorithm")
-                                    .with_attribute(("baseStepSize", step.as_str()))
-                                    .write_empty()?;
-                                Ok(())
-                            })?;
-                            Ok(())
-                        })?;
-                    Ok(())
-                })?;
-                Ok(())
+                write_tool_annotation(
+                    w,
+                    "com.opensimulationplatform",
+                    &["osp:Algorithm", "osp:FixedStepAlgorithm"],
+                    &[("baseStepSize", step.as_str())],
+                )
             })?;
         Ok(())
     }
+}
+
+/// A tool's annotation: `<ssd:Annotations><ssc:Annotation type="TOOL">` around the
+/// `elements`, each one nested in the one before, the last one empty with `attributes`.
+fn write_tool_annotation(
+    writer: &mut Writer<Vec<u8>>,
+    tool: &str,
+    elements: &[&str],
+    attributes: &[(&str, &str)],
+) -> io::Result<()> {
+    writer.create_element("ssd:Annotations").write_inner_content(|w| {
+        w.create_element("ssc:Annotation")
+            .with_attribute(("type", tool))
+            .write_inner_content(|w| write_nested(w, elements, attributes))?;
+        Ok(())
+    })?;
+    Ok(())
+}
+
+/// `elements` nested in one another, the innermost one empty with `attributes`.
+fn write_nested(writer: &mut Writer<Vec<u8>>, elements: &[&str], attributes: &[(&str, &str)]) -> io::Result<()> {
+    match elements {
+        [] => {}
+        [innermost] => {
+            writer
+                .create_element(*innermost)
+                .with_attributes(attributes.iter().copied())
+                .write_empty()?;
+        }
+        [outer, inner @ ..] => {
+            writer
+                .create_element(*outer)
+                .write_inner_content(|w| write_nested(w, inner, attributes))?;
+        }
+    }
+    Ok(())
 }
 
 fn write_component(writer: &mut Writer<Vec<u8>>, component: &Component) -> io::Result<()> {
@@ -399,5 +414,33 @@ impl ParameterSet {
                 write_units(w, "ssv:Units", &self.units)
             })?;
         Ok(finish(writer))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_ssd_carries_the_libcosim_and_omsimulator_step_annotations() {
+        let ssd = SystemStructure {
+            name: "loop".into(),
+            description: String::new(),
+            components: Vec::new(),
+            connections: Vec::new(),
+            units: Vec::new(),
+            start_time: 0.0,
+            stop_time: 2.0,
+            step_size: 1e-3,
+            generation_tool: "robofmu".into(),
+        };
+        let text = ssd.to_xml().unwrap();
+        let flat: String = text.lines().map(str::trim).collect();
+        for annotation in [
+            r#"<ssd:Annotations><ssc:Annotation type="org.openmodelica"><oms:Annotations><oms:SimulationInformation><oms:FixedStepMaster description="oms-ma" stepSize="0.001"/></oms:SimulationInformation></oms:Annotations></ssc:Annotation></ssd:Annotations></ssd:System>"#,
+            r#"<ssd:DefaultExperiment startTime="0.0" stopTime="2.0"><ssd:Annotations><ssc:Annotation type="com.opensimulationplatform"><osp:Algorithm><osp:FixedStepAlgorithm baseStepSize="0.001"/></osp:Algorithm></ssc:Annotation></ssd:Annotations></ssd:DefaultExperiment>"#,
+        ] {
+            assert!(flat.contains(annotation), "{annotation} not in\n{text}");
+        }
     }
 }
