@@ -137,6 +137,9 @@ pub fn saturate<const N: usize>(tau: &JointVector<N>, limit: &JointVector<N>) ->
 #[derive(Clone, Debug)]
 pub struct NoiseRng {
     pcg: Pcg32,
+    /// 32-bit outputs drawn since seeding: with the seed, the whole state (an FMU saves
+    /// these two numbers and resumes with [`NoiseRng::resume`]).
+    draws: u64,
 }
 
 impl NoiseRng {
@@ -144,10 +147,24 @@ impl NoiseRng {
     pub fn new(seed: u64) -> Self {
         Self {
             pcg: Pcg32::new(seed, NOISE_STREAM),
+            draws: 0,
         }
     }
 
+    /// The generator of `seed` after `draws` 32-bit outputs (PCG32's jump-ahead).
+    pub fn resume(seed: u64, draws: u64) -> Self {
+        let mut pcg = Pcg32::new(seed, NOISE_STREAM);
+        pcg.advance(draws);
+        Self { pcg, draws }
+    }
+
+    /// 32-bit outputs drawn since seeding.
+    pub fn draws(&self) -> u64 {
+        self.draws
+    }
+
     fn next_symmetric(&mut self) -> f64 {
+        self.draws += 2;
         let low = u64::from(self.pcg.next_u32());
         let high = u64::from(self.pcg.next_u32());
         let bits = ((high << 32) | low) >> 11;
@@ -209,6 +226,31 @@ impl<T: Copy> DelayLine<T> {
     pub fn clear(&mut self) {
         self.head = 0;
         self.filled = 0;
+    }
+
+    /// What [`DelayLine::push`] of `sample` would return, without pushing: the sample the
+    /// law sees at point k before the point is over.
+    pub fn peek(&self, sample: T) -> T {
+        let capacity = self.buffer.len();
+        if self.filled == 0 || capacity == 1 {
+            sample
+        } else if self.filled + 1 < capacity {
+            self.buffer[0]
+        } else {
+            self.buffer[(self.head + 1) % capacity]
+        }
+    }
+
+    /// The slots, the next write index and the fill count, to save the line.
+    pub fn parts(&self) -> (&[T], usize, usize) {
+        (&self.buffer, self.head, self.filled)
+    }
+
+    /// A line from saved [`DelayLine::parts`]; `None` if they are inconsistent.
+    pub fn from_parts(buffer: Vec<T>, head: usize, filled: usize) -> Option<Self> {
+        let capacity = buffer.len();
+        let consistent = capacity >= 1 && head < capacity && filled <= capacity && (filled == capacity || head == filled);
+        consistent.then_some(Self { buffer, head, filled })
     }
 
     /// Pushes the sample of point k and returns the one of point max(k − d, 0).
@@ -293,5 +335,36 @@ mod tests {
         line.clear();
         assert_eq!(line.push(10), 10);
         assert_eq!(line.delay(), 3);
+    }
+
+    #[test]
+    fn peek_is_push_without_the_push() {
+        for delay in [0, 1, 3] {
+            let mut line = DelayLine::new(delay, -1);
+            for k in 0..9 {
+                let seen = line.peek(k);
+                assert_eq!(seen, line.clone().push(k), "d = {delay}, k = {k}");
+                line.push(k);
+                let (buffer, head, filled) = line.parts();
+                let copy = DelayLine::from_parts(buffer.to_vec(), head, filled).unwrap();
+                assert_eq!(copy.peek(100), line.peek(100));
+            }
+        }
+        assert!(DelayLine::from_parts(vec![0; 3], 3, 0).is_none());
+        assert!(DelayLine::from_parts(vec![0; 3], 1, 2).is_none());
+        assert!(DelayLine::<i32>::from_parts(Vec::new(), 0, 0).is_none());
+    }
+
+    #[test]
+    fn a_resumed_generator_continues_the_sequence() {
+        let mut rng = NoiseRng::new(9);
+        for _ in 0..7 {
+            rng.next_normal();
+        }
+        let mut resumed = NoiseRng::resume(9, rng.draws());
+        assert_eq!(rng.draws(), 28);
+        for _ in 0..5 {
+            assert_eq!(rng.next_normal().to_bits(), resumed.next_normal().to_bits());
+        }
     }
 }

@@ -299,8 +299,9 @@ where
 }
 
 /// [`simulate`] with actuator saturation, measurement noise and delay
-/// ([`crate::imperfection`]), in the native loop only: the plant and controller FMUs do
-/// not have these parameters yet (docs/interface.md). At point k: the plant's outputs are the
+/// ([`crate::imperfection`]); the plant FMUs' `torque_limit[i]`, `noise_*` and the
+/// controller FMUs' `delay_steps` do the same (docs/interface.md, reproduced bit for bit by
+/// tests/fmu_imperfection.rs). At point k: the plant's outputs are the
 /// state plus the noise of point k (drawn at point k, in increasing k); the controller sees
 /// those outputs of point max(k − d, 0) with the reference of point k; the error in the
 /// metrics is q_d(t_k) − q(t_k) of the true (noise-free) state; the recorded τ is the

@@ -384,7 +384,13 @@ pub unsafe extern "C" fn fmi2ExitInitializationMode(c: Fmi2Component) -> Fmi2Sta
                 value_reference,
                 reason,
             }) => {
-                let label = Label(&component.instance, BaseType::Real, value_reference);
+                // A parameter check names a Real or an Integer parameter (value references
+                // are unique across types in these FMUs): label it with the one declared.
+                let base_type = [BaseType::Real, BaseType::Integer, BaseType::Boolean]
+                    .into_iter()
+                    .find(|t| component.instance.variable(*t, value_reference).is_some())
+                    .unwrap_or(BaseType::Real);
+                let label = Label(&component.instance, base_type, value_reference);
                 let label = label.to_string();
                 component.fail(format_args!("{F}: invalid parameter {label}: {reason}"))
             }

@@ -2,8 +2,10 @@
 //! Inputs `q[i]`, `qd[i]`, `q_ref[i]`, `qd_ref[i]`, `qdd_ref[i]`; output `tau[i]`, a direct
 //! feedthrough of the inputs (docs/interface.md: after `fmi2SetReal` of the inputs,
 //! `fmi2GetReal(tau)` is the law at the current time and those inputs); diagnostics `rho`,
-//! `V`, `Vdot`, `s[i]`; every gain of [`Law::parameters`] as a parameter. Adaptive states
-//! advance in `fmi2DoStep`.
+//! `V`, `Vdot`, `s[i]`; every gain of [`Law::parameters`] as a parameter, and
+//! `delay_steps`, the measurement delay of `crate::imperfection` (the law at communication
+//! point k sees the `q`, `qd` set at point max(k − d, 0); docs/interface.md). Adaptive
+//! states advance in `fmi2DoStep`.
 
 use modeldesc::{FmiModelDescription, ModelDeclaration, VariableDecl};
 
@@ -13,6 +15,10 @@ use super::state::{StateReader, StateWriter};
 use super::{FmuDefinition, VrBlock, base_declaration};
 use crate::control::{ControlInput, Controller, ControllerSnapshot, Diagnostics, Law, SampledLoop};
 use crate::dynamics::{Arm, JointVector, rr, scara, ur10};
+use crate::imperfection::{DelayLine, MAX_DELAY_STEPS};
+
+/// One measurement (q, q̇) as the delay line holds it.
+type Measurement<const N: usize> = (JointVector<N>, JointVector<N>);
 
 /// The definition of `<robot>_<law>`.
 pub struct ControllerFmu {
@@ -114,15 +120,24 @@ impl FmuDefinition for ControllerFmu {
                     )
                 }));
         }
-        declaration.variables(self.parameters().into_iter().map(|parameter| {
-            let variable =
-                VariableDecl::parameter(parameter.name, parameter.default).description(parameter.description);
-            if parameter.unit.is_empty() {
-                variable
-            } else {
-                variable.unit(parameter.unit)
-            }
-        }))
+        declaration
+            .variables(self.parameters().into_iter().map(|parameter| {
+                let variable =
+                    VariableDecl::parameter(parameter.name, parameter.default).description(parameter.description);
+                if parameter.unit.is_empty() {
+                    variable
+                } else {
+                    variable.unit(parameter.unit)
+                }
+            }))
+            .variable(
+                VariableDecl::parameter("delay_steps", 0.0)
+                    .integer(Some(0), Some(0), Some(MAX_DELAY_STEPS as i32))
+                    .description(
+                        "Measurement delay d in communication steps: the law at point k sees the q, qd set at \
+                         point max(k - d, 0), with the reference and time of point k",
+                    ),
+            )
     }
 
     fn instantiate(&self, description: &FmiModelDescription) -> Result<Box<dyn Model>, String> {
@@ -160,6 +175,7 @@ struct Layout {
     diagnostics: Option<(ValueReference, ValueReference, ValueReference, VrBlock)>,
     /// `Law::parameters` in order, at consecutive value references.
     parameters: VrBlock,
+    delay_steps: ValueReference,
 }
 
 /// A running controller: gains as set, the held inputs, and the law built from them.
@@ -171,6 +187,11 @@ struct ControllerModel<const N: usize> {
     gains: Vec<f64>,
     controller: Option<Box<dyn Controller<N>>>,
     input: ControlInput<N>,
+    /// The `delay_steps` parameter as set.
+    delay_steps: i32,
+    /// The measurements of the past points; d + 1 slots, allocated when initialization
+    /// ends (never in `fmi2DoStep`).
+    delay_line: DelayLine<Measurement<N>>,
     /// τ and diagnostics of the law at the held inputs; `None` once an input changes.
     evaluated: Option<(JointVector<N>, Diagnostics<N>)>,
     /// The communication step the sampled loop was last checked at.
@@ -216,6 +237,7 @@ impl<const N: usize> ControllerModel<N> {
                 tau: block("tau", N)?,
                 diagnostics,
                 parameters: VrBlock::new(first, defaults.len()),
+                delay_steps: vr("delay_steps")?,
             },
             law,
             nominal,
@@ -223,6 +245,8 @@ impl<const N: usize> ControllerModel<N> {
             defaults,
             controller: None,
             input: ControlInput::default(),
+            delay_steps: 0,
+            delay_line: DelayLine::new(0, (JointVector::zeros(), JointVector::zeros())),
             evaluated: None,
             checked_step: None,
             warning: None,
@@ -279,6 +303,28 @@ impl<const N: usize> ControllerModel<N> {
             .unwrap_or(0)
     }
 
+    /// What the law sees at the current point: the held reference and time, and the
+    /// measurement of d points ago (the held one while d = 0 or fewer than d points passed
+    /// since point 0, whose measurement it then is).
+    fn law_input(&self) -> ControlInput<N> {
+        let (q, qd) = self.delay_line.peek((self.input.q, self.input.qd));
+        ControlInput { q, qd, ..self.input }
+    }
+
+    /// The delay line for `delay_steps` (checked): reused if the size matches.
+    fn prepare_delay_line(&mut self) -> Result<(), VariableError> {
+        let delay = usize::try_from(self.delay_steps)
+            .ok()
+            .filter(|d| *d <= MAX_DELAY_STEPS)
+            .ok_or_else(|| VariableError::new(self.layout.delay_steps, format!("must be in 0..={MAX_DELAY_STEPS}")))?;
+        if self.delay_line.delay() == delay {
+            self.delay_line.clear();
+        } else {
+            self.delay_line = DelayLine::new(delay, (JointVector::zeros(), JointVector::zeros()));
+        }
+        Ok(())
+    }
+
     /// τ and the diagnostics at the held inputs, evaluated once per change of the inputs.
     fn evaluate(&mut self) -> Result<(JointVector<N>, Diagnostics<N>), VariableError> {
         if let Some(evaluated) = self.evaluated {
@@ -289,8 +335,9 @@ impl<const N: usize> ControllerModel<N> {
             // evaluate with the gains set so far.
             self.controller = Some(self.build()?);
         }
+        let input = self.law_input();
         let controller = self.controller.as_mut().expect("built above");
-        let tau = controller.torque(&self.input);
+        let tau = controller.torque(&input);
         let evaluated = (tau, controller.diagnostics());
         self.evaluated = Some(evaluated);
         Ok(evaluated)
@@ -365,12 +412,30 @@ impl<const N: usize> Model for ControllerModel<N> {
         Ok(())
     }
 
+    fn get_integer(&mut self, vr: ValueReference) -> Result<i32, VariableError> {
+        if vr == self.layout.delay_steps {
+            Ok(self.delay_steps)
+        } else {
+            Err(VariableError::unknown(vr))
+        }
+    }
+
+    fn set_integer(&mut self, vr: ValueReference, value: i32) -> Result<(), VariableError> {
+        if vr != self.layout.delay_steps {
+            return Err(VariableError::unknown(vr));
+        }
+        // Allowed only before initialization ends; checked and allocated when it ends.
+        self.delay_steps = value;
+        Ok(())
+    }
+
     fn enter_initialization(&mut self, start_time: f64) {
         self.input.time = start_time;
         self.evaluated = None;
     }
 
     fn exit_initialization(&mut self) -> Result<(), VariableError> {
+        self.prepare_delay_line()?;
         let mut controller = self.build()?;
         if let Some(built) = self.controller.as_ref() {
             // Outputs read during initialization must not have advanced anything, but
@@ -383,6 +448,7 @@ impl<const N: usize> Model for ControllerModel<N> {
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepFailure> {
+        let input = self.law_input();
         let Some(controller) = self.controller.as_mut() else {
             return Err(StepFailure::Error {
                 reason: "the controller is not initialized",
@@ -393,10 +459,10 @@ impl<const N: usize> Model for ControllerModel<N> {
         if self.checked_step != Some(h) {
             // Once per step size: is the loop, sampled at this h, stable with these gains?
             self.checked_step = Some(h);
-            self.warning = controller.sampled_loop(&self.input, h);
+            self.warning = controller.sampled_loop(&input, h);
         }
         let before = controller.snapshot();
-        controller.advance(&self.input, h);
+        controller.advance(&input, h);
         if !snapshot_is_finite(&controller.snapshot()) {
             controller.restore(&before);
             return Err(StepFailure::Discard {
@@ -404,6 +470,8 @@ impl<const N: usize> Model for ControllerModel<N> {
                 last_successful_time: t,
             });
         }
+        // The point is over: its measurement joins the line (no allocation).
+        self.delay_line.push((self.input.q, self.input.qd));
         self.input.time = t + h;
         self.evaluated = None;
         Ok(())
@@ -424,6 +492,8 @@ impl<const N: usize> Model for ControllerModel<N> {
         self.controller = None;
         self.evaluated = None;
         self.input = ControlInput::default();
+        self.delay_steps = 0;
+        self.delay_line.clear();
     }
 
     fn save_state(&self, out: &mut StateWriter) {
@@ -454,6 +524,15 @@ impl<const N: usize> Model for ControllerModel<N> {
         let (ts, sliding) = snapshot.previous_sliding.unwrap_or((0.0, JointVector::zeros()));
         out.f64(ts);
         out.vector(&sliding);
+        out.u32(self.delay_steps as u32);
+        let (slots, head, filled) = self.delay_line.parts();
+        for count in [slots.len(), head, filled] {
+            out.u32(count as u32);
+        }
+        for (q, qd) in slots {
+            out.vector(q);
+            out.vector(qd);
+        }
     }
 
     fn restore_state(&mut self, input: &mut StateReader<'_>) -> Result<(), StateError> {
@@ -479,6 +558,17 @@ impl<const N: usize> Model for ControllerModel<N> {
         let (t, v, c, last_rate) = (input.f64()?, input.f64()?, input.f64()?, input.f64()?);
         let has_sliding = input.bool()?;
         let (ts, sliding) = (input.f64()?, input.vector()?);
+        let delay_steps = input.u32()? as i32;
+        let (capacity, head, filled) = (input.u32()? as usize, input.u32()? as usize, input.u32()? as usize);
+        if !(1..=MAX_DELAY_STEPS + 1).contains(&capacity) {
+            return Err(StateError("the saved delay line has an invalid size"));
+        }
+        let mut slots = Vec::with_capacity(capacity);
+        for _ in 0..capacity {
+            slots.push((input.vector()?, input.vector()?));
+        }
+        let delay_line =
+            DelayLine::from_parts(slots, head, filled).ok_or(StateError("the saved delay line is inconsistent"))?;
         let snapshot = ControllerSnapshot {
             adaptive_gain,
             rate_point: has_point.then_some((t, v, c)),
@@ -502,6 +592,8 @@ impl<const N: usize> Model for ControllerModel<N> {
             None
         };
         self.controller = controller;
+        self.delay_steps = delay_steps;
+        self.delay_line = delay_line;
         self.input = ControlInput {
             time,
             q,
@@ -528,8 +620,9 @@ mod tests {
                 let description = runtime_description(&definition).unwrap();
                 let mut model = definition.instantiate(&description).unwrap();
                 for variable in &description.model_variables.variables {
+                    let vr = variable.value_reference;
                     assert!(
-                        model.get_real(variable.value_reference).is_ok(),
+                        model.get_real(vr).is_ok() || model.get_integer(vr).is_ok(),
                         "{}: {}",
                         law.name(),
                         variable.name

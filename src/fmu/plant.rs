@@ -1,7 +1,9 @@
 //! The plant FMUs `<robot>_plant`: the ("true", possibly perturbed) arm integrated with RK4.
 //! Input `tau[i]`; outputs `q[i]`, `qd[i]` and the end-effector position `ee_pos[1..3]`,
 //! all functions of the state only (no direct feedthrough, `dependencies=""`).
-//! Parameters: initial state, internal step, and the uncertainty of `crate::uncertainty`.
+//! Parameters: initial state, internal step, the uncertainty of `crate::uncertainty`, and
+//! the plant-side imperfections of `crate::imperfection` (torque limit, measurement noise
+//! on `q`/`qd`; docs/interface.md).
 
 use modeldesc::{FmiModelDescription, ModelDeclaration, VariableDecl};
 
@@ -10,6 +12,9 @@ use super::model::{Model, StateError, StepFailure, ValueReference, VariableError
 use super::state::{StateReader, StateWriter};
 use super::{FmuDefinition, VrBlock, base_declaration};
 use crate::dynamics::{Arm, ArmState, JointVector, Workspace, rr, scara, substep_count, ur10};
+use crate::imperfection::{ImperfectionError, Imperfections, NoiseRng, saturate};
+use crate::scenarios::rated_effort;
+use crate::trajectory::{thesis_rr, thesis_scara, thesis_ur10};
 use crate::uncertainty::{Disturbance, DisturbanceKind, Perturbation, PlantModel, Uncertainty, UncertaintyError};
 
 /// The smallest `internal_step` (the declared minimum): smaller ones are refused, since
@@ -33,6 +38,17 @@ fn joint_types(prismatic: bool) -> [&'static str; 3] {
         ["Length", "Velocity", "Force"]
     } else {
         ["Angle", "AngularVelocity", "Torque"]
+    }
+}
+
+/// What `torque_limit_preset = 1` means for `robot`, for the variable's description.
+fn rated_effort_text(robot: Robot) -> String {
+    match robot {
+        Robot::Ur10 => format!("the UR10's rated torques {:?} N.m", crate::scenarios::UR10_RATED_TORQUE),
+        _ => format!(
+            "{} x the peak nominal effort along the thesis reference, crate::scenarios::rated_effort",
+            crate::scenarios::RATED_EFFORT_FACTOR
+        ),
     }
 }
 
@@ -140,13 +156,59 @@ impl FmuDefinition for PlantFmu {
                     .declared_type("Angle")
                     .description(format!("Disturbance phase on joint {}", j + 1))
             }))
+            .variables((0..n).map(|j| {
+                VariableDecl::parameter(per_joint("torque_limit", j), 0.0)
+                    .declared_type(types[j][2])
+                    .min(0.0)
+                    .description(format!(
+                        "Actuator limit of joint {}: the effort reaching the joint is tau clamped to [-limit, limit]; 0 = no limit",
+                        j + 1
+                    ))
+            }))
+            .variable(
+                VariableDecl::parameter("torque_limit_preset", 0.0)
+                    .integer(Some(0), Some(0), Some(1))
+                    .description(format!(
+                        "1: joints whose torque_limit is 0 take the rated effort ({}); 0: torque_limit only",
+                        rated_effort_text(self.robot)
+                    )),
+            )
+            .variables((0..n).map(|j| {
+                VariableDecl::parameter(per_joint("noise_q_std", j), 0.0)
+                    .declared_type(types[j][0])
+                    .min(0.0)
+                    .description(format!(
+                        "Standard deviation of the Gaussian noise added to the output q[{}] at every communication point (never to the state)",
+                        j + 1
+                    ))
+            }))
+            .variables((0..n).map(|j| {
+                VariableDecl::parameter(per_joint("noise_qd_std", j), 0.0)
+                    .declared_type(types[j][1])
+                    .min(0.0)
+                    .description(format!(
+                        "Standard deviation of the Gaussian noise added to the output qd[{}] at every communication point (never to the state)",
+                        j + 1
+                    ))
+            }))
+            .variable(
+                VariableDecl::parameter("noise_seed", 0.0)
+                    .integer(Some(0), Some(0), None)
+                    .description("Seed of the measurement noise (PCG32 stream of crate::imperfection; 2N normals per communication point, q then qd)"),
+            )
     }
 
     fn instantiate(&self, description: &FmiModelDescription) -> Result<Box<dyn Model>, String> {
         Ok(match self.robot {
-            Robot::Rr => Box::new(PlantFmuModel::new(description, rr())?),
-            Robot::Scara => Box::new(PlantFmuModel::new(description, scara())?),
-            Robot::Ur10 => Box::new(PlantFmuModel::new(description, ur10())?),
+            Robot::Rr => Box::new(PlantFmuModel::new(description, rr(), || {
+                rated_effort(&rr(), &thesis_rr())
+            })?),
+            Robot::Scara => Box::new(PlantFmuModel::new(description, scara(), || {
+                rated_effort(&scara(), &thesis_scara())
+            })?),
+            Robot::Ur10 => Box::new(PlantFmuModel::new(description, ur10(), || {
+                rated_effort(&ur10(), &thesis_ur10())
+            })?),
         })
     }
 
@@ -182,6 +244,11 @@ struct Layout {
     disturbance_amplitude: VrBlock,
     disturbance_omega: VrBlock,
     disturbance_phase: VrBlock,
+    torque_limit: VrBlock,
+    torque_limit_preset: ValueReference,
+    noise_q_std: VrBlock,
+    noise_qd_std: VrBlock,
+    noise_seed: ValueReference,
 }
 
 /// Every parameter of a plant, as set through start values.
@@ -198,6 +265,11 @@ struct PlantParameters<const N: usize> {
     disturbance_amplitude: JointVector<N>,
     disturbance_omega: JointVector<N>,
     disturbance_phase: JointVector<N>,
+    torque_limit: JointVector<N>,
+    torque_limit_preset: i32,
+    noise_q_std: JointVector<N>,
+    noise_qd_std: JointVector<N>,
+    noise_seed: i32,
 }
 
 impl<const N: usize> PlantParameters<N> {
@@ -214,6 +286,11 @@ impl<const N: usize> PlantParameters<N> {
             disturbance_amplitude: JointVector::zeros(),
             disturbance_omega: JointVector::zeros(),
             disturbance_phase: JointVector::zeros(),
+            torque_limit: JointVector::zeros(),
+            torque_limit_preset: 0,
+            noise_q_std: JointVector::zeros(),
+            noise_qd_std: JointVector::zeros(),
+            noise_seed: 0,
         }
     }
 }
@@ -231,10 +308,22 @@ struct PlantFmuModel<const N: usize> {
     /// (forward kinematics is not free, and most masters never read it).
     end_effector: Option<[f64; 3]>,
     workspace: Workspace<N>,
+    /// The rated effort of `torque_limit_preset = 1` (`crate::scenarios::rated_effort`).
+    rated_effort: fn() -> JointVector<N>,
+    /// Torque limit, noise and seed in effect; set when initialization ends.
+    imperfections: Imperfections<N>,
+    noise: NoiseRng,
+    /// The noise on the outputs q, q̇ at the current communication point (drawn when
+    /// initialization ends and after every successful step, if any σ > 0).
+    output_noise: Option<(JointVector<N>, JointVector<N>)>,
 }
 
 impl<const N: usize> PlantFmuModel<N> {
-    fn new(description: &FmiModelDescription, nominal: Arm<N>) -> Result<Self, String> {
+    fn new(
+        description: &FmiModelDescription,
+        nominal: Arm<N>,
+        rated_effort: fn() -> JointVector<N>,
+    ) -> Result<Self, String> {
         let block = |name, n| VrBlock::find(description, name, n);
         let scalar = |name: &str| {
             description
@@ -258,6 +347,11 @@ impl<const N: usize> PlantFmuModel<N> {
                 disturbance_amplitude: block("disturbance_amplitude", N)?,
                 disturbance_omega: block("disturbance_omega", N)?,
                 disturbance_phase: block("disturbance_phase", N)?,
+                torque_limit: block("torque_limit", N)?,
+                torque_limit_preset: scalar("torque_limit_preset")?,
+                noise_q_std: block("noise_q_std", N)?,
+                noise_qd_std: block("noise_qd_std", N)?,
+                noise_seed: scalar("noise_seed")?,
             },
             nominal,
             parameters: PlantParameters::defaults(),
@@ -266,6 +360,10 @@ impl<const N: usize> PlantFmuModel<N> {
             state: ArmState::zeros(),
             end_effector: None,
             workspace: Workspace::new(),
+            rated_effort,
+            imperfections: Imperfections::none(),
+            noise: NoiseRng::new(0),
+            output_noise: None,
         };
         model.reset();
         Ok(model)
@@ -282,6 +380,9 @@ impl<const N: usize> PlantFmuModel<N> {
             (l.disturbance_amplitude, &mut p.disturbance_amplitude),
             (l.disturbance_omega, &mut p.disturbance_omega),
             (l.disturbance_phase, &mut p.disturbance_phase),
+            (l.torque_limit, &mut p.torque_limit),
+            (l.noise_q_std, &mut p.noise_q_std),
+            (l.noise_qd_std, &mut p.noise_qd_std),
         ] {
             if let Some(i) = block.index_of(vr) {
                 return Some(&mut values[i]);
@@ -334,6 +435,64 @@ impl<const N: usize> PlantFmuModel<N> {
         })
     }
 
+    /// Torque limit and noise the parameters describe (the preset filled in), or the
+    /// parameter that is wrong (the messages of [`ImperfectionError`]).
+    fn imperfections(&self) -> Result<Imperfections<N>, VariableError> {
+        let l = self.layout;
+        let p = &self.parameters;
+        if !(0..=1).contains(&p.torque_limit_preset) {
+            return Err(VariableError::new(l.torque_limit_preset, "must be 0 or 1"));
+        }
+        if p.noise_seed < 0 {
+            return Err(VariableError::new(l.noise_seed, "must be >= 0"));
+        }
+        let given = Imperfections {
+            torque_limit: p.torque_limit,
+            noise_q_std: p.noise_q_std,
+            noise_qd_std: p.noise_qd_std,
+            noise_seed: p.noise_seed as u64,
+            delay_steps: 0,
+        };
+        given.check().map_err(|error| {
+            let vr = match error {
+                ImperfectionError::TorqueLimit(i) => l.torque_limit.get(i),
+                ImperfectionError::NoiseQ(i) => l.noise_q_std.get(i),
+                ImperfectionError::NoiseQd(i) => l.noise_qd_std.get(i),
+                // delay_steps is the controller's (0 here): never reported.
+                ImperfectionError::Delay(_) => l.torque_limit_preset,
+            };
+            // The ABI names the variable; the reason is the rest of the message.
+            VariableError::new(vr, "must be finite and >= 0")
+        })?;
+        let mut imperfections = given;
+        if p.torque_limit_preset == 1 {
+            let rated = (self.rated_effort)();
+            for i in 0..N {
+                if imperfections.torque_limit[i] == 0.0 {
+                    imperfections.torque_limit[i] = rated[i];
+                }
+            }
+        }
+        Ok(imperfections)
+    }
+
+    /// Seeds the noise and draws that of the first communication point.
+    fn start_noise(&mut self) {
+        self.noise = NoiseRng::new(self.imperfections.noise_seed);
+        self.output_noise = None;
+        self.draw_output_noise();
+    }
+
+    /// The output noise of a new communication point, if any σ > 0 (no allocation).
+    fn draw_output_noise(&mut self) {
+        if self.imperfections.has_noise() {
+            self.output_noise = Some(
+                self.noise
+                    .sample(&self.imperfections.noise_q_std, &self.imperfections.noise_qd_std),
+            );
+        }
+    }
+
     fn check_parameters(&self) -> Result<PlantModel<N>, VariableError> {
         let l = self.layout;
         let p = &self.parameters;
@@ -373,9 +532,15 @@ impl<const N: usize> Model for PlantFmuModel<N> {
     fn get_real(&mut self, vr: ValueReference) -> Result<f64, VariableError> {
         let l = self.layout;
         if let Some(i) = l.q.index_of(vr) {
-            Ok(self.state.q[i])
+            Ok(match &self.output_noise {
+                Some((noise_q, _)) => self.state.q[i] + noise_q[i],
+                None => self.state.q[i],
+            })
         } else if let Some(i) = l.qd.index_of(vr) {
-            Ok(self.state.qd[i])
+            Ok(match &self.output_noise {
+                Some((_, noise_qd)) => self.state.qd[i] + noise_qd[i],
+                None => self.state.qd[i],
+            })
         } else if let Some(k) = l.ee_pos.index_of(vr) {
             Ok(self.end_effector()[k])
         } else if let Some(i) = l.tau.index_of(vr) {
@@ -403,17 +568,23 @@ impl<const N: usize> Model for PlantFmuModel<N> {
     }
 
     fn get_integer(&mut self, vr: ValueReference) -> Result<i32, VariableError> {
+        let (l, p) = (&self.layout, &self.parameters);
         match vr {
-            _ if vr == self.layout.seed => Ok(self.parameters.seed),
-            _ if vr == self.layout.disturbance_kind => Ok(self.parameters.disturbance_kind),
+            _ if vr == l.seed => Ok(p.seed),
+            _ if vr == l.disturbance_kind => Ok(p.disturbance_kind),
+            _ if vr == l.torque_limit_preset => Ok(p.torque_limit_preset),
+            _ if vr == l.noise_seed => Ok(p.noise_seed),
             _ => Err(VariableError::unknown(vr)),
         }
     }
 
     fn set_integer(&mut self, vr: ValueReference, value: i32) -> Result<(), VariableError> {
+        let (l, p) = (&self.layout, &mut self.parameters);
         match vr {
-            _ if vr == self.layout.seed => self.parameters.seed = value,
-            _ if vr == self.layout.disturbance_kind => self.parameters.disturbance_kind = value,
+            _ if vr == l.seed => p.seed = value,
+            _ if vr == l.disturbance_kind => p.disturbance_kind = value,
+            _ if vr == l.torque_limit_preset => p.torque_limit_preset = value,
+            _ if vr == l.noise_seed => p.noise_seed = value,
             _ => return Err(VariableError::unknown(vr)),
         }
         Ok(())
@@ -423,9 +594,11 @@ impl<const N: usize> Model for PlantFmuModel<N> {
 
     fn exit_initialization(&mut self) -> Result<(), VariableError> {
         let plant = self.check_parameters()?;
+        self.imperfections = self.imperfections()?;
         self.plant = Some(plant);
         self.state = ArmState::new(self.parameters.q0, self.parameters.qd0);
         self.invalidate_end_effector();
+        self.start_noise();
         Ok(())
     }
 
@@ -442,17 +615,20 @@ impl<const N: usize> Model for PlantFmuModel<N> {
                 last_successful_time: t,
             });
         }
+        // The actuator passes at most the limit (no limit: τ unchanged, bit for bit).
+        let applied = saturate(&self.tau, &self.imperfections.torque_limit);
         match plant.advance(
             t,
             &self.state,
             h,
             self.parameters.internal_step,
-            &self.tau,
+            &applied,
             &mut self.workspace,
         ) {
             Ok(next) => {
                 self.state = next;
                 self.invalidate_end_effector();
+                self.draw_output_noise();
                 Ok(())
             }
             // The state is left at t: the master may roll back or retry with a smaller step.
@@ -476,6 +652,9 @@ impl<const N: usize> Model for PlantFmuModel<N> {
         self.tau = JointVector::zeros();
         self.state = ArmState::new(self.parameters.q0, self.parameters.qd0);
         self.invalidate_end_effector();
+        self.imperfections = Imperfections::none();
+        self.noise = NoiseRng::new(0);
+        self.output_noise = None;
     }
 
     fn save_state(&self, out: &mut StateWriter) {
@@ -487,6 +666,9 @@ impl<const N: usize> Model for PlantFmuModel<N> {
             &p.disturbance_amplitude,
             &p.disturbance_omega,
             &p.disturbance_phase,
+            &p.torque_limit,
+            &p.noise_q_std,
+            &p.noise_qd_std,
         ] {
             out.vector(vector);
         }
@@ -496,9 +678,17 @@ impl<const N: usize> Model for PlantFmuModel<N> {
         out.f64(p.payload_mass);
         out.u32(p.disturbance_kind as u32);
         out.bool(self.plant.is_some());
+        out.u32(p.torque_limit_preset as u32);
+        out.u32(p.noise_seed as u32);
         out.vector(&self.tau);
         out.vector(&self.state.q);
         out.vector(&self.state.qd);
+        // The noise generator (seed and draws) and the noise of the current point.
+        out.u64(self.noise.draws());
+        out.bool(self.output_noise.is_some());
+        let (noise_q, noise_qd) = self.output_noise.unwrap_or((JointVector::zeros(), JointVector::zeros()));
+        out.vector(&noise_q);
+        out.vector(&noise_qd);
     }
 
     fn restore_state(&mut self, input: &mut StateReader<'_>) -> Result<(), StateError> {
@@ -509,28 +699,40 @@ impl<const N: usize> Model for PlantFmuModel<N> {
         parameters.disturbance_amplitude = input.vector()?;
         parameters.disturbance_omega = input.vector()?;
         parameters.disturbance_phase = input.vector()?;
+        parameters.torque_limit = input.vector()?;
+        parameters.noise_q_std = input.vector()?;
+        parameters.noise_qd_std = input.vector()?;
         parameters.internal_step = input.f64()?;
         parameters.uncertainty = input.f64()?;
         parameters.seed = input.u32()? as i32;
         parameters.payload_mass = input.f64()?;
         parameters.disturbance_kind = input.u32()? as i32;
         let initialized = input.bool()?;
+        parameters.torque_limit_preset = input.u32()? as i32;
+        parameters.noise_seed = input.u32()? as i32;
         let tau = input.vector()?;
         let state = ArmState::new(input.vector()?, input.vector()?);
-        // Everything read: commit. The perturbed arm is a pure function of the parameters.
+        let draws = input.u64()?;
+        let has_output_noise = input.bool()?;
+        let output_noise = (input.vector()?, input.vector()?);
+        // Everything read: commit. The perturbed arm, the limits and the noise generator
+        // are pure functions of the parameters (and the number of draws).
         let previous = std::mem::replace(&mut self.parameters, parameters);
-        let plant = if initialized {
-            match self.check_parameters() {
-                Ok(plant) => Some(plant),
-                Err(_) => {
+        let (plant, imperfections) = if initialized {
+            match (self.check_parameters(), self.imperfections()) {
+                (Ok(plant), Ok(imperfections)) => (Some(plant), imperfections),
+                _ => {
                     self.parameters = previous;
                     return Err(StateError("the saved parameters do not make a valid plant"));
                 }
             }
         } else {
-            None
+            (None, Imperfections::none())
         };
         self.plant = plant;
+        self.imperfections = imperfections;
+        self.noise = NoiseRng::resume(imperfections.noise_seed, draws);
+        self.output_noise = has_output_noise.then_some(output_noise);
         self.tau = tau;
         self.state = state;
         self.invalidate_end_effector();
@@ -561,7 +763,7 @@ mod tests {
     fn holding_gravity_torque_keeps_the_arm_still() {
         let definition = PlantFmu { robot: Robot::Ur10 };
         let description = runtime_description(&definition).unwrap();
-        let mut model = PlantFmuModel::new(&description, ur10()).unwrap();
+        let mut model = PlantFmuModel::new(&description, ur10(), JointVector::zeros).unwrap();
         model.exit_initialization().unwrap();
         let gravity = ur10().gravity_torque(&JointVector::zeros(), &mut Workspace::new());
         for i in 0..6 {
@@ -577,7 +779,7 @@ mod tests {
     fn invalid_parameters_name_the_variable() {
         let definition = PlantFmu { robot: Robot::Rr };
         let description = runtime_description(&definition).unwrap();
-        let mut model = PlantFmuModel::new(&description, rr()).unwrap();
+        let mut model = PlantFmuModel::new(&description, rr(), JointVector::zeros).unwrap();
         let vr = |name: &str| description.value_reference(name).unwrap();
         model.set_real(vr("internal_step"), 0.0).unwrap();
         assert_eq!(
