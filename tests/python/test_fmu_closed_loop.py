@@ -112,6 +112,27 @@ def test_start_values_reach_the_plant():
     assert np.max(np.abs(nominal.q - perturbed.q)) > 1e-6
 
 
+def test_torque_limit_noise_and_delay_parameters_act_through_fmpy():
+    """The imperfection parameters (docs/interface.md) set as start values: noise shows on
+    the read q from t = 0 on the joints with σ > 0 only, reproducibly by seed; a torque
+    limit below the commanded effort changes the motion (τ as read stays the commanded
+    one); a delay holds the law at the first measurement for k ≤ d."""
+    base = run_closed_loop("rr", "fbl", 0.3)
+    noise = {"noise_q_std[1]": 1e-3, "noise_seed": 3}
+    noisy = run_closed_loop("rr", "fbl", 0.3, plant_params=noise)
+    assert noisy.q[0][0] != 0.0 and noisy.q[0][1] == 0.0
+    np.testing.assert_array_equal(run_closed_loop("rr", "fbl", 0.3, plant_params=noise).q, noisy.q)
+    other_seed = run_closed_loop("rr", "fbl", 0.3, plant_params={**noise, "noise_seed": 4})
+    assert np.any(other_seed.q[:, 0] != noisy.q[:, 0])
+    limit = 0.5 * np.max(np.abs(base.tau[:, 0]))
+    limited = run_closed_loop("rr", "fbl", 0.3, plant_params={"torque_limit[1]": limit})
+    assert np.max(np.abs(limited.tau[:, 0])) > limit
+    assert np.max(np.abs(limited.q - base.q)) > 1e-6
+    delayed = run_closed_loop("rr", "fbl", 0.3, controller_params={"delay_steps": 5})
+    np.testing.assert_array_equal(delayed.tau[0], base.tau[0])
+    assert np.max(np.abs(delayed.q - base.q)) > 1e-6
+
+
 def _run_unit(unit: Unit, start: dict, inputs: list[str], signal, steps: int, h: float, outputs: list[str]):
     """A generator stepping one instance: set inputs signal(k), read outputs, doStep."""
     unit.instantiate(start)

@@ -6,8 +6,9 @@ outputs `q[i]`, `qd[i]`, `ee_pos[1..3]`, the same parameters), so that it can re
 independently of robofmu's: the closed-form two-link equations of docs/conventions.md
 (thesis eq. 3.23-3.25, corrected) with viscous friction and the constant or sinusoidal
 disturbance, integrated with classical RK4 over ceil(h / internal_step) equal sub-steps,
-the input held over the step. It models the nominal arm only: a perturbation (`uncertainty`
-> 0) or a payload is refused at initialization (fmi2Error), never silently ignored.
+the input held over the step, clamped to `torque_limit[i]` where that is > 0. It models the
+nominal arm only: a perturbation (`uncertainty` > 0), a payload, the rated-torque preset or
+measurement noise is refused at initialization (fmi2Error), never silently ignored.
 """
 
 import math
@@ -57,6 +58,11 @@ class ForeignRrPlant(Fmi2Slave):
         self.seed = 0
         self.payload_mass = 0.0
         self.disturbance_kind = 0
+        self.torque_limit = [0.0, 0.0]
+        self.torque_limit_preset = 0
+        self.noise_q_std = [0.0, 0.0]
+        self.noise_qd_std = [0.0, 0.0]
+        self.noise_seed = 0
 
         def vector(name, store, causality, variability=None):
             for i in range(2):
@@ -89,6 +95,11 @@ class ForeignRrPlant(Fmi2Slave):
         vector("disturbance_amplitude", self.d_amplitude, parameter, fixed)
         vector("disturbance_omega", self.d_omega, parameter, fixed)
         vector("disturbance_phase", self.d_phase, parameter, fixed)
+        vector("torque_limit", self.torque_limit, parameter, fixed)
+        self.register_variable(Integer("torque_limit_preset", causality=parameter, variability=fixed))
+        vector("noise_q_std", self.noise_q_std, parameter, fixed)
+        vector("noise_qd_std", self.noise_qd_std, parameter, fixed)
+        self.register_variable(Integer("noise_seed", causality=parameter, variability=fixed))
 
     def end_effector(self):
         a, b = self.q[0], self.q[0] + self.q[1]
@@ -99,6 +110,10 @@ class ForeignRrPlant(Fmi2Slave):
             raise ValueError("ForeignRrPlant models the nominal arm only: uncertainty and payload_mass must be 0")
         if self.disturbance_kind not in (0, 1, 2):
             raise ValueError("disturbance_kind must be 0, 1 or 2")
+        if self.torque_limit_preset != 0 or any(s != 0.0 for s in self.noise_q_std + self.noise_qd_std):
+            raise ValueError("ForeignRrPlant has no rated-torque preset and no measurement noise")
+        if not all(limit >= 0.0 for limit in self.torque_limit):
+            raise ValueError("torque_limit must be >= 0")
         if not self.internal_step > 0.0:
             raise ValueError("internal_step must be positive")
         self.q[:] = self.q0
@@ -113,7 +128,8 @@ class ForeignRrPlant(Fmi2Slave):
 
     def derivative(self, t, q, qd):
         d = self.disturbance(t)
-        effort = (self.tau[0] + d[0], self.tau[1] + d[1])
+        tau = [min(max(t, -limit), limit) if limit > 0.0 else t for t, limit in zip(self.tau, self.torque_limit)]
+        effort = (tau[0] + d[0], tau[1] + d[1])
         return qd, acceleration(q, qd, effort, self.friction)
 
     def do_step(self, current_time, step_size):
