@@ -249,7 +249,8 @@ impl<T: Copy> DelayLine<T> {
     /// A line from saved [`DelayLine::parts`]; `None` if they are inconsistent.
     pub fn from_parts(buffer: Vec<T>, head: usize, filled: usize) -> Option<Self> {
         let capacity = buffer.len();
-        let consistent = capacity >= 1 && head < capacity && filled <= capacity && (filled == capacity || head == filled);
+        let consistent =
+            capacity >= 1 && head < capacity && filled <= capacity && (filled == capacity || head == filled);
         consistent.then_some(Self { buffer, head, filled })
     }
 

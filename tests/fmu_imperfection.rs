@@ -127,7 +127,10 @@ impl Loop {
     fn run(&self, from: usize, to: usize) -> Record {
         let n = self.n;
         let (q, qd, tau) = (joints("q", n), joints("qd", n), joints("tau", n));
-        let references: Vec<String> = ["q_ref", "qd_ref", "qdd_ref"].iter().flat_map(|r| joints(r, n)).collect();
+        let references: Vec<String> = ["q_ref", "qd_ref", "qdd_ref"]
+            .iter()
+            .flat_map(|r| joints(r, n))
+            .collect();
         let outputs: Vec<String> = q.iter().chain(&qd).cloned().collect();
         let mut record = Vec::new();
         for k in from..=to {
@@ -192,7 +195,12 @@ fn native<const N: usize>(
                 q += nq;
                 qd += nqd;
             }
-            history.tau[k].iter().chain(q.iter()).chain(qd.iter()).map(|v| v.to_bits()).collect()
+            history.tau[k]
+                .iter()
+                .chain(q.iter())
+                .chain(qd.iter())
+                .map(|v| v.to_bits())
+                .collect()
         })
         .collect();
     (record, result)
@@ -275,7 +283,12 @@ fn check_arm<const N: usize>(arm_name: &str, arm: fn() -> Arm<N>, trajectory: fn
             // The feature acts (the preset only where the rated effort binds: the UR10).
             if what != "rated preset" || arm_name == "ur10" {
                 assert_ne!(fmu, plain_record, "{arm_name} {} {what}: no effect", law.name());
-                assert_ne!(result.final_state, plain.final_state, "{arm_name} {} {what}", law.name());
+                assert_ne!(
+                    result.final_state,
+                    plain.final_state,
+                    "{arm_name} {} {what}",
+                    law.name()
+                );
             }
         }
     }
@@ -303,7 +316,10 @@ fn serialize(fmus: &Loop) -> Vec<Vec<c_char>> {
                 assert_eq!((api().fmi2GetFMUstate)(fmu.c, &mut state), OK);
                 assert_eq!((api().fmi2SerializedFMUstateSize)(fmu.c, state, &mut size), OK);
                 let mut bytes = vec![0 as c_char; size];
-                assert_eq!((api().fmi2SerializeFMUstate)(fmu.c, state, bytes.as_mut_ptr(), size), OK);
+                assert_eq!(
+                    (api().fmi2SerializeFMUstate)(fmu.c, state, bytes.as_mut_ptr(), size),
+                    OK
+                );
                 assert_eq!((api().fmi2FreeFMUstate)(fmu.c, &mut state), OK);
                 bytes
             }
@@ -362,9 +378,15 @@ fn a_state_saved_mid_run_with_noise_and_delay_continues_the_same() {
         assert_eq!(plant.set("uncertainty", PERTURBATION), OK);
         assert_eq!(plant.set_integer("seed", PLANT_SEED), OK);
         for i in 1..=2 {
-            assert_eq!(plant.set(&format!("torque_limit[{i}]"), setting.torque_limit[i - 1]), OK);
+            assert_eq!(
+                plant.set(&format!("torque_limit[{i}]"), setting.torque_limit[i - 1]),
+                OK
+            );
             assert_eq!(plant.set(&format!("noise_q_std[{i}]"), setting.noise_q_std[i - 1]), OK);
-            assert_eq!(plant.set(&format!("noise_qd_std[{i}]"), setting.noise_qd_std[i - 1]), OK);
+            assert_eq!(
+                plant.set(&format!("noise_qd_std[{i}]"), setting.noise_qd_std[i - 1]),
+                OK
+            );
         }
         assert_eq!(plant.set_integer("noise_seed", setting.noise_seed), OK);
         assert_eq!(fresh.controller.set_integer("delay_steps", setting.delay_steps), OK);

@@ -75,7 +75,11 @@ impl Fmu {
     fn set_integer(&self, name: &str, value: i32) {
         let vr = self.description.value_reference(name).unwrap();
         // SAFETY (test code): as above.
-        assert_eq!(unsafe { fmi2SetInteger(self.c, &vr, 1, &value) }, Fmi2Status::Ok, "{name}");
+        assert_eq!(
+            unsafe { fmi2SetInteger(self.c, &vr, 1, &value) },
+            Fmi2Status::Ok,
+            "{name}"
+        );
     }
 
     fn initialize(&self) {
@@ -109,10 +113,22 @@ fn a_loop_with_limit_noise_and_delay_does_not_allocate() {
     unsafe {
         for k in 0..2000 {
             let t = k as f64 * 1e-3;
-            assert_eq!(fmi2GetReal(plant.c, outputs.as_ptr(), 2 * N, measured.as_mut_ptr()), Fmi2Status::Ok);
-            assert_eq!(fmi2SetReal(controller.c, inputs.as_ptr(), 2 * N, measured.as_ptr()), Fmi2Status::Ok);
-            assert_eq!(fmi2GetReal(controller.c, controller_tau.as_ptr(), N, tau.as_mut_ptr()), Fmi2Status::Ok);
-            assert_eq!(fmi2SetReal(plant.c, plant_tau.as_ptr(), N, tau.as_ptr()), Fmi2Status::Ok);
+            assert_eq!(
+                fmi2GetReal(plant.c, outputs.as_ptr(), 2 * N, measured.as_mut_ptr()),
+                Fmi2Status::Ok
+            );
+            assert_eq!(
+                fmi2SetReal(controller.c, inputs.as_ptr(), 2 * N, measured.as_ptr()),
+                Fmi2Status::Ok
+            );
+            assert_eq!(
+                fmi2GetReal(controller.c, controller_tau.as_ptr(), N, tau.as_mut_ptr()),
+                Fmi2Status::Ok
+            );
+            assert_eq!(
+                fmi2SetReal(plant.c, plant_tau.as_ptr(), N, tau.as_ptr()),
+                Fmi2Status::Ok
+            );
             assert_eq!(fmi2DoStep(plant.c, t, 1e-3, 0), Fmi2Status::Ok);
             assert_eq!(fmi2DoStep(controller.c, t, 1e-3, 0), Fmi2Status::Ok);
         }

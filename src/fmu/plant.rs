@@ -686,7 +686,9 @@ impl<const N: usize> Model for PlantFmuModel<N> {
         // The noise generator (seed and draws) and the noise of the current point.
         out.u64(self.noise.draws());
         out.bool(self.output_noise.is_some());
-        let (noise_q, noise_qd) = self.output_noise.unwrap_or((JointVector::zeros(), JointVector::zeros()));
+        let (noise_q, noise_qd) = self
+            .output_noise
+            .unwrap_or((JointVector::zeros(), JointVector::zeros()));
         out.vector(&noise_q);
         out.vector(&noise_qd);
     }
