@@ -202,6 +202,36 @@ disturbance_kind = 1
     assert_rows_equal(results(tmp_path / "out"), serial)
 
 
+def test_imperfection_parameters_sweep_through_a_study(tmp_path):
+    """The plant's torque limit and noise and the controller's delay are study keys like
+    any parameter: each switched on changes the result, a bad value fails its row only."""
+    path = write_study(
+        tmp_path,
+        """\
+robot = "rr"
+law = "fbl"
+fmus = "{fmus}"
+stop_time = 0.5
+step = 0.001
+[plant]
+noise_seed = 3
+[sweep]
+"plant.torque_limit[1]" = [0.0, 5.0, -1.0]
+"plant.noise_q_std[2]" = [0.0, 1e-3]
+"controller.delay_steps" = [0, 4]
+""",
+    )
+    rows = run_serial(load_study(path))
+    by_point = {(r["plant.torque_limit[1]"], r["plant.noise_q_std[2]"], r["controller.delay_steps"]): r for r in rows}
+    plain = by_point[(0.0, 0.0, 0)]
+    assert plain["status"] == "ok"
+    for point in [(5.0, 0.0, 0), (0.0, 1e-3, 0), (0.0, 0.0, 4)]:
+        assert by_point[point]["status"] == "ok", by_point[point]["message"]
+        assert by_point[point]["rmse"] != plain["rmse"], point
+    refused = by_point[(-1.0, 0.0, 0)]
+    assert refused["status"] == "failed" and "torque_limit[1]" in refused["message"], refused["message"]
+
+
 BAD_STUDIES = [
     ('robot = "rr"\nlaw = "fbl"\nfmus = "{fmus}"\nstop_time = 1.0\nstep = 0.001\n[plant]\nuncertainity = 0.2\n', "rr_plant declares no parameter 'uncertainity'"),
     ('robot = "rr"\nlaw = "fbl"\nfmus = "{fmus}"\nstop_time = 1.0\nstep = 0.001\n[controller]\nkp = "high"\n', "kp[1] is Real, got str 'high'"),
