@@ -294,3 +294,77 @@ pub fn load_arm(path: &Path, tip: Option<&str>) -> Result<ArmDescription, ArmErr
     }
     arm_from_text(&text, format)
 }
+
+/// The arm file (JSON) of `arm`: what `robofmu build --arm` ships in an FMU's resources.
+/// Every number is written in the shortest form that reads back to the same `f64`
+/// (serde_json's), placed joints as `placement.rotation` rows, inertias as all six
+/// components, infinite limits left out; so [`arm_from_text`] reads back the same arm, and
+/// writing that again gives the same text.
+pub fn arm_to_json(arm: &ArmDescription) -> String {
+    use serde_json::{Map, Value, json};
+    let finite = |value: f64| value.is_finite().then_some(value);
+    let joints: Vec<Value> = arm
+        .joints
+        .iter()
+        .map(|joint| {
+            let mut entry = Map::new();
+            entry.insert("name".into(), json!(joint.name));
+            let kind = match joint.joint.kind() {
+                JointKind::Revolute => "revolute",
+                JointKind::Prismatic => "prismatic",
+            };
+            entry.insert("type".into(), json!(kind));
+            match &joint.joint {
+                Joint::Dh(row) => {
+                    entry.insert(
+                        "dh".into(),
+                        json!({ "theta": row.theta, "d": row.d, "a": row.a, "alpha": row.alpha }),
+                    );
+                }
+                Joint::Placed(placed) => {
+                    let r = &placed.placement.rotation;
+                    let t = &placed.placement.translation;
+                    let rows: Vec<[f64; 3]> = (0..3).map(|i| [r[(i, 0)], r[(i, 1)], r[(i, 2)]]).collect();
+                    entry.insert("placement".into(), json!({ "xyz": [t.x, t.y, t.z], "rotation": rows }));
+                    entry.insert("axis".into(), json!([placed.axis.x, placed.axis.y, placed.axis.z]));
+                }
+            }
+            let l = &joint.limits;
+            let mut limits = Map::new();
+            for (name, value) in [
+                ("lower", l.lower),
+                ("upper", l.upper),
+                ("velocity", l.velocity),
+                ("effort", l.effort),
+            ] {
+                if let Some(value) = finite(value) {
+                    limits.insert(name.into(), json!(value));
+                }
+            }
+            if !limits.is_empty() {
+                entry.insert("limits".into(), Value::Object(limits));
+            }
+            entry.insert("friction".into(), json!(joint.friction));
+            let link = &joint.link;
+            let c = &link.center_of_mass;
+            let i = &link.inertia;
+            entry.insert(
+                "link".into(),
+                json!({
+                    "mass": link.mass,
+                    "center_of_mass": [c.x, c.y, c.z],
+                    "inertia": {
+                        "ixx": i[(0, 0)], "iyy": i[(1, 1)], "izz": i[(2, 2)],
+                        "ixy": i[(0, 1)], "ixz": i[(0, 2)], "iyz": i[(1, 2)],
+                    },
+                }),
+            );
+            Value::Object(entry)
+        })
+        .collect();
+    let g = &arm.gravity;
+    let file = json!({ "name": arm.name, "gravity": [g.x, g.y, g.z], "joints": joints });
+    let mut text = serde_json::to_string_pretty(&file).expect("a JSON value always serializes");
+    text.push('\n');
+    text
+}

@@ -110,6 +110,40 @@ pub fn thesis_ur10() -> Trajectory<6> {
     ])
 }
 
+/// Largest amplitude of [`default_sinusoid`]: π/4 rad for a revolute joint, 0.1 m for a
+/// prismatic one.
+pub const DEFAULT_AMPLITUDE_CAP: [f64; 2] = [FRAC_PI_4, 0.1];
+/// Fraction of a joint's half-range that [`default_sinusoid`] sweeps (at most).
+pub const DEFAULT_AMPLITUDE_FRACTION: f64 = 0.5;
+/// Angular frequency of [`default_sinusoid`] before the velocity limit lowers it, rad/s.
+pub const DEFAULT_OMEGA: f64 = 1.0;
+
+/// The reference of a joint of an arm never seen (docs/interface.md, "Trajectories of a
+/// loaded arm"): around the stated pose, the middle of `[lower, upper]` (0 when a limit is
+/// infinite, a continuous joint or none given, or when `lower == upper`, URDF's default for
+/// a `<limit>` without positions), amplitude `DEFAULT_AMPLITUDE_FRACTION` of
+/// the half-range capped at `DEFAULT_AMPLITUDE_CAP`, `omega` = 1 rad/s lowered so that the
+/// peak speed is at most half the velocity limit, phase π/2 (the reference starts at the
+/// pose). `prismatic` picks the cap.
+pub fn default_sinusoid(lower: f64, upper: f64, velocity: f64, prismatic: bool) -> Sinusoid {
+    let cap = DEFAULT_AMPLITUDE_CAP[usize::from(prismatic)];
+    let (offset, amplitude) = if lower.is_finite() && upper.is_finite() && upper > lower {
+        let half_range = 0.5 * (upper - lower);
+        (
+            0.5 * (lower + upper),
+            (DEFAULT_AMPLITUDE_FRACTION * half_range).min(cap),
+        )
+    } else {
+        (0.0, cap)
+    };
+    let omega = if velocity.is_finite() && amplitude > 0.0 {
+        DEFAULT_OMEGA.min(0.5 * velocity / amplitude)
+    } else {
+        DEFAULT_OMEGA
+    };
+    Sinusoid::new(offset, amplitude, omega, FRAC_PI_2)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -126,6 +160,31 @@ mod tests {
             assert!((qd - now.qd).abs().max() < 1e-8, "velocity at t = {t}");
             assert!((qdd - now.qdd).abs().max() < 1e-7, "acceleration at t = {t}");
         }
+    }
+
+    #[test]
+    fn defaults_stay_inside_the_limits() {
+        let sinusoid = default_sinusoid(-3.07, -0.07, 2.175, false);
+        assert!((sinusoid.offset + 1.57).abs() < 1e-12);
+        assert!((sinusoid.amplitude - 0.75).abs() < 1e-12);
+        let (lowest, highest) = (
+            sinusoid.offset - sinusoid.amplitude,
+            sinusoid.offset + sinusoid.amplitude,
+        );
+        assert!(lowest > -3.07 && highest < -0.07);
+        let slow = default_sinusoid(-1.0, 1.0, 0.2, false);
+        assert!(
+            (slow.amplitude * slow.omega - 0.1).abs() < 1e-12,
+            "peak speed is half the limit"
+        );
+        let continuous = default_sinusoid(f64::NEG_INFINITY, f64::INFINITY, f64::INFINITY, false);
+        assert_eq!(
+            (continuous.offset, continuous.amplitude, continuous.omega),
+            (0.0, FRAC_PI_4, 1.0)
+        );
+        assert_eq!(default_sinusoid(0.0, 1.0, f64::INFINITY, true).amplitude, 0.1);
+        let unstated = default_sinusoid(0.0, 0.0, 10.0, false);
+        assert_eq!((unstated.offset, unstated.amplitude), (0.0, FRAC_PI_4));
     }
 
     #[test]

@@ -293,8 +293,7 @@ class ClosedLoop:
     ):
         """``paths`` ({"trajectory": …, "controller": …, "plant": …}) overrides
         ``fmu_dir``/<model identifier>.fmu; ``log`` collects the FMUs' logger messages."""
-        self.arm, self.law, self.n = arm, law, ARMS[arm]
-        n = self.n
+        self.arm, self.law = arm, law
         paths = paths or {
             "trajectory": fmu_path(f"{arm}_trajectory", fmu_dir),
             "controller": fmu_path(f"{arm}_{law}", fmu_dir),
@@ -303,6 +302,8 @@ class ClosedLoop:
         self.trajectory = Unit(paths["trajectory"], f"trajectory{suffix}", log)
         self.controller = Unit(paths["controller"], f"controller{suffix}", log)
         self.plant = Unit(paths["plant"], f"plant{suffix}", log)
+        # A built-in arm's joint count, or (an arm of `robofmu build --arm`) the plant's.
+        self.n = n = ARMS.get(arm) or sum(name.startswith("tau[") for name in self.plant.variables)
         names = lambda base: [f"{base}[{i}]" for i in range(1, n + 1)]  # noqa: E731
         self.plant_out = RealPort(self.plant, names("q") + names("qd"))
         self.plant_in = RealPort(self.plant, names("tau"))

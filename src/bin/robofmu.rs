@@ -3,6 +3,8 @@
 //! ```text
 //! cargo run --release --bin robofmu -- build [--platforms linux64,win64] [--library PATH]...
 //!                                             [--out DIR] [--noop]
+//! cargo run --release --bin robofmu -- build --arm FILE [--name NAME] [--tip LINK] [--out DIR]
+//!                                             [--platforms LIST]
 //! cargo run --release --bin robofmu -- list
 //! cargo run --release --bin robofmu -- info <modelIdentifier> [--xml]
 //! cargo run --release --bin robofmu -- check-ssp <file.ssp> [--ssd NAME.ssd]
@@ -31,26 +33,86 @@
 //! source tree's HEAD (`git log -1 --format=%ct`), so two builds of one commit are
 //! byte-identical; outside a git checkout, the time of the build.
 //!
+//! `build --arm FILE` loads a URDF or an arm file of ours (`robofmu::arm_file::load_arm`)
+//! and writes only its 11 FMUs, `NAME_plant`, `NAME_trajectory` and `NAME_<law>`, each with
+//! the arm in `resources/` (`robofmu::fmu::loaded`); an input that is refused writes nothing.
+//!
 //! `build --noop` writes the no-op variant of every FMU (default into `fmus/noop/`): the
 //! same modelDescription.xml and libraries plus `resources/noop`, which makes every
 //! instance run a model that computes nothing (`robofmu::fmu::noop`); the floor of
 //! `scripts/bench_fmpy_master.py`.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, ExitCode};
+use std::process::ExitCode;
 
+use clap::{Parser, Subcommand};
 use robofmu::fmu::package::{Contents, Platform};
-use robofmu::fmu::{FmuDefinition, FmuKind, ModelVariant, package, runtime_description};
+use robofmu::fmu::{FmuDefinition, FmuKind, LoadedArm, ModelVariant, package, runtime_description};
 
-const USAGE: &str = "usage:
-  robofmu build [--platforms LIST] [--library PATH]... [--out DIR] [--noop]
-                                               write every implemented FMU into DIR (default fmus/),
-                                               with a library per platform of LIST (default
-                                               linux64,win64), or the given libraries;
-                                               --noop: their no-op variants (default DIR fmus/noop/)
-  robofmu list                                 the 33 FMUs of the catalogue and their GUIDs
-  robofmu info <modelIdentifier> [--xml]       variables of one FMU (or its modelDescription.xml)
-  robofmu check-ssp <file.ssp> [--ssd NAME]    check an SSP package (default SystemStructure.ssd)";
+/// Build, list and describe the robofmu FMUs.
+#[derive(Parser)]
+#[command(
+    name = "robofmu",
+    version,
+    about,
+    propagate_version = true,
+    arg_required_else_help = true
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Write every FMU of the catalogue into DIR (and DIR/ssp/ the SSP packages), or, with
+    /// --arm, the 11 FMUs of an arm of yours (NAME_plant, NAME_trajectory, NAME_<law>)
+    Build(BuildArgs),
+    /// The 33 FMUs of the catalogue and their GUIDs
+    List,
+    /// Variables of one FMU of the catalogue (or its modelDescription.xml)
+    Info {
+        /// e.g. ur10_plant, rr_smc_erl
+        model_identifier: String,
+        /// Print the modelDescription.xml instead
+        #[arg(long)]
+        xml: bool,
+    },
+    /// Check an SSP package: FMUs present, connections and parameters declared
+    CheckSsp {
+        /// The .ssp file
+        file: PathBuf,
+        /// The system structure file inside the package [default: SystemStructure.ssd]
+        #[arg(long, value_name = "NAME")]
+        ssd: Option<String>,
+    },
+}
+
+#[derive(clap::Args)]
+struct BuildArgs {
+    /// Platforms to build and ship a library for (linux64, win64, darwin64), comma
+    /// separated [default: linux64,win64, or none when --library is given]
+    #[arg(long, value_name = "LIST")]
+    platforms: Option<String>,
+    /// Ship this library instead of building it (repeatable; its platform is read from it)
+    #[arg(long, value_name = "PATH")]
+    library: Vec<PathBuf>,
+    /// Where to write the FMUs [default: fmus/, with --noop fmus/noop/]
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Write the no-op variants (same modelDescription and library, plus resources/noop)
+    #[arg(long)]
+    noop: bool,
+    /// A URDF (.urdf, .xml) or an arm file of ours (.toml, .json): write its 11 FMUs only
+    #[arg(long, value_name = "FILE")]
+    arm: Option<PathBuf>,
+    /// The arm's name, the prefix of its model identifiers [default: the file's robot name]
+    #[arg(long, requires = "arm")]
+    name: Option<String>,
+    /// The URDF link that ends the actuated chain [default: the end of the longest chain]
+    #[arg(long, value_name = "LINK", requires = "arm")]
+    tip: Option<String>,
+}
 
 /// The platforms `build` ships when neither `--platforms` nor `--library` says otherwise.
 const DEFAULT_PLATFORMS: [Platform; 2] = [Platform::Linux64, Platform::Win64];
@@ -59,17 +121,12 @@ const DEFAULT_PLATFORMS: [Platform; 2] = [Platform::Linux64, Platform::Win64];
 const LINUX64_GLIBC: &str = "2.17";
 
 fn main() -> ExitCode {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let result = match args.first().map(String::as_str) {
-        Some("build") => build(&args[1..]),
-        Some("list") => list(),
-        Some("info") => info(&args[1..]),
-        Some("check-ssp") => check_ssp(&args[1..]),
-        Some("-h" | "--help" | "help") => {
-            println!("{USAGE}");
-            Ok(())
-        }
-        _ => Err(USAGE.to_owned()),
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Build(args) => build(args),
+        Command::List => list(),
+        Command::Info { model_identifier, xml } => info(&model_identifier, xml),
+        Command::CheckSsp { file, ssd } => check_ssp(&file, ssd.as_deref()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -116,7 +173,7 @@ fn platform_library(platform: Platform) -> Result<PathBuf, String> {
         return Ok(path);
     };
     let manifest = concat!(env!("CARGO_MANIFEST_DIR"), "/Cargo.toml");
-    let mut command = Command::new(&cargo);
+    let mut command = std::process::Command::new(&cargo);
     let zig_target = format!("{}.{LINUX64_GLIBC}", platform.rust_target());
     let (subcommand, target, hint) = match platform {
         Platform::Linux64 => (
@@ -157,26 +214,6 @@ fn platform_library(platform: Platform) -> Result<PathBuf, String> {
     Ok(path)
 }
 
-fn option_values<'a>(args: &'a [String], name: &str) -> Result<Vec<&'a str>, String> {
-    let mut values = Vec::new();
-    for (i, arg) in args.iter().enumerate() {
-        if arg == name {
-            let value = args.get(i + 1).ok_or(format!("{name} needs a value"))?;
-            values.push(value.as_str());
-        }
-    }
-    Ok(values)
-}
-
-fn option_value<'a>(args: &'a [String], name: &str) -> Result<Option<&'a str>, String> {
-    let values = option_values(args, name)?;
-    match values[..] {
-        [] => Ok(None),
-        [value] => Ok(Some(value)),
-        _ => Err(format!("{name} given more than once")),
-    }
-}
-
 fn parse_platforms(list: &str) -> Result<Vec<Platform>, String> {
     let mut platforms = Vec::new();
     for name in list.split(',').map(str::trim).filter(|name| !name.is_empty()) {
@@ -208,7 +245,7 @@ fn generation_date_and_time() -> Result<String, String> {
     if std::env::var_os("SOURCE_DATE_EPOCH").is_some() {
         return modeldesc::generation_date_and_time().map_err(|e| e.to_string());
     }
-    let commit_time = Command::new("git")
+    let commit_time = std::process::Command::new("git")
         .args(["-C", env!("CARGO_MANIFEST_DIR"), "log", "-1", "--format=%ct"])
         .output()
         .ok()
@@ -224,21 +261,40 @@ fn generation_date_and_time() -> Result<String, String> {
     Ok(modeldesc::format_utc(seconds))
 }
 
-fn build(args: &[String]) -> Result<(), String> {
-    for arg in args.iter().filter(|arg| arg.starts_with("--")) {
-        if !matches!(arg.as_str(), "--library" | "--out" | "--noop" | "--platforms") {
-            return Err(format!("unknown option {arg}\n{USAGE}"));
-        }
+/// The loaded arm of `build --arm`, its FMU kinds and their definitions, all checked before
+/// anything is built or written: a refusal leaves `--out` as it was.
+fn load_arm_fmus(args: &BuildArgs) -> Result<Option<Vec<(FmuKind, Box<dyn FmuDefinition>)>>, String> {
+    let Some(path) = &args.arm else {
+        return Ok(None);
+    };
+    if args.noop {
+        return Err("--noop is for the catalogue's FMUs, not with --arm".to_owned());
     }
-    let given = option_values(args, "--library")?;
-    let platforms = match option_value(args, "--platforms")? {
+    let description = robofmu::arm_file::load_arm(path, args.tip.as_deref()).map_err(|e| e.to_string())?;
+    let name = match &args.name {
+        Some(name) => name.clone(),
+        None => robofmu::fmu::loaded::sanitized_arm_name(&description.name),
+    };
+    let arm = LoadedArm::new(&name, &description)?;
+    let mut fmus = Vec::new();
+    for kind in arm.kinds() {
+        let definition = kind.definition().ok_or(format!("{kind} is not implemented"))?;
+        guid_of(definition.as_ref())?;
+        fmus.push((kind, definition));
+    }
+    Ok(Some(fmus))
+}
+
+fn build(args: BuildArgs) -> Result<(), String> {
+    let arm_fmus = load_arm_fmus(&args)?;
+    let platforms = match &args.platforms {
         Some(list) => parse_platforms(list)?,
-        None if given.is_empty() => DEFAULT_PLATFORMS.to_vec(),
+        None if args.library.is_empty() => DEFAULT_PLATFORMS.to_vec(),
         None => Vec::new(),
     };
     let mut libraries: Vec<(Platform, Vec<u8>)> = Vec::new();
-    for path in given.iter().map(PathBuf::from) {
-        let (platform, bytes) = read_library(&path)?;
+    for path in &args.library {
+        let (platform, bytes) = read_library(path)?;
         if libraries.iter().any(|(known, _)| *known == platform) {
             return Err(format!("two {platform} libraries given (--library {})", path.display()));
         }
@@ -262,7 +318,7 @@ fn build(args: &[String]) -> Result<(), String> {
         }
         libraries.push((platform, bytes));
     }
-    let variant = if args.iter().any(|arg| arg == "--noop") {
+    let variant = if args.noop {
         ModelVariant::Noop
     } else {
         ModelVariant::Real
@@ -271,12 +327,33 @@ fn build(args: &[String]) -> Result<(), String> {
         ModelVariant::Real => "fmus",
         ModelVariant::Noop => "fmus/noop",
     };
-    let out_dir = PathBuf::from(option_value(args, "--out")?.unwrap_or(default_out));
-    std::fs::create_dir_all(&out_dir).map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
+    let out_dir = args.out.clone().unwrap_or_else(|| PathBuf::from(default_out));
     let contents = Contents {
         libraries,
         generation_date_and_time: Some(generation_date_and_time()?),
     };
+    std::fs::create_dir_all(&out_dir).map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
+
+    if let Some(fmus) = arm_fmus {
+        for (kind, definition) in &fmus {
+            let resources = match kind.robot() {
+                robofmu::fmu::Robot::Loaded(arm) => arm.resources(*kind),
+                _ => Vec::new(),
+            };
+            let path = package::write_fmu_with(
+                definition.as_ref(),
+                Some(*kind),
+                &contents,
+                &out_dir,
+                variant,
+                &resources,
+            )
+            .map_err(|e| format!("{kind}: {e}"))?;
+            println!("{}", path.display());
+        }
+        println!("{} FMUs written to {}", fmus.len(), out_dir.display());
+        return Ok(());
+    }
 
     let mut written = 0;
     for kind in FmuKind::all() {
@@ -335,8 +412,7 @@ fn guid_of(definition: &dyn FmuDefinition) -> Result<String, String> {
         .map_err(|e| format!("{}: {e}", definition.model_identifier()))
 }
 
-fn info(args: &[String]) -> Result<(), String> {
-    let id = args.first().ok_or(format!("info needs a modelIdentifier\n{USAGE}"))?;
+fn info(id: &str, xml: bool) -> Result<(), String> {
     let kind = FmuKind::all()
         .into_iter()
         .find(|kind| kind.model_identifier() == *id)
@@ -345,7 +421,7 @@ fn info(args: &[String]) -> Result<(), String> {
         .definition()
         .ok_or(format!("{id} is in the catalogue but not implemented yet"))?;
     let description = definition.declaration().build().map_err(|e| format!("{id}: {e}"))?;
-    if args.iter().any(|arg| arg == "--xml") {
+    if xml {
         print!("{}", description.to_xml().map_err(|e| e.to_string())?);
         return Ok(());
     }
@@ -372,16 +448,12 @@ fn info(args: &[String]) -> Result<(), String> {
     Ok(())
 }
 
-fn check_ssp(args: &[String]) -> Result<(), String> {
-    let path = args
-        .first()
-        .filter(|arg| !arg.starts_with("--"))
-        .ok_or(format!("check-ssp needs an .ssp file\n{USAGE}"))?;
-    let ssd = option_value(args, "--ssd")?;
-    let system = robofmu::ssp::check_ssp(std::path::Path::new(path), ssd).map_err(|e| e.to_string())?;
+fn check_ssp(path: &Path, ssd: Option<&str>) -> Result<(), String> {
+    let system = robofmu::ssp::check_ssp(path, ssd).map_err(|e| e.to_string())?;
     let parameters: usize = system.components.iter().map(|c| c.parameters.len()).sum();
     println!(
-        "{path} ({}): {} components, {} connections, {parameters} parameters: valid",
+        "{} ({}): {} components, {} connections, {parameters} parameters: valid",
+        path.display(),
         system.ssd,
         system.components.len(),
         system.connections.len()

@@ -290,7 +290,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
         let resource_dir = decoded.as_ref().and_then(|decoded| decoded.as_ref().ok()).cloned();
         // `robofmu build --noop` FMUs carry resources/noop (see crate::fmu::noop).
         let variant = ModelVariant::from_resources(resource_dir.as_deref());
-        let instance = match Instance::from_guid(&guid, variant) {
+        let instance = match Instance::from_guid_in(&guid, variant, resource_dir.as_deref()) {
             Ok(instance) => instance,
             Err(error) => return refuse(format_args!("fmi2Instantiate: {error}")),
         };

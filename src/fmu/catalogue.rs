@@ -5,17 +5,20 @@ use std::fmt;
 
 use super::FmuDefinition;
 use super::controller::ControllerFmu;
+use super::loaded::LoadedArm;
 use super::plant::PlantFmu;
 use super::trajectory::TrajectoryFmu;
 /// The nine laws: `crate::control` owns their names, so the catalogue cannot disagree.
 pub use crate::control::Law;
+use crate::dynamics::JointKind;
 
-/// The three arms of the thesis.
+/// The three arms of the thesis, or an arm loaded from a file (`robofmu build --arm`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Robot {
     Rr,
     Scara,
     Ur10,
+    Loaded(&'static LoadedArm),
 }
 
 impl Robot {
@@ -27,6 +30,7 @@ impl Robot {
             Robot::Rr => "rr",
             Robot::Scara => "scara",
             Robot::Ur10 => "ur10",
+            Robot::Loaded(arm) => &arm.name,
         }
     }
 
@@ -36,6 +40,7 @@ impl Robot {
             Robot::Rr => "RR planar arm (2 revolute joints)",
             Robot::Scara => "SCARA arm (joints 1, 2, 4 revolute, joint 3 prismatic)",
             Robot::Ur10 => "UR10 arm (6 revolute joints)",
+            Robot::Loaded(arm) => &arm.title,
         }
     }
 
@@ -44,12 +49,16 @@ impl Robot {
             Robot::Rr => 2,
             Robot::Scara => 4,
             Robot::Ur10 => 6,
+            Robot::Loaded(arm) => arm.dof(),
         }
     }
 
     /// Whether 0-based `joint` slides (unit m, N) instead of turning (rad, N·m).
     pub fn is_prismatic(self, joint: usize) -> bool {
-        matches!((self, joint), (Robot::Scara, 2))
+        match self {
+            Robot::Loaded(arm) => arm.description.joints[joint].joint.kind() == JointKind::Prismatic,
+            _ => matches!((self, joint), (Robot::Scara, 2)),
+        }
     }
 }
 
@@ -79,6 +88,13 @@ impl FmuKind {
             FmuKind::Plant(robot) => format!("{}_plant", robot.name()),
             FmuKind::Trajectory(robot) => format!("{}_trajectory", robot.name()),
             FmuKind::Controller(robot, law) => format!("{}_{}", robot.name(), law.name()),
+        }
+    }
+
+    /// The arm of this FMU.
+    pub fn robot(self) -> Robot {
+        match self {
+            FmuKind::Plant(robot) | FmuKind::Trajectory(robot) | FmuKind::Controller(robot, _) => robot,
         }
     }
 

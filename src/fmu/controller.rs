@@ -43,6 +43,11 @@ impl ControllerFmu {
             Robot::Rr => self.law.parameters::<2>("rr"),
             Robot::Scara => self.law.parameters::<4>("scara"),
             Robot::Ur10 => self.law.parameters::<6>("ur10"),
+            // The gain rule on the loaded arm (checked when it was loaded).
+            Robot::Loaded(arm) => crate::with_joint_count!(arm.dof(), N => match arm.arm::<N>() {
+                Ok(nominal) => self.law.parameters_for(&nominal),
+                Err(_) => Vec::new(),
+            }, else Vec::new()),
         }
     }
 
@@ -131,6 +136,9 @@ impl FmuDefinition for ControllerFmu {
             Robot::Rr => Box::new(ControllerModel::new(description, self.law, rr(), &parameters)?),
             Robot::Scara => Box::new(ControllerModel::new(description, self.law, scara(), &parameters)?),
             Robot::Ur10 => Box::new(ControllerModel::new(description, self.law, ur10(), &parameters)?),
+            Robot::Loaded(arm) => crate::with_joint_count!(arm.dof(), N => {
+                Box::new(ControllerModel::<N>::new(description, self.law, arm.arm::<N>()?, &parameters)?)
+            }, else return Err(format!("{} joints are not supported", arm.dof()))),
         })
     }
 

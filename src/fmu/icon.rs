@@ -65,6 +65,14 @@ fn joint_positions(robot: Robot) -> Vec<Vector3<f64>> {
         Robot::Rr => origins(dynamics::rr(), [0.7, 1.1]),
         Robot::Scara => origins(dynamics::scara(), [0.6, 1.2, 0.1, 0.0]),
         Robot::Ur10 => origins(dynamics::ur10(), [0.5, -0.9, 1.4, -0.5, 0.5, 0.0]),
+        // At the middle of its reference (src/fmu/loaded.rs).
+        Robot::Loaded(loaded) => crate::with_joint_count!(loaded.dof(), N => {
+            let pose = loaded.default_trajectory();
+            match loaded.arm::<N>() {
+                Ok(arm) => origins(arm, std::array::from_fn(|i| pose[i].offset)),
+                Err(_) => vec![Vector3::zeros(), Vector3::z()],
+            }
+        }, else vec![Vector3::zeros(), Vector3::z()]),
     }
 }
 

@@ -3,6 +3,7 @@
 //! versioned, GUID-tagged FMU-state envelope.
 
 use std::fmt;
+use std::path::Path;
 use std::sync::OnceLock;
 
 use modeldesc::{Causality, FmiModelDescription, Initial, Variability, VariableValue};
@@ -82,8 +83,16 @@ fn catalogue_descriptions() -> &'static Result<Vec<(FmuKind, FmiModelDescription
 /// Why no instance could be made.
 #[derive(Debug, Clone, PartialEq)]
 pub enum InstantiateError {
-    UnknownGuid { guid: String, known: Vec<String> },
-    Broken { model_identifier: String, reason: String },
+    UnknownGuid {
+        guid: String,
+        known: Vec<String>,
+    },
+    Broken {
+        model_identifier: String,
+        reason: String,
+    },
+    /// A loaded arm's resources are unreadable or do not match the GUID.
+    Resources(String),
 }
 
 impl fmt::Display for InstantiateError {
@@ -99,6 +108,7 @@ impl fmt::Display for InstantiateError {
                 model_identifier,
                 reason,
             } => write!(f, "{model_identifier}: internal error: {reason}"),
+            InstantiateError::Resources(reason) => f.write_str(reason),
         }
     }
 }
@@ -186,6 +196,42 @@ impl Instance {
                     .collect(),
             }),
         }
+    }
+
+    /// [`Instance::from_guid`], or, for a GUID that is no built-in FMU's, the loaded-arm
+    /// FMU whose arm and kind are in `resource_dir` (see [`super::loaded`]) if its model
+    /// description has this GUID.
+    pub fn from_guid_in(
+        guid: &str,
+        variant: ModelVariant,
+        resource_dir: Option<&Path>,
+    ) -> Result<Self, InstantiateError> {
+        let builtin = Self::from_guid(guid, variant);
+        let Err(InstantiateError::UnknownGuid { .. }) = &builtin else {
+            return builtin;
+        };
+        let Some(dir) = resource_dir else {
+            return builtin;
+        };
+        let kind = match super::loaded::kind_from_resources(dir) {
+            Ok(Some(kind)) => kind,
+            Ok(None) => return builtin,
+            Err(reason) => return Err(InstantiateError::Resources(reason)),
+        };
+        let definition = kind
+            .definition()
+            .ok_or_else(|| InstantiateError::Resources(format!("{kind} is not implemented")))?;
+        let description = runtime_description(definition.as_ref()).map_err(|error| InstantiateError::Broken {
+            model_identifier: kind.model_identifier(),
+            reason: error.to_string(),
+        })?;
+        if description.guid != guid {
+            return Err(InstantiateError::Resources(format!(
+                "GUID {guid:?} is not that of the arm in resources/ ({kind}, GUID {:?}): the                  resources were edited or belong to another FMU; rebuild it with `robofmu build --arm`",
+                description.guid
+            )));
+        }
+        Self::new(definition.as_ref(), description, variant)
     }
 
     fn new(

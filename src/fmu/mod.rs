@@ -77,6 +77,7 @@ pub mod catalogue;
 pub mod controller;
 pub mod icon;
 mod instance;
+pub mod loaded;
 mod model;
 pub mod noop;
 pub mod package;
@@ -86,6 +87,7 @@ pub mod trajectory;
 
 pub use catalogue::{FmuKind, Law, Robot};
 pub use instance::{BaseType, Instance, InstantiateError, StepRejection, VariableInfo};
+pub use loaded::LoadedArm;
 pub use model::{Model, StateError, StepFailure, ValueReference, VariableError};
 pub use noop::ModelVariant;
 pub use state::{StateReader, StateWriter};

@@ -165,6 +165,21 @@ pub fn write_fmu_as(
     out_dir: &Path,
     variant: ModelVariant,
 ) -> Result<PathBuf, PackageError> {
+    let id = definition.model_identifier();
+    let kind = FmuKind::all().into_iter().find(|kind| kind.model_identifier() == id);
+    write_fmu_with(definition, kind, contents, out_dir, variant, &[])
+}
+
+/// [`write_fmu_as`] with `kind` for the icon (none without) and extra `resources/` files
+/// (name, contents): a loaded arm's FMUs carry their arm there (see [`super::loaded`]).
+pub fn write_fmu_with(
+    definition: &dyn FmuDefinition,
+    kind: Option<FmuKind>,
+    contents: &Contents,
+    out_dir: &Path,
+    variant: ModelVariant,
+    resources: &[(String, Vec<u8>)],
+) -> Result<PathBuf, PackageError> {
     let mut declaration = definition.declaration();
     declaration.generation_date_and_time = contents.generation_date_and_time.clone();
     let description = declaration.build()?;
@@ -189,7 +204,6 @@ pub fn write_fmu_as(
         .last_modified_time(zip::DateTime::default());
     zip.start_file("modelDescription.xml", options)?;
     zip.write_all(xml.as_bytes())?;
-    let kind = FmuKind::all().into_iter().find(|kind| kind.model_identifier() == id);
     if let Some(kind) = kind {
         zip.start_file("model.png", options.compression_method(CompressionMethod::Stored))?;
         zip.write_all(&icon::model_png(kind))?;
@@ -203,10 +217,16 @@ pub fn write_fmu_as(
         )?;
         zip.write_all(library)?;
     }
-    if variant == ModelVariant::Noop {
+    if variant == ModelVariant::Noop || !resources.is_empty() {
         zip.add_directory("resources/", options)?;
+    }
+    if variant == ModelVariant::Noop {
         zip.start_file(format!("resources/{NOOP_MARKER}"), options)?;
         zip.write_all(NOOP_MARKER_TEXT.as_bytes())?;
+    }
+    for (name, bytes) in resources {
+        zip.start_file(format!("resources/{name}"), options)?;
+        zip.write_all(bytes)?;
     }
     zip.add_directory("documentation/", options)?;
     zip.start_file("documentation/index.html", options)?;

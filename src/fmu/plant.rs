@@ -147,6 +147,9 @@ impl FmuDefinition for PlantFmu {
             Robot::Rr => Box::new(PlantFmuModel::new(description, rr())?),
             Robot::Scara => Box::new(PlantFmuModel::new(description, scara())?),
             Robot::Ur10 => Box::new(PlantFmuModel::new(description, ur10())?),
+            Robot::Loaded(arm) => crate::with_joint_count!(arm.dof(), N => {
+                Box::new(PlantFmuModel::<N>::new(description, arm.arm::<N>()?)?)
+            }, else return Err(format!("{} joints are not supported", arm.dof()))),
         })
     }
 

@@ -23,19 +23,22 @@ fn joint_types(prismatic: bool) -> [&'static str; 3] {
     }
 }
 
-/// The thesis' sinusoids as `(amplitude, omega, phase, offset)` per joint: the start values.
+/// The thesis' sinusoids (a loaded arm's: `default_sinusoid`) as `(amplitude, omega, phase, offset)` per joint: the start values.
 fn thesis_trajectory(robot: Robot) -> Vec<(f64, f64, f64, f64)> {
-    fn terms<const N: usize>(trajectory: Trajectory<N>) -> Vec<(f64, f64, f64, f64)> {
-        trajectory
-            .joints
+    fn terms_of(joints: &[trajectory::Sinusoid]) -> Vec<(f64, f64, f64, f64)> {
+        joints
             .iter()
             .map(|joint| (joint.amplitude, joint.omega, joint.phase, joint.offset))
             .collect()
+    }
+    fn terms<const N: usize>(trajectory: Trajectory<N>) -> Vec<(f64, f64, f64, f64)> {
+        terms_of(&trajectory.joints)
     }
     match robot {
         Robot::Rr => terms(trajectory::thesis_rr()),
         Robot::Scara => terms(trajectory::thesis_scara()),
         Robot::Ur10 => terms(trajectory::thesis_ur10()),
+        Robot::Loaded(arm) => terms_of(&arm.default_trajectory()),
     }
 }
 
@@ -83,6 +86,10 @@ impl FmuDefinition for TrajectoryFmu {
             Robot::Rr => Box::new(TrajectoryModel::new(description, trajectory::thesis_rr())?),
             Robot::Scara => Box::new(TrajectoryModel::new(description, trajectory::thesis_scara())?),
             Robot::Ur10 => Box::new(TrajectoryModel::new(description, trajectory::thesis_ur10())?),
+            Robot::Loaded(arm) => crate::with_joint_count!(arm.dof(), N => {
+                let joints = arm.default_trajectory();
+                Box::new(TrajectoryModel::<N>::new(description, Trajectory::new(std::array::from_fn(|i| joints[i])))?)
+            }, else return Err(format!("{} joints are not supported", arm.dof()))),
         })
     }
 

@@ -304,6 +304,12 @@ pub fn loop_values(robot: Robot, law: Law, set: ParameterSetName) -> Result<Loop
             table_scenario(scenarios::table_5_10(), scenarios::ur10_uncertainty(), law, kind)?,
             nominal,
         ),
+        Robot::Loaded(arm) => {
+            return Err(SspError::Invalid(format!(
+                "arm {:?}: the thesis' parameter sets are for its three arms only",
+                arm.name
+            )));
+        }
     })
 }
 
@@ -500,6 +506,7 @@ fn set_description(robot: Robot, law: Law, set: ParameterSetName) -> String {
         Robot::Rr => "5.3",
         Robot::Scara => "5.6",
         Robot::Ur10 => "5.10",
+        Robot::Loaded(_) => "-",
     };
     let what = match set {
         ParameterSetName::Nominal => "nominal arm (no perturbation, payload, friction or disturbance)".to_owned(),
