@@ -195,3 +195,34 @@ fn bad_arm_files_are_refused_naming_what_is_wrong() {
         ArmErrorKind::UnknownTip
     );
 }
+
+#[test]
+fn the_written_arm_file_reads_back_to_the_same_arm() {
+    use robofmu::arm_file::arm_to_json;
+    for (file, built_in) in [
+        ("rr.toml", ArmDescription::from_arm(&rr())),
+        ("scara.toml", ArmDescription::from_arm(&scara())),
+        ("ur10.toml", ArmDescription::from_arm(&ur10())),
+    ] {
+        let loaded = load_arm(&Path::new(env!("CARGO_MANIFEST_DIR")).join("arms").join(file), None).unwrap();
+        let text = arm_to_json(&loaded);
+        let back = arm_from_text(&text, ArmFormat::Json).unwrap();
+        assert_eq!(back, loaded, "{file}");
+        assert_eq!(arm_to_json(&back), text, "{file}: writing what was read changes the text");
+        assert_eq!(arm_from_text(&arm_to_json(&built_in), ArmFormat::Json).unwrap(), built_in);
+    }
+    // Placed joints, limits and friction (a URDF-like arm): the second writing is final.
+    let placed = r#"{"name": "p", "gravity": [0, 0, -9.81], "joints": [
+        {"type": "revolute", "placement": {"xyz": [0.1, 0.2, 0.3], "rpy": [0.3, -0.2, 1.1]}, "axis": [0.3, 0.4, 1.2],
+         "limits": {"lower": -1.5, "upper": 2.5, "velocity": 3}, "friction": 0.25,
+         "link": {"mass": 1.5, "center_of_mass": [0.1, 0, 0.05], "inertia": {"ixx": 0.02, "iyy": 0.03, "izz": 0.04, "ixy": 0.001}}},
+        {"type": "prismatic", "placement": {"xyz": [0, 0, 0.5]}, "axis": [1, 0, 0],
+         "link": {"mass": 0.5, "center_of_mass": [0, 0, 0], "inertia": {"ixx": 0.01, "iyy": 0.01, "izz": 0.01}}}]}"#;
+    let arm = arm_from_text(placed, ArmFormat::Json).unwrap();
+    let once = arm_from_text(&arm_to_json(&arm), ArmFormat::Json).unwrap();
+    let text = arm_to_json(&once);
+    assert_eq!(arm_to_json(&arm_from_text(&text, ArmFormat::Json).unwrap()), text);
+    assert_eq!(once.joints[0].limits.lower, -1.5);
+    assert!(once.joints[0].limits.effort.is_infinite());
+    assert_eq!(once.joints[0].friction, 0.25);
+}

@@ -38,6 +38,9 @@ RMSE_BOUND = 0.5
 LOOP_SECONDS = 2.0
 UNCERTAINTY = {"uncertainty": 0.2, "seed": 5}
 RUN_TOL = 1e-6
+# The RK4 step of both the plant FMU (internal_step) and the Pinocchio integration: fine
+# enough for the light wrists of the Kinova, whose 1 s fall RK4 at 1e-4 s resolves to 1e-4 rad only.
+RUN_STEP = 5e-5
 # (label, URDF, tip) of the tracking test.
 TRACKED = {label: (relative, tip) for label, relative, tip in ARMS if label in ("ur5", "panda")}
 
@@ -207,7 +210,7 @@ def test_one_second_plant_run_matches_pinocchio(label, relative, tip, tmp_root):
 
     q0 = np.array([pose(k, j) for k, j in enumerate(arm["joints"])])
     start = {f"q0[{i + 1}]": float(q0[i]) for i in range(n)}
-    start["internal_step"] = 1e-4
+    start["internal_step"] = RUN_STEP
     result = simulate_fmu(
         str(plant),
         stop_time=1.0,
@@ -217,7 +220,7 @@ def test_one_second_plant_run_matches_pinocchio(label, relative, tip, tmp_root):
         output=[f"q[{i + 1}]" for i in range(n)],
     )
     ours = np.array([result[f"q[{i + 1}]"][-1] for i in range(n)])
-    reference = rk4_pinocchio(model, q0, 1.0, 2.5e-5)
+    reference = rk4_pinocchio(model, q0, 1.0, RUN_STEP)
     error = float(np.max(np.abs(ours - reference)))
     moved = float(np.max(np.abs(reference - q0)))
     RUN_TABLE[(label, "max |dq| (rad)")] = f"{error:.1e}"
