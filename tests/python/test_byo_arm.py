@@ -42,7 +42,11 @@ RUN_TOL = 1e-6
 # enough for the light wrists of the Kinova, whose 1 s fall RK4 at 1e-4 s resolves to 1e-4 rad only.
 RUN_STEP = 5e-5
 # (label, URDF, tip) of the tracking test.
-TRACKED = {label: (relative, tip) for label, relative, tip in ARMS if label in ("ur5", "panda")}
+# The six arms of ARMS; the Z1 as the arm chain to its gripper's stator, its gripper joint
+# locked: that joint's damping of 1 N.m.s/rad on its 2.7e-4 kg.m2 is too stiff for RK4 at
+# the plant's default internal_step of 1 ms (|lambda| h = 3.7 > 2.8).
+TRACKED = {label: (relative, tip) for label, relative, tip in ARMS}
+TRACKED["z1_arm"] = (TRACKED.pop("z1")[0], "gripperStator")
 
 RMSE_TABLE = SUMMARIES.setdefault(
     f"Arms of `build --arm`: RMSE (rad) of each law on the ±20 % plant, {LOOP_SECONDS:g} s", {}
@@ -58,7 +62,7 @@ def robofmu(*args: str) -> subprocess.CompletedProcess:
 @cache
 def built(label: str, tmp_root: str) -> Path:
     """The FMUs of `label` (an arm of ARMS), built once per session into tmp_root/label."""
-    relative, tip = {a[0]: (a[1], a[2]) for a in ARMS}[label]
+    relative, tip = {**{a[0]: (a[1], a[2]) for a in ARMS}, **TRACKED}[label]
     out = Path(tmp_root) / label
     args = ["build", "--arm", str(urdf_path(relative)), "--name", label, "--out", str(out), "--platforms", "linux64"]
     if tip is not None:
