@@ -208,8 +208,15 @@ fn the_written_arm_file_reads_back_to_the_same_arm() {
         let text = arm_to_json(&loaded);
         let back = arm_from_text(&text, ArmFormat::Json).unwrap();
         assert_eq!(back, loaded, "{file}");
-        assert_eq!(arm_to_json(&back), text, "{file}: writing what was read changes the text");
-        assert_eq!(arm_from_text(&arm_to_json(&built_in), ArmFormat::Json).unwrap(), built_in);
+        assert_eq!(
+            arm_to_json(&back),
+            text,
+            "{file}: writing what was read changes the text"
+        );
+        assert_eq!(
+            arm_from_text(&arm_to_json(&built_in), ArmFormat::Json).unwrap(),
+            built_in
+        );
     }
     // Placed joints, limits and friction (a URDF-like arm): the second writing is final.
     let placed = r#"{"name": "p", "gravity": [0, 0, -9.81], "joints": [

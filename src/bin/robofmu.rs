@@ -261,9 +261,12 @@ fn generation_date_and_time() -> Result<String, String> {
     Ok(modeldesc::format_utc(seconds))
 }
 
+/// One FMU of a loaded arm: its kind and definition.
+type ArmFmu = (FmuKind, Box<dyn FmuDefinition>);
+
 /// The loaded arm of `build --arm`, its FMU kinds and their definitions, all checked before
 /// anything is built or written: a refusal leaves `--out` as it was.
-fn load_arm_fmus(args: &BuildArgs) -> Result<Option<Vec<(FmuKind, Box<dyn FmuDefinition>)>>, String> {
+fn load_arm_fmus(args: &BuildArgs) -> Result<Option<Vec<ArmFmu>>, String> {
     let Some(path) = &args.arm else {
         return Ok(None);
     };
