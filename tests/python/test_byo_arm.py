@@ -43,8 +43,8 @@ RUN_TOL = 1e-6
 RUN_STEP = 5e-5
 # (label, URDF, tip) of the tracking test.
 # The six arms of ARMS; the Z1 as the arm chain to its gripper's stator, its gripper joint
-# locked: that joint's damping of 1 N.m.s/rad on its 2.7e-4 kg.m2 is too stiff for RK4 at
-# the plant's default internal_step of 1 ms (|lambda| h = 3.7 > 2.8).
+# locked: that joint's damping of 1 N.m.s/rad on a body of a few 1e-4 kg.m2 is too stiff
+# for RK4 at the plant's default internal_step of 1 ms (the full-chain plant diverges).
 TRACKED = {label: (relative, tip) for label, relative, tip in ARMS}
 TRACKED["z1_arm"] = (TRACKED.pop("z1")[0], "gripperStator")
 
