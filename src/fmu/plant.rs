@@ -41,10 +41,19 @@ fn joint_types(prismatic: bool) -> [&'static str; 3] {
     }
 }
 
+/// Computes the preset's limits when `torque_limit_preset = 1` asks for them (only then: it
+/// runs the arm's reference through its inverse dynamics).
+type RatedEffort<const N: usize> = Box<dyn Fn() -> JointVector<N> + Send + Sync>;
+
 /// What `torque_limit_preset = 1` means for `robot`, for the variable's description.
 fn rated_effort_text(robot: Robot) -> String {
     match robot {
         Robot::Ur10 => format!("the UR10's rated torques {:?} N.m", crate::scenarios::UR10_RATED_TORQUE),
+        Robot::Loaded(_) => format!(
+            "the arm file's effort limits where every joint has one, else {} x the peak nominal \
+             effort along the default reference",
+            crate::scenarios::RATED_EFFORT_FACTOR
+        ),
         _ => format!(
             "{} x the peak nominal effort along the thesis reference, crate::scenarios::rated_effort",
             crate::scenarios::RATED_EFFORT_FACTOR
@@ -200,15 +209,24 @@ impl FmuDefinition for PlantFmu {
 
     fn instantiate(&self, description: &FmiModelDescription) -> Result<Box<dyn Model>, String> {
         Ok(match self.robot {
-            Robot::Rr => Box::new(PlantFmuModel::new(description, rr(), || {
-                rated_effort(&rr(), &thesis_rr())
-            })?),
-            Robot::Scara => Box::new(PlantFmuModel::new(description, scara(), || {
-                rated_effort(&scara(), &thesis_scara())
-            })?),
-            Robot::Ur10 => Box::new(PlantFmuModel::new(description, ur10(), || {
-                rated_effort(&ur10(), &thesis_ur10())
-            })?),
+            Robot::Rr => Box::new(PlantFmuModel::new(
+                description,
+                rr(),
+                Box::new(|| rated_effort(&rr(), &thesis_rr())),
+            )?),
+            Robot::Scara => Box::new(PlantFmuModel::new(
+                description,
+                scara(),
+                Box::new(|| rated_effort(&scara(), &thesis_scara())),
+            )?),
+            Robot::Ur10 => Box::new(PlantFmuModel::new(
+                description,
+                ur10(),
+                Box::new(|| rated_effort(&ur10(), &thesis_ur10())),
+            )?),
+            Robot::Loaded(arm) => crate::with_joint_count!(arm.dof(), N => {
+                Box::new(PlantFmuModel::<N>::new(description, arm.arm::<N>()?, Box::new(|| arm.rated_effort::<N>()))?)
+            }, else return Err(format!("{} joints are not supported", arm.dof()))),
         })
     }
 
@@ -309,7 +327,7 @@ struct PlantFmuModel<const N: usize> {
     end_effector: Option<[f64; 3]>,
     workspace: Workspace<N>,
     /// The rated effort of `torque_limit_preset = 1` (`crate::scenarios::rated_effort`).
-    rated_effort: fn() -> JointVector<N>,
+    rated_effort: RatedEffort<N>,
     /// Torque limit, noise and seed in effect; set when initialization ends.
     imperfections: Imperfections<N>,
     noise: NoiseRng,
@@ -319,11 +337,7 @@ struct PlantFmuModel<const N: usize> {
 }
 
 impl<const N: usize> PlantFmuModel<N> {
-    fn new(
-        description: &FmiModelDescription,
-        nominal: Arm<N>,
-        rated_effort: fn() -> JointVector<N>,
-    ) -> Result<Self, String> {
+    fn new(description: &FmiModelDescription, nominal: Arm<N>, rated_effort: RatedEffort<N>) -> Result<Self, String> {
         let block = |name, n| VrBlock::find(description, name, n);
         let scalar = |name: &str| {
             description
@@ -765,7 +779,7 @@ mod tests {
     fn holding_gravity_torque_keeps_the_arm_still() {
         let definition = PlantFmu { robot: Robot::Ur10 };
         let description = runtime_description(&definition).unwrap();
-        let mut model = PlantFmuModel::new(&description, ur10(), JointVector::zeros).unwrap();
+        let mut model = PlantFmuModel::new(&description, ur10(), Box::new(JointVector::zeros)).unwrap();
         model.exit_initialization().unwrap();
         let gravity = ur10().gravity_torque(&JointVector::zeros(), &mut Workspace::new());
         for i in 0..6 {
@@ -781,7 +795,7 @@ mod tests {
     fn invalid_parameters_name_the_variable() {
         let definition = PlantFmu { robot: Robot::Rr };
         let description = runtime_description(&definition).unwrap();
-        let mut model = PlantFmuModel::new(&description, rr(), JointVector::zeros).unwrap();
+        let mut model = PlantFmuModel::new(&description, rr(), Box::new(JointVector::zeros)).unwrap();
         let vr = |name: &str| description.value_reference(name).unwrap();
         model.set_real(vr("internal_step"), 0.0).unwrap();
         assert_eq!(
