@@ -8,34 +8,15 @@
 //! `example-robot-data` package in .venv (`source scripts/venv.sh`), or from the path in
 //! `ROBOFMU_UR10_URDF`.
 
+#[path = "../tests/common/mod.rs"]
+mod common;
+
 use std::hint::black_box;
-use std::path::PathBuf;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use robofmu::arm_file::load_arm;
 use robofmu::dynamics::{Arm, ArmState, JointVector, Workspace, ur10};
 use robofmu::uncertainty::PlantModel;
-
-const UR10_URDF: &str = "cmeel.prefix/share/example-robot-data/robots/ur_description/urdf/ur10_robot.urdf";
-
-/// example-robot-data's UR10 URDF: `ROBOFMU_UR10_URDF`, else under .venv's site-packages.
-fn ur10_urdf() -> PathBuf {
-    if let Some(path) = std::env::var_os("ROBOFMU_UR10_URDF") {
-        return path.into();
-    }
-    let lib = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(".venv/lib");
-    let found = std::fs::read_dir(&lib).ok().and_then(|pythons| {
-        pythons
-            .filter_map(|entry| Some(entry.ok()?.path().join("site-packages").join(UR10_URDF)))
-            .find(|path| path.is_file())
-    });
-    found.unwrap_or_else(|| {
-        panic!(
-            "example-robot-data's UR10 URDF is not under {}: run `source scripts/venv.sh`, or set ROBOFMU_UR10_URDF",
-            lib.display()
-        )
-    })
-}
 
 fn bench_plant_step(c: &mut Criterion, name: &str, arm: Arm<6>) {
     let mut ws = Workspace::<6>::new();
@@ -51,7 +32,7 @@ fn bench_plant_step(c: &mut Criterion, name: &str, arm: Arm<6>) {
 
 fn plant_step(c: &mut Criterion) {
     eprintln!("robofmu dynamics build in use: {}", robofmu::dynamics::cpu_path());
-    let path = ur10_urdf();
+    let path = common::ur10_urdf();
     let urdf_arm = load_arm(&path, None)
         .and_then(|description| description.to_arm::<6>())
         .unwrap_or_else(|e| panic!("{}: {e}", path.display()));

@@ -104,3 +104,45 @@ pub fn substep_count(interval: f64, max_step: f64) -> usize {
     };
     steps.max(1.0) as usize
 }
+
+/// Where RK4's region of absolute stability ends on the negative real axis: a decaying
+/// mode e^{−λt} is integrated stably for λh ≤ 2.785 (the root of 1 − x + x²/2 − x³/6 +
+/// x⁴/24 = 1 beside 0).
+pub const RK4_REAL_STABILITY_LIMIT: f64 = 2.785_293_563_405_282;
+
+/// The largest step at which RK4 integrates the viscous damping of `arm` stably at every
+/// configuration of `configurations`: 2.785 / max λ(D⁻¹(q) F), F = diag(friction) (the
+/// damping term of eq. 4.1 alone; the velocity-squared Coriolis terms are not stiff at the
+/// speeds of a manipulator). λ(D⁻¹F) are those of the symmetric L⁻¹ F L⁻ᵀ, D = L Lᵀ.
+/// Infinite for an undamped arm. Allocates: call it when an arm is loaded, not per step.
+pub fn damping_stable_step<const N: usize>(
+    arm: &Arm<N>,
+    configurations: impl IntoIterator<Item = JointVector<N>>,
+) -> Result<f64, DynamicsError> {
+    if arm.friction.iter().all(|&f| f == 0.0) {
+        return Ok(f64::INFINITY);
+    }
+    let mut ws = Workspace::new();
+    let mut fastest: f64 = 0.0;
+    for q in configurations {
+        let mass = arm.mass_matrix(&q, &mut ws);
+        let cholesky = nalgebra::Cholesky::new(nalgebra::DMatrix::from_fn(N, N, |r, c| mass[(r, c)]))
+            .ok_or(DynamicsError::SingularMassMatrix)?;
+        let lower = cholesky.l();
+        let damping = nalgebra::DMatrix::from_fn(N, N, |r, c| if r == c { arm.friction[r] } else { 0.0 });
+        // L⁻¹ F L⁻ᵀ: two triangular solves.
+        let left = lower
+            .solve_lower_triangular(&damping)
+            .ok_or(DynamicsError::SingularMassMatrix)?;
+        let both = lower
+            .solve_lower_triangular(&left.transpose())
+            .ok_or(DynamicsError::SingularMassMatrix)?;
+        let symmetric = (&both + both.transpose()) * 0.5;
+        fastest = fastest.max(symmetric.symmetric_eigenvalues().max());
+    }
+    Ok(if fastest > 0.0 {
+        RK4_REAL_STABILITY_LIMIT / fastest
+    } else {
+        f64::INFINITY
+    })
+}

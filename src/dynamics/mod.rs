@@ -57,7 +57,7 @@ mod workspace;
 
 pub use arms::{rr, scara, ur10};
 pub use forward::DynamicsError;
-pub use integrator::{ArmState, substep_count};
+pub use integrator::{ArmState, RK4_REAL_STABILITY_LIMIT, damping_stable_step, substep_count};
 pub use joint::{Joint, PlacedJoint, Placement};
 pub use model::{Arm, DhRow, JointKind, JointMatrix, JointVector, LinkInertia, STANDARD_GRAVITY};
 pub use workspace::Workspace;

@@ -53,6 +53,15 @@ impl Robot {
         }
     }
 
+    /// The plant's default `internal_step`: 1 ms for the thesis arms, for a loaded arm the
+    /// largest 1 ms / k that integrates its viscous damping stably ([`super::loaded::default_internal_step`]).
+    pub fn default_internal_step(self) -> f64 {
+        match self {
+            Robot::Loaded(arm) => arm.internal_step,
+            _ => super::loaded::NOMINAL_STEP,
+        }
+    }
+
     /// Whether 0-based `joint` slides (unit m, N) instead of turning (rad, N·m).
     pub fn is_prismatic(self, joint: usize) -> bool {
         match self {

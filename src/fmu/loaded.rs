@@ -20,6 +20,8 @@ use sha2::{Digest, Sha256};
 
 use super::catalogue::{FmuKind, Law, Robot};
 use crate::arm_file::{ArmFormat, arm_from_text, arm_to_json};
+use crate::control::gain_rule::{SAMPLE_CONFIGURATIONS, sample_configuration};
+use crate::dynamics::damping_stable_step;
 use crate::dynamics::description::{ArmDescription, MAX_JOINTS};
 use crate::dynamics::{Arm, JointKind, JointVector};
 use crate::trajectory::{Sinusoid, Trajectory, default_sinusoid};
@@ -104,6 +106,8 @@ pub struct LoadedArm {
     pub arm_json: String,
     /// SHA-256 of `arm_json`, hex.
     pub digest: String,
+    /// The plant's default `internal_step` ([`default_internal_step`]).
+    pub internal_step: f64,
 }
 
 impl PartialEq for LoadedArm {
@@ -179,7 +183,11 @@ impl LoadedArm {
         }
         let description = arm_from_text(json, ArmFormat::Json).map_err(|error| error.to_string())?;
         let arm_json = json.to_owned();
-        with_joint_count!(description.dof(), N => description.to_arm::<N>().map(drop).map_err(|e| e.to_string())?,
+        let damping_limit = with_joint_count!(description.dof(), N => {
+                let arm = description.to_arm::<N>().map_err(|e| e.to_string())?;
+                let samples = (0..SAMPLE_CONFIGURATIONS).map(|k| sample_configuration(&arm, k));
+                damping_stable_step(&arm, samples).map_err(|e| format!("arm {:?}: {e}", description.name))?
+            },
             else return Err(format!("arm {:?} has {} joints: 1 to {MAX_JOINTS} are supported", description.name, description.dof())));
         let digest: String = Sha256::digest(arm_json.as_bytes())
             .iter()
@@ -201,6 +209,7 @@ impl LoadedArm {
             description,
             arm_json,
             digest,
+            internal_step: default_internal_step(damping_limit),
         }));
         interned
             .lock()
@@ -273,6 +282,26 @@ impl LoadedArm {
             (ARM_RESOURCE.to_owned(), self.arm_json.clone().into_bytes()),
             (KIND_RESOURCE.to_owned(), format!("{marker}\n").into_bytes()),
         ]
+    }
+}
+
+/// The communication step the plant's default `internal_step` divides: the 1 ms of the
+/// thesis' loop and of the built-in plants.
+pub const NOMINAL_STEP: f64 = 1e-3;
+
+/// The plant's default `internal_step` for an arm whose viscous damping RK4 integrates
+/// stably up to `damping_limit` ([`damping_stable_step`]): 1 ms when half that limit
+/// allows it, otherwise 1 ms / k for the smallest whole k with 1 ms / k ≤ limit / 2, so
+/// that a 1 ms communication step is split into equal sub-steps. The margin of 2 covers a
+/// perturbed plant: `uncertainty` ≤ 0.5 scales inertias down by at most half, so D⁻¹F up
+/// by at most 2. Added `friction` or a larger uncertainty may need a smaller step, which
+/// the user sets; a step that diverges is discarded, never returned as NaN.
+pub fn default_internal_step(damping_limit: f64) -> f64 {
+    let wanted = damping_limit / 2.0;
+    if wanted >= NOMINAL_STEP {
+        NOMINAL_STEP
+    } else {
+        NOMINAL_STEP / (NOMINAL_STEP / wanted).ceil()
     }
 }
 

@@ -5,7 +5,7 @@
 //! the plant-side imperfections of `crate::imperfection` (torque limit, measurement noise
 //! on `q`/`qd`; docs/interface.md).
 
-use modeldesc::{FmiModelDescription, ModelDeclaration, VariableDecl};
+use modeldesc::{FmiModelDescription, ModelDeclaration, VariableDecl, VariableValue};
 
 use super::catalogue::{FmuKind, Robot};
 use super::model::{Model, StateError, StepFailure, ValueReference, VariableError};
@@ -114,7 +114,7 @@ impl FmuDefinition for PlantFmu {
                     .description(format!("Initial velocity of joint {}", j + 1))
             }))
             .variable(
-                VariableDecl::parameter("internal_step", 1e-3)
+                VariableDecl::parameter("internal_step", self.robot.default_internal_step())
                     .declared_type("Time")
                     .min(MIN_INTERNAL_STEP)
                     .description("Largest RK4 sub-step; a communication step h is split into ceil(h / internal_step) equal sub-steps (at most 1e6; a step that needs more is discarded)"),
@@ -291,11 +291,12 @@ struct PlantParameters<const N: usize> {
 }
 
 impl<const N: usize> PlantParameters<N> {
-    fn defaults() -> Self {
+    /// The declared start values; `internal_step` is the arm's (read from the description).
+    fn defaults(internal_step: f64) -> Self {
         Self {
             q0: JointVector::zeros(),
             qd0: JointVector::zeros(),
-            internal_step: 1e-3,
+            internal_step,
             uncertainty: 0.0,
             seed: 0,
             payload_mass: 0.0,
@@ -318,6 +319,8 @@ struct PlantFmuModel<const N: usize> {
     layout: Layout,
     nominal: Arm<N>,
     parameters: PlantParameters<N>,
+    /// The declared start of `internal_step` (1 ms, or a loaded arm's stable step).
+    default_internal_step: f64,
     /// The arm with the uncertainty applied; built when initialization ends.
     plant: Option<PlantModel<N>>,
     tau: JointVector<N>,
@@ -344,6 +347,13 @@ impl<const N: usize> PlantFmuModel<N> {
                 .value_reference(name)
                 .ok_or(format!("{name} is not declared"))
         };
+        let default_internal_step = description
+            .variable("internal_step")
+            .and_then(|variable| match &variable.value {
+                VariableValue::Real(real) => real.start,
+                _ => None,
+            })
+            .ok_or("internal_step has no Real start value")?;
         let mut model = Self {
             layout: Layout {
                 tau: block("tau", N)?,
@@ -368,7 +378,8 @@ impl<const N: usize> PlantFmuModel<N> {
                 noise_seed: scalar("noise_seed")?,
             },
             nominal,
-            parameters: PlantParameters::defaults(),
+            parameters: PlantParameters::defaults(default_internal_step),
+            default_internal_step,
             plant: None,
             tau: JointVector::zeros(),
             state: ArmState::zeros(),
@@ -661,7 +672,7 @@ impl<const N: usize> Model for PlantFmuModel<N> {
     }
 
     fn reset(&mut self) {
-        self.parameters = PlantParameters::defaults();
+        self.parameters = PlantParameters::defaults(self.default_internal_step);
         self.plant = None;
         self.tau = JointVector::zeros();
         self.state = ArmState::new(self.parameters.q0, self.parameters.qd0);
@@ -708,7 +719,7 @@ impl<const N: usize> Model for PlantFmuModel<N> {
     }
 
     fn restore_state(&mut self, input: &mut StateReader<'_>) -> Result<(), StateError> {
-        let mut parameters = PlantParameters::<N>::defaults();
+        let mut parameters = PlantParameters::<N>::defaults(self.default_internal_step);
         parameters.q0 = input.vector()?;
         parameters.qd0 = input.vector()?;
         parameters.friction = input.vector()?;

@@ -163,6 +163,28 @@ pub fn directory_uri(path: &std::path::Path) -> String {
         .to_string()
 }
 
+/// example-robot-data's UR10 URDF, for the benchmarks that compare it with the built-in
+/// `ur10()`: `ROBOFMU_UR10_URDF`, else the file under .venv's site-packages
+/// (`source scripts/venv.sh` installs the package).
+pub fn ur10_urdf() -> PathBuf {
+    const UR10_URDF: &str = "cmeel.prefix/share/example-robot-data/robots/ur_description/urdf/ur10_robot.urdf";
+    if let Some(path) = std::env::var_os("ROBOFMU_UR10_URDF") {
+        return path.into();
+    }
+    let lib = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(".venv/lib");
+    let found = std::fs::read_dir(&lib).ok().and_then(|pythons| {
+        pythons
+            .filter_map(|entry| Some(entry.ok()?.path().join("site-packages").join(UR10_URDF)))
+            .find(|path| path.is_file())
+    });
+    found.unwrap_or_else(|| {
+        panic!(
+            "example-robot-data's UR10 URDF is not under {}: run `source scripts/venv.sh`, or set ROBOFMU_UR10_URDF",
+            lib.display()
+        )
+    })
+}
+
 pub fn api() -> &'static Api {
     static API: OnceLock<Api> = OnceLock::new();
     API.get_or_init(|| Api::load(&library_path()))
