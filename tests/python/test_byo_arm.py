@@ -42,11 +42,12 @@ RUN_TOL = 1e-6
 # enough for the light wrists of the Kinova, whose 1 s fall RK4 at 1e-4 s resolves to 1e-4 rad only.
 RUN_STEP = 5e-5
 # (label, URDF, tip) of the tracking test.
-# The six arms of ARMS; the Z1 as the arm chain to its gripper's stator, its gripper joint
-# locked: that joint's damping of 1 N.m.s/rad on a body of a few 1e-4 kg.m2 is too stiff
-# for RK4 at the plant's default internal_step of 1 ms (the full-chain plant diverges).
+# The six arms of ARMS, and the Z1 also as the arm chain to its gripper's stator, its
+# gripper joint locked. The full-chain Z1 is stiff for RK4 at 1 ms (its gripper joint's
+# damping of 1 N.m.s/rad on a body of a few 1e-4 kg.m2): its plant's default internal_step
+# is 1/3 ms (docs/interface.md), so it tracks on FMU defaults too.
 TRACKED = {label: (relative, tip) for label, relative, tip in ARMS}
-TRACKED["z1_arm"] = (TRACKED.pop("z1")[0], "gripperStator")
+TRACKED["z1_arm"] = (TRACKED["z1"][0], "gripperStator")
 
 RMSE_TABLE = SUMMARIES.setdefault(
     f"Arms of `build --arm`: RMSE (rad) of each law on the ±20 % plant, {LOOP_SECONDS:g} s", {}
