@@ -4,35 +4,15 @@
 //! the rlib under a counting global allocator; one test per file, so no other test thread
 //! allocates while counting.
 
-use std::alloc::{GlobalAlloc, Layout, System};
+#[path = "common/counting_alloc.rs"]
+mod counting_alloc;
+
 use std::ffi::CString;
 use std::ptr;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use robofmu::fmi2::types::{Fmi2CallbackFunctions, Fmi2Component, Fmi2Status};
 use robofmu::fmi2::*;
 use robofmu::fmu::{FmuKind, Robot, runtime_description};
-
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
 
 const N: usize = 6;
 
@@ -108,7 +88,7 @@ fn a_loop_with_limit_noise_and_delay_does_not_allocate() {
     let (controller_tau, plant_tau) = (controller.vrs("tau"), plant.vrs("tau"));
     let mut measured = vec![0.0; 2 * N];
     let mut tau = vec![0.0; N];
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = counting_alloc::allocations();
     // SAFETY (test code): live instances, buffers of the lengths passed.
     unsafe {
         for k in 0..2000 {
@@ -133,7 +113,7 @@ fn a_loop_with_limit_noise_and_delay_does_not_allocate() {
             assert_eq!(fmi2DoStep(controller.c, t, 1e-3, 0), Fmi2Status::Ok);
         }
     }
-    assert_eq!(ALLOCATIONS.load(Ordering::SeqCst), before, "the loop allocated");
+    assert_eq!(counting_alloc::allocations(), before, "the loop allocated");
     assert!(measured.iter().chain(&tau).all(|v| v.is_finite()));
     // The commanded effort exceeds the limit: the clamping ran.
     assert!(tau.iter().any(|v| v.abs() > 20.0), "{tau:?}");

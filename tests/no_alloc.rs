@@ -2,35 +2,15 @@
 //! called through the rlib under a counting global allocator. One test per file, so no
 //! other test thread allocates while counting.
 
-use std::alloc::{GlobalAlloc, Layout, System};
+#[path = "common/counting_alloc.rs"]
+mod counting_alloc;
+
 use std::ffi::CString;
 use std::ptr;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use robofmu::fmi2::types::{Fmi2CallbackFunctions, Fmi2Status};
 use robofmu::fmi2::*;
 use robofmu::fmu::{FmuKind, Robot, runtime_description};
-
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
 
 #[test]
 fn stepping_getting_and_setting_do_not_allocate() {
@@ -57,17 +37,17 @@ fn stepping_getting_and_setting_do_not_allocate() {
         let c = fmi2Instantiate(c"x".as_ptr(), 1, guid.as_ptr(), ptr::null(), &callbacks, 0, 0);
         assert!(!c.is_null());
 
-        let before = ALLOCATIONS.load(Ordering::SeqCst);
+        let before = counting_alloc::allocations();
         for _ in 0..100 {
             assert_eq!(fmi2SetReal(c, &omega, 1, &1.5), Fmi2Status::Ok);
         }
-        assert_eq!(ALLOCATIONS.load(Ordering::SeqCst), before, "fmi2SetReal allocated");
+        assert_eq!(counting_alloc::allocations(), before, "fmi2SetReal allocated");
 
         assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), Fmi2Status::Ok);
         assert_eq!(fmi2EnterInitializationMode(c), Fmi2Status::Ok);
         assert_eq!(fmi2ExitInitializationMode(c), Fmi2Status::Ok);
 
-        let before = ALLOCATIONS.load(Ordering::SeqCst);
+        let before = counting_alloc::allocations();
         for k in 0..10_000 {
             let t = k as f64 * 1e-3;
             assert_eq!(fmi2DoStep(c, t, 1e-3, 0), Fmi2Status::Ok);
@@ -75,7 +55,7 @@ fn stepping_getting_and_setting_do_not_allocate() {
             assert_eq!(status, Fmi2Status::Ok);
         }
         assert_eq!(
-            ALLOCATIONS.load(Ordering::SeqCst),
+            counting_alloc::allocations(),
             before,
             "fmi2DoStep or fmi2GetReal allocated"
         );
