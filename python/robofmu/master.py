@@ -91,9 +91,23 @@ def fmu_path(model_identifier: str, fmu_dir: Path = FMU_DIR) -> Path:
     return path
 
 
+_DIGESTS: dict[tuple[str, int, int], str] = {}
+
+
+def content_digest(path: Path) -> str:
+    """The first 16 hex digits of the SHA-256 of ``path``, hashed again only when its
+    size or modification time changed (an FMU of two libraries is megabytes: hashing it
+    on every run of a study cost milliseconds per FMU)."""
+    stat = os.stat(path)
+    key = (str(path), stat.st_size, stat.st_mtime_ns)
+    if key not in _DIGESTS:
+        _DIGESTS[key] = hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]
+    return _DIGESTS[key]
+
+
 def unpacked(path: Path) -> tuple[Path, object]:
     """(unzip directory, model description) of ``path``, extracted once per content hash."""
-    digest = hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]
+    digest = content_digest(path)
     key = (str(path), digest)
     if key not in _EXTRACTED:
         target = extract_root() / f"{Path(path).stem}-{digest}"
