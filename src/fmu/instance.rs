@@ -80,6 +80,27 @@ fn catalogue_descriptions() -> &'static Result<Vec<(FmuKind, FmiModelDescription
     })
 }
 
+/// The `modelIdentifier` of the first `<CoSimulation>` or `<ModelExchange>` element of the
+/// model description at `path`, if the file reads (a hint only: the GUID decides).
+fn declared_model_identifier(path: &Path) -> Option<String> {
+    use quick_xml::events::Event;
+    let text = std::fs::read_to_string(path).ok()?;
+    let mut reader = quick_xml::Reader::from_str(&text);
+    loop {
+        match reader.read_event().ok()? {
+            Event::Start(element) | Event::Empty(element)
+                if matches!(element.name().as_ref(), "CoSimulation" | "ModelExchange") =>
+            {
+                let attribute = element.try_get_attribute("modelIdentifier").ok()??;
+                // A model identifier is a C identifier: nothing to unescape.
+                return Some(attribute.value.into_owned());
+            }
+            Event::Eof => return None,
+            _ => {}
+        }
+    }
+}
+
 /// Why no instance could be made.
 #[derive(Debug, Clone, PartialEq)]
 pub enum InstantiateError {
@@ -198,26 +219,51 @@ impl Instance {
         }
     }
 
-    /// [`Instance::from_guid`], or, for a GUID that is no built-in FMU's, the loaded-arm
-    /// FMU whose arm and kind are in `resource_dir` (see [`super::loaded`]) if its model
-    /// description has this GUID.
+    /// The instance of the FMU with this GUID: a built-in FMU ([`Instance::from_guid`]), or,
+    /// for a GUID that is no built-in FMU's, the loaded-arm FMU whose arm and kind are in
+    /// `resource_dir` (see [`super::loaded`]) if its model description has this GUID.
+    ///
+    /// Fast paths, for `fmi2Instantiate` in a freshly loaded library (fmpy unloads the
+    /// library in `freeInstance`, so a batch study loads it again for every run): the
+    /// `modelDescription.xml` beside `resource_dir` names the model identifier, and a
+    /// loaded arm's resources name its kind, so one description is built and its GUID
+    /// compared, instead of the whole catalogue's (33 XML documents and SHA-256 GUIDs, tens
+    /// of milliseconds). The GUID alone decides: where a fast path finds no match, the
+    /// catalogue is searched as without a resource location.
     pub fn from_guid_in(
         guid: &str,
         variant: ModelVariant,
         resource_dir: Option<&Path>,
     ) -> Result<Self, InstantiateError> {
-        let builtin = Self::from_guid(guid, variant);
-        let Err(InstantiateError::UnknownGuid { .. }) = &builtin else {
-            return builtin;
-        };
-        let Some(dir) = resource_dir else {
-            return builtin;
-        };
-        let kind = match super::loaded::kind_from_resources(dir) {
-            Ok(Some(kind)) => kind,
-            Ok(None) => return builtin,
-            Err(reason) => return Err(InstantiateError::Resources(reason)),
-        };
+        let mut resources_error = None;
+        if let Some(dir) = resource_dir {
+            let declared = dir
+                .parent()
+                .and_then(|root| declared_model_identifier(&root.join("modelDescription.xml")));
+            if let Some(kind) = declared.and_then(|id| FmuKind::all().into_iter().find(|k| k.model_identifier() == id))
+                && let Some(definition) = kind.definition()
+                && let Ok(description) = runtime_description(definition.as_ref())
+                && description.guid == guid
+            {
+                return Self::new(definition.as_ref(), description, variant);
+            }
+            match super::loaded::kind_from_resources(dir) {
+                Ok(Some(kind)) => match Self::loaded(kind, guid, variant) {
+                    Ok(instance) => return Ok(instance),
+                    Err(error) => resources_error = Some(error),
+                },
+                Ok(None) => {}
+                Err(reason) => resources_error = Some(InstantiateError::Resources(reason)),
+            }
+        }
+        match (Self::from_guid(guid, variant), resources_error) {
+            (Err(InstantiateError::UnknownGuid { .. }), Some(error)) => Err(error),
+            (builtin, _) => builtin,
+        }
+    }
+
+    /// The instance of `kind`, a loaded arm's FMU, if its model description has this GUID.
+    fn loaded(kind: FmuKind, guid: &str, variant: ModelVariant) -> Result<Self, InstantiateError> {
         let definition = kind
             .definition()
             .ok_or_else(|| InstantiateError::Resources(format!("{kind} is not implemented")))?;
@@ -227,7 +273,8 @@ impl Instance {
         })?;
         if description.guid != guid {
             return Err(InstantiateError::Resources(format!(
-                "GUID {guid:?} is not that of the arm in resources/ ({kind}, GUID {:?}): the                  resources were edited or belong to another FMU; rebuild it with `robofmu build --arm`",
+                "GUID {guid:?} is not that of the arm in resources/ ({kind}, GUID {:?}): the \
+                 resources were edited or belong to another FMU; rebuild it with `robofmu build --arm`",
                 description.guid
             )));
         }
