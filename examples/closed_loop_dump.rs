@@ -19,9 +19,10 @@ use std::fmt::Write as _;
 use std::process::ExitCode;
 
 use robofmu::control::Law;
-use robofmu::dynamics::{Arm, ArmState, JointVector, rr, scara, ur10};
+use robofmu::dynamics::{Arm, ArmState, JointVector};
+use robofmu::fmu::Robot;
 use robofmu::simulate::{SimulationConfig, simulate};
-use robofmu::trajectory::{Trajectory, thesis_rr, thesis_scara, thesis_ur10};
+use robofmu::trajectory::Trajectory;
 use robofmu::uncertainty::{Disturbance, DisturbanceKind, Perturbation, Uncertainty};
 
 /// The plant FMU's uncertainty parameters as this dump reads them (proposed names; the
@@ -271,12 +272,14 @@ fn to_json(args: &Args, r: &Record) -> String {
 
 fn main() -> ExitCode {
     let result = parse_args().and_then(|args| {
-        let record = match args.arm.as_str() {
-            "rr" => run(rr(), thesis_rr(), &args),
-            "scara" => run(scara(), thesis_scara(), &args),
-            "ur10" => run(ur10(), thesis_ur10(), &args),
-            other => Err(format!("unknown arm {other}")),
-        }?;
+        // Any built-in arm of the registry (src/arms.rs), with its reference.
+        let robot = Robot::builtin(&args.arm).ok_or(format!("unknown arm {}", args.arm))?;
+        let reference = robot.reference();
+        let record = robofmu::with_joint_count!(robot.dof(), N => run(
+            robot.arm::<N>()?,
+            Trajectory::new(std::array::from_fn(|i| reference[i])),
+            &args,
+        ), else Err(format!("{} joints are not supported", robot.dof())))?;
         Ok(to_json(&args, &record))
     });
     match result {

@@ -18,7 +18,8 @@ use std::fmt::Write as _;
 use std::process::ExitCode;
 
 use nalgebra::SMatrix;
-use robofmu::dynamics::{Arm, JointVector, Workspace, rr, scara, ur10};
+use robofmu::dynamics::{Arm, JointVector, Workspace};
+use robofmu::fmu::Robot;
 
 #[path = "common/splitmix.rs"]
 mod splitmix;
@@ -134,19 +135,22 @@ fn run() -> Result<(), String> {
                 return Ok(());
             }
             "-h" | "--help" => {
-                println!("usage: dynamics_dump [--arm rr|scara|ur10] [--count N] [--seed S] | --cpu-path");
+                println!(
+                    "usage: dynamics_dump [--arm rr|scara|ur10|<built-in arm>] [--count N] [--seed S] | --cpu-path"
+                );
                 return Ok(());
             }
             other => return Err(format!("unknown argument {other:?}")),
         }
     }
     let mut rng = SplitMix64(seed);
-    match arm.as_str() {
-        "rr" => dump("rr", &rr(), count, &mut rng),
-        "scara" => dump("scara", &scara(), count, &mut rng),
-        "ur10" => dump("ur10", &ur10(), count, &mut rng),
-        other => Err(format!("unknown arm {other:?} (rr, scara or ur10)")),
-    }
+    // Any built-in arm of the registry (src/arms.rs).
+    let robot = Robot::builtin(&arm).ok_or_else(|| {
+        let known: Vec<&str> = Robot::all().map(Robot::name).collect();
+        format!("unknown arm {arm:?} (one of {})", known.join(", "))
+    })?;
+    robofmu::with_joint_count!(robot.dof(), N => dump(robot.name(), &robot.arm::<N>()?, count, &mut rng),
+        else Err(format!("{} joints are not supported", robot.dof())))
 }
 
 fn main() -> ExitCode {

@@ -15,6 +15,7 @@
 //! instructions than glibc's (≈ 90 against ≈ 115 per call, callgrind).
 
 pub mod arm_file;
+pub mod arms;
 pub mod control;
 pub mod dynamics;
 pub mod fmi2;

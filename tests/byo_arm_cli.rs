@@ -240,3 +240,101 @@ fn version_and_per_subcommand_help() {
     assert!(run(&["list"]).contains("ur10_smc_merl"));
     assert!(run(&["info", "rr_plant"]).contains("tau[1]"));
 }
+
+/// `robofmu ARGS...`: (success, stdout, stderr).
+fn robofmu(args: &[&std::ffi::OsStr]) -> (bool, String, String) {
+    let output = Command::new(env!("CARGO_BIN_EXE_robofmu")).args(args).output().unwrap();
+    (
+        output.status.success(),
+        String::from_utf8_lossy(&output.stdout).into_owned(),
+        String::from_utf8_lossy(&output.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn info_describes_a_loaded_arms_fmu_by_identifier_and_by_file() {
+    use std::ffi::OsStr;
+    let sandbox = Sandbox::new("info");
+    let urdf = sandbox.root.join("two.urdf");
+    fs::write(&urdf, two_link(&inertial("1.0", GOOD_INERTIA), "revolute", "0 1 0")).unwrap();
+    let arm = [
+        OsStr::new("--arm"),
+        urdf.as_os_str(),
+        OsStr::new("--name"),
+        OsStr::new("myarm"),
+    ];
+
+    // By model identifier, with the arm file and name given to build --arm.
+    let (ok, by_id, stderr) = robofmu(&[&[OsStr::new("info"), OsStr::new("myarm_fbl")][..], &arm].concat());
+    assert!(ok, "{stderr}");
+    assert!(by_id.starts_with("myarm_fbl: "), "{by_id}");
+    for variable in ["tau[2]", "kp[2]", "delay_steps"] {
+        assert!(by_id.contains(variable), "info lacks {variable}:\n{by_id}");
+    }
+    // An identifier that is not one of the arm's FMUs names the arm.
+    let (ok, _, stderr) = robofmu(&[&[OsStr::new("info"), OsStr::new("rr_fbl")][..], &arm].concat());
+    assert!(!ok);
+    assert!(stderr.contains("\"myarm\""), "{stderr}");
+
+    // By .fmu file: the FMU that build --arm wrote (with a stand-in library: only its ELF
+    // header is read), found from its resources/.
+    let library = sandbox.root.join("stand_in.so");
+    let mut elf = vec![0u8; 64];
+    elf[..5].copy_from_slice(b"\x7fELF\x02");
+    elf[18..20].copy_from_slice(&0x3e_u16.to_le_bytes());
+    fs::write(&library, elf).unwrap();
+    let out = sandbox.root.join("out");
+    let (ok, _, stderr) = robofmu(
+        &[
+            &[OsStr::new("build")][..],
+            &arm,
+            &[
+                OsStr::new("--out"),
+                out.as_os_str(),
+                OsStr::new("--library"),
+                library.as_os_str(),
+            ],
+        ]
+        .concat(),
+    );
+    assert!(ok, "{stderr}");
+    let fmu = out.join("myarm_fbl.fmu");
+    let (ok, by_file, stderr) = robofmu(&[OsStr::new("info"), fmu.as_os_str()]);
+    assert!(ok, "{stderr}");
+    assert_eq!(by_file, by_id);
+    let guid = by_id.lines().find_map(|line| line.strip_prefix("GUID ")).unwrap();
+    let mut zip = zip::ZipArchive::new(fs::File::open(&fmu).unwrap()).unwrap();
+    let mut xml = String::new();
+    std::io::Read::read_to_string(&mut zip.by_name("modelDescription.xml").unwrap(), &mut xml).unwrap();
+    assert!(xml.contains(&format!("guid=\"{guid}\"")), "{xml}");
+
+    // Without --arm, a loaded arm's identifier is not the catalogue's.
+    let (ok, _, stderr) = robofmu(&[OsStr::new("info"), OsStr::new("myarm_fbl")]);
+    assert!(!ok);
+    assert!(stderr.contains("--arm"), "{stderr}");
+}
+
+#[test]
+fn list_json_is_the_catalogue() {
+    let (ok, stdout, stderr) = robofmu(&[std::ffi::OsStr::new("list"), std::ffi::OsStr::new("--json")]);
+    assert!(ok, "{stderr}");
+    let catalogue: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let names = |key: &str| -> Vec<String> {
+        catalogue[key]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|entry| entry["name"].as_str().unwrap().to_owned())
+            .collect()
+    };
+    assert_eq!(names("arms"), ["rr", "scara", "ur10"]);
+    let laws: Vec<&str> = robofmu::control::Law::ALL.iter().map(|law| law.name()).collect();
+    assert_eq!(names("laws"), laws);
+    assert_eq!(catalogue["arms"][1]["joints"], 4);
+    assert_eq!(
+        catalogue["arms"][1]["prismatic"],
+        serde_json::json!([false, false, true, false])
+    );
+    assert_eq!(catalogue["fmus"].as_array().unwrap().len(), 33);
+    assert_eq!(catalogue["fmus"][2]["model_identifier"], "rr_inverse_dynamics");
+}

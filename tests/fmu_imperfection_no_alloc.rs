@@ -94,8 +94,11 @@ impl Fmu {
 
 #[test]
 fn a_loop_with_limit_noise_and_delay_does_not_allocate() {
-    let plant = Fmu::new(FmuKind::Plant(Robot::Ur10));
-    let controller = Fmu::new(FmuKind::Controller(Robot::Ur10, robofmu::control::Law::Rfbl));
+    let plant = Fmu::new(FmuKind::Plant(Robot::builtin("ur10").unwrap()));
+    let controller = Fmu::new(FmuKind::Controller(
+        Robot::builtin("ur10").unwrap(),
+        robofmu::control::Law::Rfbl,
+    ));
     plant.set_all("torque_limit", 20.0);
     plant.set_all("noise_q_std", 1e-3);
     plant.set_all("noise_qd_std", 1e-2);

@@ -110,7 +110,9 @@ fn every_implemented_fmu_packages_with_matching_description_and_binary() {
 fn a_rebuild_of_the_same_contents_is_byte_identical_and_the_date_leaves_the_guid() {
     let base = std::env::temp_dir().join(format!("robofmu-reproducible-test-{}", std::process::id()));
     let (first, second, later) = (base.join("1"), base.join("2"), base.join("3"));
-    let definition = FmuKind::Plant(robofmu::fmu::Robot::Scara).definition().unwrap();
+    let definition = FmuKind::Plant(robofmu::fmu::Robot::builtin("scara").unwrap())
+        .definition()
+        .unwrap();
     let mut contents = contents();
     for dir in [&first, &second] {
         std::fs::create_dir_all(dir).unwrap();
@@ -162,9 +164,9 @@ fn platforms_are_read_from_library_headers() {
 #[test]
 fn trajectory_declarations_follow_spec_section_4() {
     for (kind, n) in [
-        (FmuKind::Trajectory(robofmu::fmu::Robot::Rr), 2),
-        (FmuKind::Trajectory(robofmu::fmu::Robot::Scara), 4),
-        (FmuKind::Trajectory(robofmu::fmu::Robot::Ur10), 6),
+        (FmuKind::Trajectory(robofmu::fmu::Robot::builtin("rr").unwrap()), 2),
+        (FmuKind::Trajectory(robofmu::fmu::Robot::builtin("scara").unwrap()), 4),
+        (FmuKind::Trajectory(robofmu::fmu::Robot::builtin("ur10").unwrap()), 6),
     ] {
         let description = runtime_description(kind.definition().unwrap().as_ref()).unwrap();
         for i in 1..=n {
@@ -186,7 +188,7 @@ fn trajectory_declarations_follow_spec_section_4() {
     }
     // SCARA joint 3 is prismatic: metres.
     let scara = runtime_description(
-        FmuKind::Trajectory(robofmu::fmu::Robot::Scara)
+        FmuKind::Trajectory(robofmu::fmu::Robot::builtin("scara").unwrap())
             .definition()
             .unwrap()
             .as_ref(),
@@ -206,8 +208,8 @@ fn noop_variants_share_description_and_library_and_carry_the_marker() {
     let contents = Contents::linux64(&library());
     let library = library();
     for kind in [
-        FmuKind::Plant(robofmu::fmu::Robot::Ur10),
-        FmuKind::Controller(robofmu::fmu::Robot::Rr, robofmu::fmu::Law::Asmc),
+        FmuKind::Plant(robofmu::fmu::Robot::builtin("ur10").unwrap()),
+        FmuKind::Controller(robofmu::fmu::Robot::builtin("rr").unwrap(), robofmu::fmu::Law::Asmc),
     ] {
         let definition = kind.definition().unwrap();
         let real = package::write_fmu(definition.as_ref(), &contents, &real_dir).unwrap();

@@ -34,7 +34,9 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn stepping_getting_and_setting_do_not_allocate() {
-    let definition = FmuKind::Trajectory(Robot::Ur10).definition().unwrap();
+    let definition = FmuKind::Trajectory(Robot::builtin("ur10").unwrap())
+        .definition()
+        .unwrap();
     let description = runtime_description(definition.as_ref()).unwrap();
     let guid = CString::new(description.guid.clone()).unwrap();
     let outputs: Vec<u32> = description

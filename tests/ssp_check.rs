@@ -21,13 +21,13 @@ fn scratch(name: &str) -> PathBuf {
 fn package_in(dir: &Path) -> PathBuf {
     let library = package::Contents::linux64(b"\x7fELF stand-in: check_ssp never loads it");
     for kind in [
-        FmuKind::Trajectory(Robot::Rr),
-        FmuKind::Controller(Robot::Rr, Law::Arfbl),
-        FmuKind::Plant(Robot::Rr),
+        FmuKind::Trajectory(Robot::builtin("rr").unwrap()),
+        FmuKind::Controller(Robot::builtin("rr").unwrap(), Law::Arfbl),
+        FmuKind::Plant(Robot::builtin("rr").unwrap()),
     ] {
         package::write_fmu(kind.definition().unwrap().as_ref(), &library, dir).unwrap();
     }
-    write_closed_loop(Robot::Rr, Law::Arfbl, dir, dir).unwrap()
+    write_closed_loop(Robot::builtin("rr").unwrap(), Law::Arfbl, dir, dir).unwrap()
 }
 
 /// A copy of `source` with each entry passed through `edit` (None drops it).

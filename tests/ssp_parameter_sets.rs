@@ -92,9 +92,9 @@ fn check_table<const N: usize>(robot: Robot, table: Vec<Scenario<N>>) -> usize {
 
 #[test]
 fn every_table_cell_is_a_parameter_set() {
-    let cells = check_table(Robot::Rr, scenarios::table_5_3())
-        + check_table(Robot::Scara, scenarios::table_5_6())
-        + check_table(Robot::Ur10, scenarios::table_5_10());
+    let cells = check_table(Robot::builtin("rr").unwrap(), scenarios::table_5_3())
+        + check_table(Robot::builtin("scara").unwrap(), scenarios::table_5_6())
+        + check_table(Robot::builtin("ur10").unwrap(), scenarios::table_5_10());
     // Four rows per table: the nominal row and the three disturbance rows.
     assert_eq!(cells, 24 + 16 + 12);
 }
@@ -102,7 +102,12 @@ fn every_table_cell_is_a_parameter_set() {
 #[test]
 fn laws_outside_the_tables_get_their_default_gains_on_the_tables_plant() {
     // RR SMC-ERL is in no RR table: the table's plant, no gain override.
-    let values = loop_values(Robot::Rr, Law::SmcErl, ParameterSetName::ConstantDisturbance).unwrap();
+    let values = loop_values(
+        Robot::builtin("rr").unwrap(),
+        Law::SmcErl,
+        ParameterSetName::ConstantDisturbance,
+    )
+    .unwrap();
     assert!(values.controller.is_empty());
     assert_eq!(
         plant_uncertainty::<2>(&values),
@@ -112,8 +117,11 @@ fn laws_outside_the_tables_get_their_default_gains_on_the_tables_plant() {
 
 #[test]
 fn documents_are_deterministic_and_name_their_sets() {
-    let first = package_documents(Robot::Scara, Law::Asmc).unwrap();
-    assert_eq!(first, package_documents(Robot::Scara, Law::Asmc).unwrap());
+    let first = package_documents(Robot::builtin("scara").unwrap(), Law::Asmc).unwrap();
+    assert_eq!(
+        first,
+        package_documents(Robot::builtin("scara").unwrap(), Law::Asmc).unwrap()
+    );
     for set in ParameterSetName::ALL {
         assert_eq!(ParameterSetName::from_name(set.name()), Some(set));
         let (_, ssd) = first

@@ -56,8 +56,11 @@ from fmpy.fmi2 import (
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 FMU_DIR = Path(os.environ.get("ROBOFMU_FMU_DIR", REPO_ROOT / "fmus"))
-ARMS = {"rr": 2, "scara": 4, "ur10": 6}
-LAWS = (
+# The catalogue's arms and laws when no robofmu executable can print them: the one copy of
+# the registries of src/arms.rs and src/control/mod.rs in Python (tests/python/test_catalogue.py
+# checks it against `robofmu list --json`).
+FALLBACK_ARMS = {"rr": 2, "scara": 4, "ur10": 6}
+FALLBACK_LAWS = (
     "inverse_dynamics",
     "fbl",
     "rfbl",
@@ -68,6 +71,42 @@ LAWS = (
     "smc_merl",
     "asmc",
 )
+
+
+def robofmu_executable() -> Path | None:
+    """The robofmu executable of this repository's cargo build (release first), if built."""
+    for profile in ("release", "debug"):
+        path = REPO_ROOT / "target" / profile / "robofmu"
+        if path.is_file():
+            return path
+    return None
+
+
+def cli_catalogue() -> dict | None:
+    """What `robofmu list --json` prints (arms, laws, FMUs), or None without an executable
+    that prints it."""
+    executable = robofmu_executable()
+    if executable is None:
+        return None
+    try:
+        out = subprocess.run(
+            [str(executable), "list", "--json"], capture_output=True, text=True, timeout=120, check=True
+        )
+        return json.loads(out.stdout)
+    except (OSError, subprocess.SubprocessError, ValueError):
+        return None
+
+
+def _catalogue_lists() -> tuple[dict[str, int], tuple[str, ...]]:
+    catalogue = cli_catalogue()
+    if catalogue is None:
+        return dict(FALLBACK_ARMS), FALLBACK_LAWS
+    arms = {arm["name"]: int(arm["joints"]) for arm in catalogue["arms"]}
+    return arms, tuple(law["name"] for law in catalogue["laws"])
+
+
+# The built-in arms (name → joint count) and the laws, in catalogue order.
+ARMS, LAWS = _catalogue_lists()
 BUILD_HINT = "run `cargo run --release --bin robofmu -- build` to build the FMUs into fmus/"
 
 _EXTRACTED: dict[tuple[str, str], tuple[Path, object]] = {}

@@ -5,8 +5,9 @@
 //!                                             [--out DIR] [--noop]
 //! cargo run --release --bin robofmu -- build --arm FILE [--name NAME] [--tip LINK] [--out DIR]
 //!                                             [--platforms LIST]
-//! cargo run --release --bin robofmu -- list
-//! cargo run --release --bin robofmu -- info <modelIdentifier> [--xml]
+//! cargo run --release --bin robofmu -- list [--json]
+//! cargo run --release --bin robofmu -- info <modelIdentifier | FILE.fmu> [--xml]
+//!                                            [--arm FILE [--name NAME] [--tip LINK]]
 //! cargo run --release --bin robofmu -- check-ssp <file.ssp> [--ssd NAME.ssd]
 //! ```
 //!
@@ -37,6 +38,14 @@
 //! and writes only its 11 FMUs, `NAME_plant`, `NAME_trajectory` and `NAME_<law>`, each with
 //! the arm in `resources/` (`robofmu::fmu::loaded`); an input that is refused writes nothing.
 //!
+//! `list --json` prints the catalogue as JSON: the built-in arms (name, title, joint
+//! count, which joints are prismatic), the laws (name, description, feedback) and the
+//! FMUs with their GUIDs; `python/robofmu` reads its arm and law lists from it.
+//!
+//! `info` describes an FMU of the catalogue, one of a loaded arm's (`--arm FILE`, with the
+//! `--name` and `--tip` of `build --arm`: `info myarm_fbl --arm my.urdf --name myarm`), or
+//! the FMU of an `.fmu` file (built-in or a loaded arm's, read from its `resources/`).
+//!
 //! `build --noop` writes the no-op variant of every FMU (default into `fmus/noop/`): the
 //! same modelDescription.xml and libraries plus `resources/noop`, which makes every
 //! instance run a model that computes nothing (`robofmu::fmu::noop`); the floor of
@@ -47,7 +56,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use robofmu::fmu::package::{Contents, Platform};
-use robofmu::fmu::{FmuDefinition, FmuKind, LoadedArm, ModelVariant, package, runtime_description};
+use robofmu::fmu::{FmuDefinition, FmuKind, Law, LoadedArm, ModelVariant, Robot, package, runtime_description};
 
 /// Build, list and describe the robofmu FMUs.
 #[derive(Parser)]
@@ -68,15 +77,29 @@ enum Command {
     /// Write every FMU of the catalogue into DIR (and DIR/ssp/ the SSP packages), or, with
     /// --arm, the 11 FMUs of an arm of yours (NAME_plant, NAME_trajectory, NAME_<law>)
     Build(BuildArgs),
-    /// The 33 FMUs of the catalogue and their GUIDs
-    List,
-    /// Variables of one FMU of the catalogue (or its modelDescription.xml)
+    /// The FMUs of the catalogue (33) and their GUIDs
+    List {
+        /// Print the catalogue as JSON: arms, laws and FMUs with their GUIDs
+        #[arg(long)]
+        json: bool,
+    },
+    /// Variables of one FMU (or its modelDescription.xml): of the catalogue, of an arm
+    /// of yours (--arm), or of an .fmu file
     Info {
-        /// e.g. ur10_plant, rr_smc_erl
+        /// e.g. ur10_plant, rr_smc_erl; myarm_fbl with --arm; or the path of an .fmu file
         model_identifier: String,
         /// Print the modelDescription.xml instead
         #[arg(long)]
         xml: bool,
+        /// The URDF or arm file the FMU was built from (as for build --arm)
+        #[arg(long, value_name = "FILE")]
+        arm: Option<PathBuf>,
+        /// The arm's name given to build --arm [default: the file's robot name]
+        #[arg(long, requires = "arm")]
+        name: Option<String>,
+        /// The URDF link given to build --arm --tip
+        #[arg(long, value_name = "LINK", requires = "arm")]
+        tip: Option<String>,
     },
     /// Check an SSP package: FMUs present, connections and parameters declared
     CheckSsp {
@@ -124,8 +147,14 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Build(args) => build(args),
-        Command::List => list(),
-        Command::Info { model_identifier, xml } => info(&model_identifier, xml),
+        Command::List { json } => list(json),
+        Command::Info {
+            model_identifier,
+            xml,
+            arm,
+            name,
+            tip,
+        } => info(&model_identifier, xml, arm.as_deref(), name.as_deref(), tip.as_deref()),
         Command::CheckSsp { file, ssd } => check_ssp(&file, ssd.as_deref()),
     };
     match result {
@@ -261,6 +290,16 @@ fn generation_date_and_time() -> Result<String, String> {
     Ok(modeldesc::format_utc(seconds))
 }
 
+/// The arm of a URDF or arm file, under `name` (default: its robot name, sanitized).
+fn load_arm(path: &Path, name: Option<&str>, tip: Option<&str>) -> Result<&'static LoadedArm, String> {
+    let description = robofmu::arm_file::load_arm(path, tip).map_err(|e| e.to_string())?;
+    let name = match name {
+        Some(name) => name.to_owned(),
+        None => robofmu::fmu::loaded::sanitized_arm_name(&description.name),
+    };
+    LoadedArm::new(&name, &description)
+}
+
 /// One FMU of a loaded arm: its kind and definition.
 type ArmFmu = (FmuKind, Box<dyn FmuDefinition>);
 
@@ -273,12 +312,7 @@ fn load_arm_fmus(args: &BuildArgs) -> Result<Option<Vec<ArmFmu>>, String> {
     if args.noop {
         return Err("--noop is for the catalogue's FMUs, not with --arm".to_owned());
     }
-    let description = robofmu::arm_file::load_arm(path, args.tip.as_deref()).map_err(|e| e.to_string())?;
-    let name = match &args.name {
-        Some(name) => name.clone(),
-        None => robofmu::fmu::loaded::sanitized_arm_name(&description.name),
-    };
-    let arm = LoadedArm::new(&name, &description)?;
+    let arm = load_arm(path, args.name.as_deref(), args.tip.as_deref())?;
     let mut fmus = Vec::new();
     for kind in arm.kinds() {
         let definition = kind.definition().ok_or(format!("{kind} is not implemented"))?;
@@ -396,7 +430,10 @@ fn build(args: BuildArgs) -> Result<(), String> {
     Ok(())
 }
 
-fn list() -> Result<(), String> {
+fn list(json: bool) -> Result<(), String> {
+    if json {
+        return list_json();
+    }
     for kind in FmuKind::all() {
         match kind.definition() {
             Some(definition) => {
@@ -415,11 +452,110 @@ fn guid_of(definition: &dyn FmuDefinition) -> Result<String, String> {
         .map_err(|e| format!("{}: {e}", definition.model_identifier()))
 }
 
-fn info(id: &str, xml: bool) -> Result<(), String> {
-    let kind = FmuKind::all()
-        .into_iter()
-        .find(|kind| kind.model_identifier() == *id)
-        .ok_or(format!("{id} is not in the catalogue (see `robofmu list`)"))?;
+/// The catalogue as JSON (see the module docs).
+fn list_json() -> Result<(), String> {
+    let arms: Vec<serde_json::Value> = Robot::all()
+        .map(|robot| {
+            serde_json::json!({
+                "name": robot.name(),
+                "title": robot.title(),
+                "joints": robot.dof(),
+                "prismatic": (0..robot.dof()).map(|j| robot.is_prismatic(j)).collect::<Vec<bool>>(),
+            })
+        })
+        .collect();
+    let laws: Vec<serde_json::Value> = Law::ALL
+        .iter()
+        .map(|law| {
+            serde_json::json!({
+                "name": law.name(),
+                "description": law.description(),
+                "feedback": law.is_feedback(),
+            })
+        })
+        .collect();
+    let mut fmus = Vec::new();
+    for kind in FmuKind::all() {
+        let guid = match kind.definition() {
+            Some(definition) => serde_json::Value::from(guid_of(definition.as_ref())?),
+            None => serde_json::Value::Null,
+        };
+        fmus.push(serde_json::json!({
+            "model_identifier": kind.model_identifier(),
+            "arm": kind.robot().name(),
+            "guid": guid,
+        }));
+    }
+    let catalogue = serde_json::json!({ "arms": arms, "laws": laws, "fmus": fmus });
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&catalogue).map_err(|e| e.to_string())?
+    );
+    Ok(())
+}
+
+/// The FMU `info` describes: `id` is a model identifier of the catalogue, of the arm of
+/// `arm` (a URDF or arm file, with `build --arm`'s `name` and `tip`), or an `.fmu` file.
+fn info_kind(id: &str, arm: Option<&Path>, name: Option<&str>, tip: Option<&str>) -> Result<FmuKind, String> {
+    if let Some(path) = arm {
+        let arm = load_arm(path, name, tip)?;
+        return arm
+            .kinds()
+            .into_iter()
+            .find(|kind| kind.model_identifier() == id)
+            .ok_or(format!(
+                "{id} is not an FMU of the arm {:?} of {} (its FMUs: {0}_plant, {0}_trajectory, {0}_<law>)",
+                arm.name,
+                path.display()
+            ));
+    }
+    let path = Path::new(id);
+    if path.extension().is_some_and(|extension| extension == "fmu") {
+        return fmu_file_kind(path);
+    }
+    catalogue_kind(id).ok_or(format!(
+        "{id} is not in the catalogue (see `robofmu list`); for an arm of yours give --arm FILE, or the .fmu file"
+    ))
+}
+
+fn catalogue_kind(id: &str) -> Option<FmuKind> {
+    FmuKind::all().into_iter().find(|kind| kind.model_identifier() == id)
+}
+
+/// The FMU kind of an `.fmu` file: a loaded arm's from its `resources/`, a built-in one
+/// from its model identifier.
+fn fmu_file_kind(path: &Path) -> Result<FmuKind, String> {
+    use std::io::Read;
+    let file = std::fs::File::open(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let mut zip = zip::ZipArchive::new(file).map_err(|e| format!("{}: not an FMU ({e})", path.display()))?;
+    let mut read = |name: &str| -> Result<Option<String>, String> {
+        let mut entry = match zip.by_name(name) {
+            Ok(entry) => entry,
+            Err(zip::result::ZipError::FileNotFound) => return Ok(None),
+            Err(e) => return Err(format!("{}: {name}: {e}", path.display())),
+        };
+        let mut text = String::new();
+        entry
+            .read_to_string(&mut text)
+            .map_err(|e| format!("{}: {name}: {e}", path.display()))?;
+        Ok(Some(text))
+    };
+    let marker = read(&format!("resources/{}", robofmu::fmu::loaded::KIND_RESOURCE))?;
+    let arm_json = read(&format!("resources/{}", robofmu::fmu::loaded::ARM_RESOURCE))?;
+    if let (Some(marker), Some(arm_json)) = (marker, arm_json) {
+        return robofmu::fmu::loaded::kind_from_texts(&marker, &arm_json)
+            .map_err(|e| format!("{}: {e}", path.display()));
+    }
+    let xml = read("modelDescription.xml")?.ok_or(format!("{} has no modelDescription.xml", path.display()))?;
+    let description =
+        modeldesc::from_xml(&xml).map_err(|e| format!("{}: modelDescription.xml: {e}", path.display()))?;
+    let id = &description.co_simulation.model_identifier;
+    catalogue_kind(id).ok_or(format!("{}: {id} is not an FMU of the catalogue", path.display()))
+}
+
+fn info(id: &str, xml: bool, arm: Option<&Path>, name: Option<&str>, tip: Option<&str>) -> Result<(), String> {
+    let kind = info_kind(id, arm, name, tip)?;
+    let id = &kind.model_identifier();
     let definition = kind
         .definition()
         .ok_or(format!("{id} is in the catalogue but not implemented yet"))?;

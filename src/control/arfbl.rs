@@ -57,6 +57,21 @@ impl<const N: usize> Gains<N> for ArfblGains<N> {
     }
 }
 
+/// The law's entry in the registry of `src/control/mod.rs` (`laws!`): its FMU name,
+/// its one-line description with the thesis' equations, its gains and its constructor.
+pub struct Spec;
+
+impl super::LawSpec for Spec {
+    const NAME: &'static str = "arfbl";
+    const DESCRIPTION: &'static str = "robust feedback linearization with adaptive rho, eq. 4.34";
+    type Gains<const N: usize> = ArfblGains<N>;
+    type Controller<const N: usize> = Arfbl<N>;
+
+    fn new<const N: usize>(nominal: Arm<N>, gains: ArfblGains<N>) -> Result<Arfbl<N>, GainError> {
+        Arfbl::new(nominal, gains)
+    }
+}
+
 pub struct Arfbl<const N: usize> {
     core: RobustFblCore<N>,
     k_rho: f64,

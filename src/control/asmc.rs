@@ -118,6 +118,21 @@ impl<const N: usize> Gains<N> for AsmcGains<N> {
     }
 }
 
+/// The law's entry in the registry of `src/control/mod.rs` (`laws!`): its FMU name,
+/// its one-line description with the thesis' equations, its gains and its constructor.
+pub struct Spec;
+
+impl super::LawSpec for Spec {
+    const NAME: &'static str = "asmc";
+    const DESCRIPTION: &'static str = "sliding mode with per-joint adaptive rho, eq. 4.36, 4.39, 4.42";
+    type Gains<const N: usize> = AsmcGains<N>;
+    type Controller<const N: usize> = Asmc<N>;
+
+    fn new<const N: usize>(nominal: Arm<N>, gains: AsmcGains<N>) -> Result<Asmc<N>, GainError> {
+        Asmc::new(nominal, gains)
+    }
+}
+
 pub struct Asmc<const N: usize> {
     model: NominalModel<N>,
     gains: AsmcGains<N>,

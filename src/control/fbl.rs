@@ -77,6 +77,21 @@ impl<const N: usize> Gains<N> for FblGains<N> {
     }
 }
 
+/// The law's entry in the registry of `src/control/mod.rs` (`laws!`): its FMU name,
+/// its one-line description with the thesis' equations, its gains and its constructor.
+pub struct Spec;
+
+impl super::LawSpec for Spec {
+    const NAME: &'static str = "fbl";
+    const DESCRIPTION: &'static str = "feedback linearization (computed torque), eq. 4.4-4.5, 4.9";
+    type Gains<const N: usize> = FblGains<N>;
+    type Controller<const N: usize> = Fbl<N>;
+
+    fn new<const N: usize>(nominal: Arm<N>, gains: FblGains<N>) -> Result<Fbl<N>, GainError> {
+        Fbl::new(nominal, gains)
+    }
+}
+
 pub struct Fbl<const N: usize> {
     model: NominalModel<N>,
     gains: FblGains<N>,

@@ -26,6 +26,22 @@ impl<const N: usize> Gains<N> for InverseDynamicsGains<N> {
     fn visit(&mut self, _visitor: &mut ParameterVisitor<'_>) {}
 }
 
+/// The law's entry in the registry of `src/control/mod.rs` (`laws!`): its FMU name,
+/// its one-line description with the thesis' equations, its gains and its constructor.
+pub struct Spec;
+
+impl super::LawSpec for Spec {
+    const NAME: &'static str = "inverse_dynamics";
+    const DESCRIPTION: &'static str = "open-loop inverse dynamics, eq. 4.2";
+    const FEEDBACK: bool = false;
+    type Gains<const N: usize> = InverseDynamicsGains<N>;
+    type Controller<const N: usize> = InverseDynamics<N>;
+
+    fn new<const N: usize>(nominal: Arm<N>, gains: InverseDynamicsGains<N>) -> Result<InverseDynamics<N>, GainError> {
+        InverseDynamics::new(nominal, gains)
+    }
+}
+
 pub struct InverseDynamics<const N: usize> {
     model: NominalModel<N>,
 }

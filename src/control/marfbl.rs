@@ -89,6 +89,21 @@ pub fn modified_rho_rate(lyapunov_rate: f64, ideal_rate: f64, k_rho: f64, k_a: f
     }
 }
 
+/// The law's entry in the registry of `src/control/mod.rs` (`laws!`): its FMU name,
+/// its one-line description with the thesis' equations, its gains and its constructor.
+pub struct Spec;
+
+impl super::LawSpec for Spec {
+    const NAME: &'static str = "marfbl";
+    const DESCRIPTION: &'static str = "robust feedback linearization with modified adaptive rho, eq. 4.35";
+    type Gains<const N: usize> = MarfblGains<N>;
+    type Controller<const N: usize> = Marfbl<N>;
+
+    fn new<const N: usize>(nominal: Arm<N>, gains: MarfblGains<N>) -> Result<Marfbl<N>, GainError> {
+        Marfbl::new(nominal, gains)
+    }
+}
+
 pub struct Marfbl<const N: usize> {
     core: RobustFblCore<N>,
     gains: MarfblGains<N>,

@@ -22,7 +22,7 @@
 //! simulator layers. V̇ of every law is the backward difference of V over the last
 //! communication step (see `common::BackwardDifference`).
 
-use crate::dynamics::JointVector;
+use crate::dynamics::{Arm, JointVector};
 
 /// What a controller measures and is asked to follow at one instant.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -225,15 +225,105 @@ pub mod gain_rule;
 pub mod lyapunov;
 pub mod params;
 
-pub mod arfbl;
-pub mod asmc;
-pub mod fbl;
-pub mod inverse_dynamics;
-pub mod marfbl;
-pub mod rfbl;
-pub mod smc;
-pub mod smc_erl;
-pub mod smc_merl;
+/// A law as the registry knows it: implemented by the `Spec` of each law's file, which
+/// holds the law's FMU name, its description (with the thesis' equations), its gain set
+/// and its constructor.
+pub trait LawSpec {
+    /// The FMU name: `<robot>_<NAME>`.
+    const NAME: &'static str;
+    /// One line for documentation and FMU descriptions.
+    const DESCRIPTION: &'static str;
+    /// Whether the law feeds back the measured state (every law but inverse dynamics).
+    const FEEDBACK: bool = true;
+    type Gains<const N: usize>: Gains<N>;
+    type Controller<const N: usize>: Controller<N> + 'static;
+    fn new<const N: usize>(nominal: Arm<N>, gains: Self::Gains<N>) -> Result<Self::Controller<N>, GainError>;
+}
+
+/// The law registry: `Variant => module` per law, in catalogue order. From it follow the
+/// law modules, the [`Law`] enum, [`Law::ALL`], [`Law::COUNT`], the name, description
+/// and feedback flag (read from the module's `Spec`), and `with_law!`, the one dispatch
+/// from a [`Law`] value to its `Spec` type.
+macro_rules! laws {
+    ($($variant:ident => $module:ident),+ $(,)?) => {
+        laws!(@emit ($) $($variant => $module),+);
+    };
+    (@emit ($d:tt) $($variant:ident => $module:ident),+) => {
+        $(pub mod $module;)+
+
+        /// The laws of chapter 4, by their FMU names (docs/interface.md).
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        pub enum Law {
+            $(
+                #[doc = concat!("`", stringify!($module), "`: see [`", stringify!($module), "`].")]
+                $variant,
+            )+
+        }
+
+        impl Law {
+            /// How many laws the registry holds.
+            pub const COUNT: usize = [$(stringify!($variant)),+].len();
+
+            /// Every law, in registry order.
+            pub const ALL: [Law; Law::COUNT] = [$(Law::$variant),+];
+
+            /// The FMU name: `<robot>_<name>`.
+            pub const fn name(self) -> &'static str {
+                match self {
+                    $(Law::$variant => <$module::Spec as LawSpec>::NAME,)+
+                }
+            }
+
+            /// One line for documentation and FMU descriptions.
+            pub const fn description(self) -> &'static str {
+                match self {
+                    $(Law::$variant => <$module::Spec as LawSpec>::DESCRIPTION,)+
+                }
+            }
+
+            /// True for every law that feeds back the measured state (all but inverse dynamics).
+            pub const fn is_feedback(self) -> bool {
+                match self {
+                    $(Law::$variant => <$module::Spec as LawSpec>::FEEDBACK,)+
+                }
+            }
+
+            pub fn from_name(name: &str) -> Option<Law> {
+                Law::ALL.into_iter().find(|law| law.name() == name)
+            }
+        }
+
+        /// `with_law!(law, S => expression)`: evaluates the expression with `S` the
+        /// [`LawSpec`] type of `law`, the registry's one `match` over the laws.
+        macro_rules! with_law {
+            ($d law:expr, $d spec:ident => $d body:expr) => {
+                match $d law {
+                    $(
+                        $crate::control::Law::$variant => {
+                            type $d spec = $crate::control::$module::Spec;
+                            $d body
+                        }
+                    )+
+                }
+            };
+        }
+        pub(crate) use with_law;
+    };
+}
+
+// The registry. Adding a law: its file `src/control/<module>.rs` with a `Spec` that
+// implements [`LawSpec`], and one line here.
+laws! {
+    InverseDynamics => inverse_dynamics,
+    Fbl => fbl,
+    Rfbl => rfbl,
+    Arfbl => arfbl,
+    Marfbl => marfbl,
+    Smc => smc,
+    SmcErl => smc_erl,
+    SmcMerl => smc_merl,
+    Asmc => asmc,
+}
 
 pub use arfbl::{Arfbl, ArfblGains};
 pub use asmc::{Asmc, AsmcGains};
@@ -241,7 +331,7 @@ pub use fbl::{Fbl, FblGains};
 pub use gain_rule::{DesignSpec, GainRule};
 pub use inverse_dynamics::{InverseDynamics, InverseDynamicsGains};
 pub use marfbl::{Marfbl, MarfblGains};
-pub use params::{GainError, Gains, Law, ParameterInfo, ParameterVisitor};
+pub use params::{GainError, Gains, ParameterInfo, ParameterVisitor};
 pub use rfbl::{Rfbl, RfblGains};
 pub use smc::{Smc, SmcGains};
 pub use smc_erl::{SmcErl, SmcErlGains};

@@ -12,16 +12,7 @@ use std::fmt;
 use crate::dynamics::{Arm, JointMatrix, JointVector};
 
 use super::Controller;
-use super::arfbl::{Arfbl, ArfblGains};
-use super::asmc::{Asmc, AsmcGains};
-use super::fbl::{Fbl, FblGains};
 use super::gain_rule::{DesignSpec, GainRule};
-use super::inverse_dynamics::{InverseDynamics, InverseDynamicsGains};
-use super::marfbl::{Marfbl, MarfblGains};
-use super::rfbl::{Rfbl, RfblGains};
-use super::smc::{Smc, SmcGains};
-use super::smc_erl::{SmcErl, SmcErlGains};
-use super::smc_merl::{SmcMerl, SmcMerlGains};
 
 /// A gain set that cannot make a working controller (negative gain, α ≥ 1, unknown
 /// parameter name, …).
@@ -228,84 +219,15 @@ impl<const N: usize, G: Gains<N>> Tuned<N, G> {
     }
 }
 
-/// The built-in arm called `name` when it has N joints (the thesis' three arms).
+/// The built-in arm called `name` ([`crate::arms::BUILTIN_ARMS`]) when it has N joints.
 pub fn builtin_arm<const N: usize>(name: &str) -> Option<Arm<N>> {
-    use std::any::Any;
-    let arm: Box<dyn Any> = match name {
-        "rr" => Box::new(crate::dynamics::rr()),
-        "scara" => Box::new(crate::dynamics::scara()),
-        "ur10" => Box::new(crate::dynamics::ur10()),
-        _ => return None,
-    };
-    arm.downcast::<Arm<N>>().ok().map(|arm| *arm)
+    crate::arms::builtin(name)?.arm::<N>().ok()
 }
 
-/// The laws of chapter 4, by their FMU names (docs/interface.md).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Law {
-    InverseDynamics,
-    Fbl,
-    Rfbl,
-    Arfbl,
-    Marfbl,
-    Smc,
-    SmcErl,
-    SmcMerl,
-    Asmc,
-}
+pub use super::Law;
+use super::{LawSpec, with_law};
 
 impl Law {
-    pub const ALL: [Law; 9] = [
-        Law::InverseDynamics,
-        Law::Fbl,
-        Law::Rfbl,
-        Law::Arfbl,
-        Law::Marfbl,
-        Law::Smc,
-        Law::SmcErl,
-        Law::SmcMerl,
-        Law::Asmc,
-    ];
-
-    /// The FMU name: `<robot>_<name>`.
-    pub const fn name(self) -> &'static str {
-        match self {
-            Law::InverseDynamics => "inverse_dynamics",
-            Law::Fbl => "fbl",
-            Law::Rfbl => "rfbl",
-            Law::Arfbl => "arfbl",
-            Law::Marfbl => "marfbl",
-            Law::Smc => "smc",
-            Law::SmcErl => "smc_erl",
-            Law::SmcMerl => "smc_merl",
-            Law::Asmc => "asmc",
-        }
-    }
-
-    pub fn from_name(name: &str) -> Option<Law> {
-        Law::ALL.into_iter().find(|law| law.name() == name)
-    }
-
-    /// One line for documentation and FMU descriptions.
-    pub const fn description(self) -> &'static str {
-        match self {
-            Law::InverseDynamics => "open-loop inverse dynamics, eq. 4.2",
-            Law::Fbl => "feedback linearization (computed torque), eq. 4.4-4.5, 4.9",
-            Law::Rfbl => "robust feedback linearization, eq. 4.11-4.33",
-            Law::Arfbl => "robust feedback linearization with adaptive rho, eq. 4.34",
-            Law::Marfbl => "robust feedback linearization with modified adaptive rho, eq. 4.35",
-            Law::Smc => "sliding mode, linear surface, constant reaching law, eq. 4.36, 4.39, 4.42",
-            Law::SmcErl => "sliding mode, linear surface, exponential reaching law, eq. 4.36, 4.38, 4.40",
-            Law::SmcMerl => "sliding mode, nonlinear surface, exponential reaching law, eq. 4.37, 4.41",
-            Law::Asmc => "sliding mode with per-joint adaptive rho, eq. 4.36, 4.39, 4.42",
-        }
-    }
-
-    /// True for every law that feeds back the measured state (all but inverse dynamics).
-    pub const fn is_feedback(self) -> bool {
-        !matches!(self, Law::InverseDynamics)
-    }
-
     /// Every parameter of the law (design parameters, then gains) with its default for
     /// the built-in arm `arm_name`; an unknown arm gets the thesis preset's gains only.
     pub fn parameters<const N: usize>(self, arm_name: &str) -> Vec<ParameterInfo> {
@@ -324,32 +246,12 @@ impl Law {
             }
         }
         let f = self.is_feedback();
-        match self {
-            Law::InverseDynamics => list::<N, InverseDynamicsGains<N>>(nominal, f),
-            Law::Fbl => list::<N, FblGains<N>>(nominal, f),
-            Law::Rfbl => list::<N, RfblGains<N>>(nominal, f),
-            Law::Arfbl => list::<N, ArfblGains<N>>(nominal, f),
-            Law::Marfbl => list::<N, MarfblGains<N>>(nominal, f),
-            Law::Smc => list::<N, SmcGains<N>>(nominal, f),
-            Law::SmcErl => list::<N, SmcErlGains<N>>(nominal, f),
-            Law::SmcMerl => list::<N, SmcMerlGains<N>>(nominal, f),
-            Law::Asmc => list::<N, AsmcGains<N>>(nominal, f),
-        }
+        with_law!(self, S => list::<N, <S as LawSpec>::Gains<N>>(nominal, f))
     }
 
     /// The law's gains in the thesis' preset for `arm_name` (no design parameters).
     pub fn thesis_parameters<const N: usize>(self, arm_name: &str) -> Vec<ParameterInfo> {
-        match self {
-            Law::InverseDynamics => InverseDynamicsGains::<N>::for_arm(arm_name).parameter_list(),
-            Law::Fbl => FblGains::<N>::for_arm(arm_name).parameter_list(),
-            Law::Rfbl => RfblGains::<N>::for_arm(arm_name).parameter_list(),
-            Law::Arfbl => ArfblGains::<N>::for_arm(arm_name).parameter_list(),
-            Law::Marfbl => MarfblGains::<N>::for_arm(arm_name).parameter_list(),
-            Law::Smc => SmcGains::<N>::for_arm(arm_name).parameter_list(),
-            Law::SmcErl => SmcErlGains::<N>::for_arm(arm_name).parameter_list(),
-            Law::SmcMerl => SmcMerlGains::<N>::for_arm(arm_name).parameter_list(),
-            Law::Asmc => AsmcGains::<N>::for_arm(arm_name).parameter_list(),
-        }
+        with_law!(self, S => <S as LawSpec>::Gains::<N>::for_arm(arm_name).parameter_list())
     }
 
     /// The gains in effect for the named overrides (design parameters resolved), as a
@@ -374,17 +276,7 @@ impl Law {
             Ok(list_of(&mut |v| resolved.visit(v)))
         }
         let f = self.is_feedback();
-        match self {
-            Law::InverseDynamics => resolve::<N, InverseDynamicsGains<N>>(nominal, f, overrides),
-            Law::Fbl => resolve::<N, FblGains<N>>(nominal, f, overrides),
-            Law::Rfbl => resolve::<N, RfblGains<N>>(nominal, f, overrides),
-            Law::Arfbl => resolve::<N, ArfblGains<N>>(nominal, f, overrides),
-            Law::Marfbl => resolve::<N, MarfblGains<N>>(nominal, f, overrides),
-            Law::Smc => resolve::<N, SmcGains<N>>(nominal, f, overrides),
-            Law::SmcErl => resolve::<N, SmcErlGains<N>>(nominal, f, overrides),
-            Law::SmcMerl => resolve::<N, SmcMerlGains<N>>(nominal, f, overrides),
-            Law::Asmc => resolve::<N, AsmcGains<N>>(nominal, f, overrides),
-        }
+        with_law!(self, S => resolve::<N, <S as LawSpec>::Gains<N>>(nominal, f, overrides))
     }
 
     /// The law on the nominal arm `nominal`, with the defaults (the gain rule) and the
@@ -426,16 +318,6 @@ impl Law {
         }
         let configure = &mut configure;
         let f = self.is_feedback();
-        match self {
-            Law::InverseDynamics => make(nominal, f, configure, InverseDynamics::new),
-            Law::Fbl => make(nominal, f, configure, Fbl::new),
-            Law::Rfbl => make(nominal, f, configure, Rfbl::new),
-            Law::Arfbl => make(nominal, f, configure, Arfbl::new),
-            Law::Marfbl => make(nominal, f, configure, Marfbl::new),
-            Law::Smc => make(nominal, f, configure, Smc::new),
-            Law::SmcErl => make(nominal, f, configure, SmcErl::new),
-            Law::SmcMerl => make(nominal, f, configure, SmcMerl::new),
-            Law::Asmc => make(nominal, f, configure, Asmc::new),
-        }
+        with_law!(self, S => make(nominal, f, configure, <S as LawSpec>::new::<N>))
     }
 }

@@ -422,6 +422,21 @@ impl<const N: usize> RobustFblCore<N> {
     }
 }
 
+/// The law's entry in the registry of `src/control/mod.rs` (`laws!`): its FMU name,
+/// its one-line description with the thesis' equations, its gains and its constructor.
+pub struct Spec;
+
+impl super::LawSpec for Spec {
+    const NAME: &'static str = "rfbl";
+    const DESCRIPTION: &'static str = "robust feedback linearization, eq. 4.11-4.33";
+    type Gains<const N: usize> = RfblGains<N>;
+    type Controller<const N: usize> = Rfbl<N>;
+
+    fn new<const N: usize>(nominal: Arm<N>, gains: RfblGains<N>) -> Result<Rfbl<N>, GainError> {
+        Rfbl::new(nominal, gains)
+    }
+}
+
 pub struct Rfbl<const N: usize> {
     core: RobustFblCore<N>,
 }

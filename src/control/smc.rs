@@ -118,6 +118,21 @@ pub(crate) fn constant_reaching_torque<const N: usize>(
     model.computed_torque(&input.q, &input.qd, &a) + rho.component_mul(&sat_vector(s, epsilon))
 }
 
+/// The law's entry in the registry of `src/control/mod.rs` (`laws!`): its FMU name,
+/// its one-line description with the thesis' equations, its gains and its constructor.
+pub struct Spec;
+
+impl super::LawSpec for Spec {
+    const NAME: &'static str = "smc";
+    const DESCRIPTION: &'static str = "sliding mode, linear surface, constant reaching law, eq. 4.36, 4.39, 4.42";
+    type Gains<const N: usize> = SmcGains<N>;
+    type Controller<const N: usize> = Smc<N>;
+
+    fn new<const N: usize>(nominal: Arm<N>, gains: SmcGains<N>) -> Result<Smc<N>, GainError> {
+        Smc::new(nominal, gains)
+    }
+}
+
 pub struct Smc<const N: usize> {
     model: NominalModel<N>,
     gains: SmcGains<N>,

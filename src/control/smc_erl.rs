@@ -89,6 +89,21 @@ impl<const N: usize> Gains<N> for SmcErlGains<N> {
     }
 }
 
+/// The law's entry in the registry of `src/control/mod.rs` (`laws!`): its FMU name,
+/// its one-line description with the thesis' equations, its gains and its constructor.
+pub struct Spec;
+
+impl super::LawSpec for Spec {
+    const NAME: &'static str = "smc_erl";
+    const DESCRIPTION: &'static str = "sliding mode, linear surface, exponential reaching law, eq. 4.36, 4.38, 4.40";
+    type Gains<const N: usize> = SmcErlGains<N>;
+    type Controller<const N: usize> = SmcErl<N>;
+
+    fn new<const N: usize>(nominal: Arm<N>, gains: SmcErlGains<N>) -> Result<SmcErl<N>, GainError> {
+        SmcErl::new(nominal, gains)
+    }
+}
+
 pub struct SmcErl<const N: usize> {
     model: NominalModel<N>,
     gains: SmcErlGains<N>,

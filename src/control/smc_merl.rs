@@ -121,6 +121,21 @@ impl<const N: usize> Gains<N> for SmcMerlGains<N> {
     }
 }
 
+/// The law's entry in the registry of `src/control/mod.rs` (`laws!`): its FMU name,
+/// its one-line description with the thesis' equations, its gains and its constructor.
+pub struct Spec;
+
+impl super::LawSpec for Spec {
+    const NAME: &'static str = "smc_merl";
+    const DESCRIPTION: &'static str = "sliding mode, nonlinear surface, exponential reaching law, eq. 4.37, 4.41";
+    type Gains<const N: usize> = SmcMerlGains<N>;
+    type Controller<const N: usize> = SmcMerl<N>;
+
+    fn new<const N: usize>(nominal: Arm<N>, gains: SmcMerlGains<N>) -> Result<SmcMerl<N>, GainError> {
+        SmcMerl::new(nominal, gains)
+    }
+}
+
 pub struct SmcMerl<const N: usize> {
     model: NominalModel<N>,
     gains: SmcMerlGains<N>,

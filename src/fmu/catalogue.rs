@@ -1,5 +1,7 @@
-//! The catalogue of docs/interface.md, in one place: 3 plants, 3 trajectories and 9 laws × 3 arms
-//! controllers (laws from [`crate::control::Law`]), 33 FMUs. [`FmuKind::definition`] says which of them exist yet.
+//! The catalogue of docs/interface.md, in one place: per built-in arm (the registry
+//! [`crate::arms::BUILTIN_ARMS`]) a plant, a trajectory and one controller per law of the
+//! registry of [`crate::control`] ([`Law`]): 3 arms × 11, 33 FMUs. [`FmuKind::definition`]
+//! says which of them exist yet.
 
 use std::fmt;
 
@@ -8,28 +10,36 @@ use super::controller::ControllerFmu;
 use super::loaded::LoadedArm;
 use super::plant::PlantFmu;
 use super::trajectory::TrajectoryFmu;
-/// The nine laws: `crate::control` owns their names, so the catalogue cannot disagree.
+use crate::arms::{BUILTIN_ARMS, BuiltinArm};
+/// The laws: `crate::control` owns their names, so the catalogue cannot disagree.
 pub use crate::control::Law;
-use crate::dynamics::JointKind;
+use crate::dynamics::description::ArmDescription;
+use crate::dynamics::{Arm, JointKind, JointVector};
+use crate::trajectory::{Sinusoid, Trajectory};
 
-/// The three arms of the thesis, or an arm loaded from a file (`robofmu build --arm`).
+/// A built-in arm (an entry of [`crate::arms::BUILTIN_ARMS`]: the thesis' three), or an
+/// arm loaded from a file (`robofmu build --arm`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Robot {
-    Rr,
-    Scara,
-    Ur10,
+    Builtin(&'static BuiltinArm),
     Loaded(&'static LoadedArm),
 }
 
 impl Robot {
-    pub const ALL: [Robot; 3] = [Robot::Rr, Robot::Scara, Robot::Ur10];
+    /// The built-in arms, in registry order.
+    pub fn all() -> impl Iterator<Item = Robot> {
+        BUILTIN_ARMS.iter().map(Robot::Builtin)
+    }
+
+    /// The built-in arm called `name` ("rr", "scara", "ur10").
+    pub fn builtin(name: &str) -> Option<Robot> {
+        crate::arms::builtin(name).map(Robot::Builtin)
+    }
 
     /// The `<robot>` prefix of model identifiers.
     pub fn name(self) -> &'static str {
         match self {
-            Robot::Rr => "rr",
-            Robot::Scara => "scara",
-            Robot::Ur10 => "ur10",
+            Robot::Builtin(arm) => arm.name(),
             Robot::Loaded(arm) => &arm.name,
         }
     }
@@ -37,27 +47,59 @@ impl Robot {
     /// For documentation and descriptions.
     pub fn title(self) -> &'static str {
         match self {
-            Robot::Rr => "RR planar arm (2 revolute joints)",
-            Robot::Scara => "SCARA arm (joints 1, 2, 4 revolute, joint 3 prismatic)",
-            Robot::Ur10 => "UR10 arm (6 revolute joints)",
+            Robot::Builtin(arm) => arm.title,
             Robot::Loaded(arm) => &arm.title,
         }
     }
 
-    pub fn dof(self) -> usize {
+    /// The arm's description (joints, links, limits).
+    pub fn description(self) -> &'static ArmDescription {
         match self {
-            Robot::Rr => 2,
-            Robot::Scara => 4,
-            Robot::Ur10 => 6,
-            Robot::Loaded(arm) => arm.dof(),
+            Robot::Builtin(arm) => arm.description(),
+            Robot::Loaded(arm) => &arm.description,
         }
+    }
+
+    pub fn dof(self) -> usize {
+        self.description().dof()
     }
 
     /// Whether 0-based `joint` slides (unit m, N) instead of turning (rad, N·m).
     pub fn is_prismatic(self, joint: usize) -> bool {
+        self.description().joints[joint].joint.kind() == JointKind::Prismatic
+    }
+
+    /// The arm with `N` joints (its joint count is checked when loaded).
+    pub fn arm<const N: usize>(self) -> Result<Arm<N>, String> {
         match self {
-            Robot::Loaded(arm) => arm.description.joints[joint].joint.kind() == JointKind::Prismatic,
-            _ => matches!((self, joint), (Robot::Scara, 2)),
+            Robot::Builtin(arm) => arm.arm::<N>(),
+            Robot::Loaded(arm) => arm.arm::<N>(),
+        }
+    }
+
+    /// The reference of the arm's trajectory FMU by default, per joint: the thesis'
+    /// sinusoids for its arms, else the default of the joint limits.
+    pub fn reference(self) -> Vec<Sinusoid> {
+        match self {
+            Robot::Builtin(arm) => arm.reference(),
+            Robot::Loaded(arm) => arm.default_trajectory(),
+        }
+    }
+
+    /// The limits of the plant's `torque_limit_preset = 1`.
+    pub fn rated_effort<const N: usize>(self) -> JointVector<N> {
+        match self {
+            Robot::Builtin(_) => {
+                let joints = self.reference();
+                match self.arm::<N>() {
+                    Ok(arm) => {
+                        crate::scenarios::rated_effort(&arm, &Trajectory::new(std::array::from_fn(|i| joints[i])))
+                    }
+                    // The joint count was checked when the arm was loaded.
+                    Err(_) => JointVector::zeros(),
+                }
+            }
+            Robot::Loaded(arm) => arm.rated_effort::<N>(),
         }
     }
 }
@@ -71,10 +113,11 @@ pub enum FmuKind {
 }
 
 impl FmuKind {
-    /// All 33 FMUs of docs/interface.md: per arm its plant, its trajectory, then its controllers.
+    /// All FMUs of docs/interface.md (33: 3 arms × (plant, trajectory, 9 laws)): per
+    /// built-in arm its plant, its trajectory, then its controllers.
     pub fn all() -> Vec<FmuKind> {
-        let mut kinds = Vec::with_capacity(33);
-        for robot in Robot::ALL {
+        let mut kinds = Vec::with_capacity(BUILTIN_ARMS.len() * (2 + Law::COUNT));
+        for robot in Robot::all() {
             kinds.push(FmuKind::Plant(robot));
             kinds.push(FmuKind::Trajectory(robot));
             kinds.extend(Law::ALL.map(|law| FmuKind::Controller(robot, law)));

@@ -14,7 +14,7 @@ use super::model::{Model, StateError, StepFailure, ValueReference, VariableError
 use super::state::{StateReader, StateWriter};
 use super::{FmuDefinition, VrBlock, base_declaration};
 use crate::control::{ControlInput, Controller, ControllerSnapshot, Diagnostics, Law, SampledLoop};
-use crate::dynamics::{Arm, JointVector, rr, scara, ur10};
+use crate::dynamics::{Arm, JointVector};
 use crate::imperfection::{DelayLine, MAX_DELAY_STEPS};
 
 /// One measurement (q, q̇) as the delay line holds it.
@@ -45,16 +45,11 @@ fn joint_types(prismatic: bool) -> [&'static str; 4] {
 
 impl ControllerFmu {
     fn parameters(&self) -> Vec<crate::control::params::ParameterInfo> {
-        match self.robot {
-            Robot::Rr => self.law.parameters::<2>("rr"),
-            Robot::Scara => self.law.parameters::<4>("scara"),
-            Robot::Ur10 => self.law.parameters::<6>("ur10"),
-            // The gain rule on the loaded arm (checked when it was loaded).
-            Robot::Loaded(arm) => crate::with_joint_count!(arm.dof(), N => match arm.arm::<N>() {
-                Ok(nominal) => self.law.parameters_for(&nominal),
-                Err(_) => Vec::new(),
-            }, else Vec::new()),
-        }
+        // The gain rule on the arm (its joint count checked when it was loaded).
+        crate::with_joint_count!(self.robot.dof(), N => match self.robot.arm::<N>() {
+            Ok(nominal) => self.law.parameters_for(&nominal),
+            Err(_) => Vec::new(),
+        }, else Vec::new())
     }
 
     /// The inputs `tau` really depends on: the open-loop law reads only the reference.
@@ -147,14 +142,10 @@ impl FmuDefinition for ControllerFmu {
 
     fn instantiate(&self, description: &FmiModelDescription) -> Result<Box<dyn Model>, String> {
         let parameters = self.parameters();
-        Ok(match self.robot {
-            Robot::Rr => Box::new(ControllerModel::new(description, self.law, rr(), &parameters)?),
-            Robot::Scara => Box::new(ControllerModel::new(description, self.law, scara(), &parameters)?),
-            Robot::Ur10 => Box::new(ControllerModel::new(description, self.law, ur10(), &parameters)?),
-            Robot::Loaded(arm) => crate::with_joint_count!(arm.dof(), N => {
-                Box::new(ControllerModel::<N>::new(description, self.law, arm.arm::<N>()?, &parameters)?)
-            }, else return Err(format!("{} joints are not supported", arm.dof()))),
-        })
+        let robot = self.robot;
+        Ok(crate::with_joint_count!(robot.dof(), N => {
+            Box::new(ControllerModel::<N>::new(description, self.law, robot.arm::<N>()?, &parameters)?)
+        }, else return Err(format!("{} joints are not supported", robot.dof()))))
     }
 
     fn example_html(&self) -> String {
@@ -622,7 +613,7 @@ mod tests {
 
     #[test]
     fn every_declared_variable_is_known_to_every_controller() {
-        for robot in Robot::ALL {
+        for robot in Robot::all() {
             for law in Law::ALL {
                 let definition = ControllerFmu { robot, law };
                 let description = runtime_description(&definition).unwrap();
@@ -643,7 +634,7 @@ mod tests {
     #[test]
     fn a_bad_gain_is_named() {
         let definition = ControllerFmu {
-            robot: Robot::Rr,
+            robot: Robot::builtin("rr").unwrap(),
             law: Law::Fbl,
         };
         let description = runtime_description(&definition).unwrap();

@@ -8,7 +8,7 @@
 use nalgebra::Vector3;
 
 use super::catalogue::{FmuKind, Robot};
-use crate::dynamics::{self, Arm, JointVector, Workspace};
+use crate::dynamics::{Arm, JointVector, Workspace};
 
 /// Side of the square icon in pixels.
 pub const ICON_SIZE: u32 = 128;
@@ -61,19 +61,16 @@ fn joint_positions(robot: Robot) -> Vec<Vector3<f64>> {
         arm.forward_kinematics(&JointVector::from(pose), &mut workspace);
         (0..=N).map(|i| workspace.frame_origin(i)).collect()
     }
-    match robot {
-        Robot::Rr => origins(dynamics::rr(), [0.7, 1.1]),
-        Robot::Scara => origins(dynamics::scara(), [0.6, 1.2, 0.1, 0.0]),
-        Robot::Ur10 => origins(dynamics::ur10(), [0.5, -0.9, 1.4, -0.5, 0.5, 0.0]),
-        // At the middle of its reference (src/fmu/loaded.rs).
-        Robot::Loaded(loaded) => crate::with_joint_count!(loaded.dof(), N => {
-            let pose = loaded.default_trajectory();
-            match loaded.arm::<N>() {
-                Ok(arm) => origins(arm, std::array::from_fn(|i| pose[i].offset)),
-                Err(_) => vec![Vector3::zeros(), Vector3::z()],
-            }
-        }, else vec![Vector3::zeros(), Vector3::z()]),
+    // The registry's pose for a built-in arm, else the middle of the arm's reference.
+    let pose: Vec<f64> = match robot {
+        Robot::Builtin(arm) => arm.icon_pose.map(<[f64]>::to_vec),
+        Robot::Loaded(_) => None,
     }
+    .unwrap_or_else(|| robot.reference().iter().map(|joint| joint.offset).collect());
+    crate::with_joint_count!(robot.dof(), N => match robot.arm::<N>() {
+        Ok(arm) => origins(arm, std::array::from_fn(|i| pose[i])),
+        Err(_) => vec![Vector3::zeros(), Vector3::z()],
+    }, else vec![Vector3::zeros(), Vector3::z()])
 }
 
 /// Project onto the drawing plane (RR: its own x–y plane, gravity −y; the others a
@@ -210,9 +207,10 @@ mod tests {
             assert_eq!((info.width, info.height), (ICON_SIZE, ICON_SIZE));
             pixels
         };
-        let plant = decode(model_png(FmuKind::Plant(Robot::Ur10)));
-        let controller = decode(model_png(FmuKind::Controller(Robot::Ur10, crate::control::Law::Asmc)));
-        let rr = decode(model_png(FmuKind::Plant(Robot::Rr)));
+        let ur10 = Robot::builtin("ur10").unwrap();
+        let plant = decode(model_png(FmuKind::Plant(ur10)));
+        let controller = decode(model_png(FmuKind::Controller(ur10, crate::control::Law::Asmc)));
+        let rr = decode(model_png(FmuKind::Plant(Robot::builtin("rr").unwrap())));
         assert_ne!(plant, controller);
         assert_ne!(plant, rr);
         // The stick figure is there: a good share of the pixels are white.

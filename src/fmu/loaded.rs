@@ -22,7 +22,7 @@ use super::catalogue::{FmuKind, Law, Robot};
 use crate::arm_file::{ArmFormat, arm_from_text, arm_to_json};
 use crate::dynamics::description::{ArmDescription, MAX_JOINTS};
 use crate::dynamics::{Arm, JointKind, JointVector};
-use crate::trajectory::{Sinusoid, Trajectory, default_sinusoid};
+use crate::trajectory::{Sinusoid, Trajectory};
 
 /// `resources/` file with the arm (an arm file of ours, JSON).
 pub const ARM_RESOURCE: &str = "robofmu_arm.json";
@@ -132,7 +132,7 @@ pub fn check_arm_name(name: &str) -> Result<(), String> {
              not starting with a digit (--name)"
         ));
     }
-    if Robot::ALL.iter().any(|robot| robot.name() == name) {
+    if Robot::builtin(name).is_some() {
         return Err(format!(
             "arm name {name:?} is a built-in arm's: choose another with --name"
         ));
@@ -221,14 +221,7 @@ impl LoadedArm {
     /// The reference of the arm's trajectory FMU by default, per joint
     /// ([`crate::trajectory::default_sinusoid`] of its limits).
     pub fn default_trajectory(&self) -> Vec<Sinusoid> {
-        self.description
-            .joints
-            .iter()
-            .map(|joint| {
-                let l = &joint.limits;
-                default_sinusoid(l.lower, l.upper, l.velocity, joint.joint.kind() == JointKind::Prismatic)
-            })
-            .collect()
+        crate::arms::default_reference(&self.description)
     }
 
     /// The limits of the plant's `torque_limit_preset = 1`: the arm file's (URDF's `<limit
@@ -285,8 +278,14 @@ pub fn kind_from_resources(resource_dir: &Path) -> Result<Option<FmuKind>, Strin
     }
     let read =
         |path: &Path| std::fs::read_to_string(path).map_err(|error| format!("cannot read {}: {error}", path.display()));
+    kind_from_texts(&read(&marker_path)?, &read(&resource_dir.join(ARM_RESOURCE))?).map(Some)
+}
+
+/// The FMU kind of a loaded arm's FMU from the texts of its two resource files,
+/// [`KIND_RESOURCE`] and [`ARM_RESOURCE`].
+pub fn kind_from_texts(marker: &str, arm_json: &str) -> Result<FmuKind, String> {
     let marker: serde_json::Value =
-        serde_json::from_str(&read(&marker_path)?).map_err(|error| format!("resources/{KIND_RESOURCE}: {error}"))?;
+        serde_json::from_str(marker).map_err(|error| format!("resources/{KIND_RESOURCE}: {error}"))?;
     let field = |key: &str| {
         marker
             .get(key)
@@ -294,15 +293,14 @@ pub fn kind_from_resources(resource_dir: &Path) -> Result<Option<FmuKind>, Strin
             .ok_or(format!("resources/{KIND_RESOURCE} has no string {key:?}"))
     };
     let (name, kind) = (field("name")?, field("kind")?);
-    let arm = LoadedArm::from_json(name, &read(&resource_dir.join(ARM_RESOURCE))?)
-        .map_err(|error| format!("resources/{ARM_RESOURCE}: {error}"))?;
+    let arm = LoadedArm::from_json(name, arm_json).map_err(|error| format!("resources/{ARM_RESOURCE}: {error}"))?;
     let robot = Robot::Loaded(arm);
-    Ok(Some(match kind {
+    Ok(match kind {
         "plant" => FmuKind::Plant(robot),
         "trajectory" => FmuKind::Trajectory(robot),
         law => FmuKind::Controller(
             robot,
             Law::from_name(law).ok_or(format!("resources/{KIND_RESOURCE}: unknown kind {law:?}"))?,
         ),
-    }))
+    })
 }

@@ -35,16 +35,15 @@
 //!                 .map(|p| VariableDecl::parameter(p.name, p.default).description(p.description)))
 //!     }
 //!     fn instantiate(&self, description: &FmiModelDescription) -> Result<Box<dyn Model>, String> {
-//!         Ok(match self.robot {
-//!             Robot::Rr => Box::new(ControllerModel::<2>::new(description, self.law, dynamics::rr())?),
-//!             Robot::Scara => Box::new(ControllerModel::<4>::new(description, self.law, dynamics::scara())?),
-//!             Robot::Ur10 => Box::new(ControllerModel::<6>::new(description, self.law, dynamics::ur10())?),
-//!         })
+//!         // one monomorphised model per joint count (`with_joint_count!`, src/fmu/loaded.rs)
+//!         Ok(with_joint_count!(self.robot.dof(), N => {
+//!             Box::new(ControllerModel::<N>::new(description, self.law, self.robot.arm::<N>()?)?)
+//!         }, else return Err("joint count not supported".into())))
 //!     }
 //! }
 //! ```
 //!
-//! `gain_list` is `self.law.parameters::<N>(self.robot.name())` for the robot's `N`.
+//! `gain_list` is `self.law.parameters_for(&self.robot.arm::<N>()?)` for the robot's `N`.
 //! `ControllerModel::<N>::new` finds its value references by name — `VrBlock::find(description,
 //! "q", N)?` for each input vector and `tau`, `description.value_reference("rho")` for a scalar,
 //! one per gain — and keeps the gain values in a preallocated `Vec<f64>`. Its [`Model`] impl:

@@ -204,7 +204,7 @@ mod tests {
     use crate::fmu::{FmuKind, Robot, runtime_description};
 
     fn noop_plant() -> (FmiModelDescription, NoopModel) {
-        let definition = FmuKind::Plant(Robot::Rr).definition().unwrap();
+        let definition = FmuKind::Plant(Robot::builtin("rr").unwrap()).definition().unwrap();
         let description = runtime_description(definition.as_ref()).unwrap();
         let model = NoopModel::new(&description);
         (description, model)

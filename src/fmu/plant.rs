@@ -11,10 +11,8 @@ use super::catalogue::{FmuKind, Robot};
 use super::model::{Model, StateError, StepFailure, ValueReference, VariableError};
 use super::state::{StateReader, StateWriter};
 use super::{FmuDefinition, VrBlock, base_declaration};
-use crate::dynamics::{Arm, ArmState, JointVector, Workspace, rr, scara, substep_count, ur10};
+use crate::dynamics::{Arm, ArmState, JointVector, Workspace, substep_count};
 use crate::imperfection::{ImperfectionError, Imperfections, NoiseRng, saturate};
-use crate::scenarios::rated_effort;
-use crate::trajectory::{thesis_rr, thesis_scara, thesis_ur10};
 use crate::uncertainty::{Disturbance, DisturbanceKind, Perturbation, PlantModel, Uncertainty, UncertaintyError};
 
 /// The smallest `internal_step` (the declared minimum): smaller ones are refused, since
@@ -47,8 +45,12 @@ type RatedEffort<const N: usize> = Box<dyn Fn() -> JointVector<N> + Send + Sync>
 
 /// What `torque_limit_preset = 1` means for `robot`, for the variable's description.
 fn rated_effort_text(robot: Robot) -> String {
+    if let Robot::Builtin(arm) = robot
+        && let Some(text) = arm.rated_effort_text
+    {
+        return text();
+    }
     match robot {
-        Robot::Ur10 => format!("the UR10's rated torques {:?} N.m", crate::scenarios::UR10_RATED_TORQUE),
         Robot::Loaded(_) => format!(
             "the arm file's effort limits where every joint has one, else {} x the peak nominal \
              effort along the default reference",
@@ -208,26 +210,10 @@ impl FmuDefinition for PlantFmu {
     }
 
     fn instantiate(&self, description: &FmiModelDescription) -> Result<Box<dyn Model>, String> {
-        Ok(match self.robot {
-            Robot::Rr => Box::new(PlantFmuModel::new(
-                description,
-                rr(),
-                Box::new(|| rated_effort(&rr(), &thesis_rr())),
-            )?),
-            Robot::Scara => Box::new(PlantFmuModel::new(
-                description,
-                scara(),
-                Box::new(|| rated_effort(&scara(), &thesis_scara())),
-            )?),
-            Robot::Ur10 => Box::new(PlantFmuModel::new(
-                description,
-                ur10(),
-                Box::new(|| rated_effort(&ur10(), &thesis_ur10())),
-            )?),
-            Robot::Loaded(arm) => crate::with_joint_count!(arm.dof(), N => {
-                Box::new(PlantFmuModel::<N>::new(description, arm.arm::<N>()?, Box::new(|| arm.rated_effort::<N>()))?)
-            }, else return Err(format!("{} joints are not supported", arm.dof()))),
-        })
+        let robot = self.robot;
+        Ok(crate::with_joint_count!(robot.dof(), N => {
+            Box::new(PlantFmuModel::<N>::new(description, robot.arm::<N>()?, Box::new(move || robot.rated_effort::<N>()))?)
+        }, else return Err(format!("{} joints are not supported", robot.dof()))))
     }
 
     fn example_html(&self) -> String {
@@ -759,11 +745,12 @@ impl<const N: usize> Model for PlantFmuModel<N> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::dynamics::{rr, ur10};
     use crate::fmu::runtime_description;
 
     #[test]
     fn every_declared_variable_is_known_to_the_model() {
-        for robot in Robot::ALL {
+        for robot in Robot::all() {
             let definition = PlantFmu { robot };
             let description = runtime_description(&definition).unwrap();
             let mut model = definition.instantiate(&description).unwrap();
@@ -777,7 +764,9 @@ mod tests {
 
     #[test]
     fn holding_gravity_torque_keeps_the_arm_still() {
-        let definition = PlantFmu { robot: Robot::Ur10 };
+        let definition = PlantFmu {
+            robot: Robot::builtin("ur10").unwrap(),
+        };
         let description = runtime_description(&definition).unwrap();
         let mut model = PlantFmuModel::new(&description, ur10(), Box::new(JointVector::zeros)).unwrap();
         model.exit_initialization().unwrap();
@@ -793,7 +782,9 @@ mod tests {
 
     #[test]
     fn invalid_parameters_name_the_variable() {
-        let definition = PlantFmu { robot: Robot::Rr };
+        let definition = PlantFmu {
+            robot: Robot::builtin("rr").unwrap(),
+        };
         let description = runtime_description(&definition).unwrap();
         let mut model = PlantFmuModel::new(&description, rr(), Box::new(JointVector::zeros)).unwrap();
         let vr = |name: &str| description.value_reference(name).unwrap();

@@ -31,15 +31,7 @@ fn thesis_trajectory(robot: Robot) -> Vec<(f64, f64, f64, f64)> {
             .map(|joint| (joint.amplitude, joint.omega, joint.phase, joint.offset))
             .collect()
     }
-    fn terms<const N: usize>(trajectory: Trajectory<N>) -> Vec<(f64, f64, f64, f64)> {
-        terms_of(&trajectory.joints)
-    }
-    match robot {
-        Robot::Rr => terms(trajectory::thesis_rr()),
-        Robot::Scara => terms(trajectory::thesis_scara()),
-        Robot::Ur10 => terms(trajectory::thesis_ur10()),
-        Robot::Loaded(arm) => terms_of(&arm.default_trajectory()),
-    }
+    terms_of(&robot.reference())
 }
 
 impl FmuDefinition for TrajectoryFmu {
@@ -82,15 +74,11 @@ impl FmuDefinition for TrajectoryFmu {
     }
 
     fn instantiate(&self, description: &FmiModelDescription) -> Result<Box<dyn Model>, String> {
-        Ok(match self.robot {
-            Robot::Rr => Box::new(TrajectoryModel::new(description, trajectory::thesis_rr())?),
-            Robot::Scara => Box::new(TrajectoryModel::new(description, trajectory::thesis_scara())?),
-            Robot::Ur10 => Box::new(TrajectoryModel::new(description, trajectory::thesis_ur10())?),
-            Robot::Loaded(arm) => crate::with_joint_count!(arm.dof(), N => {
-                let joints = arm.default_trajectory();
-                Box::new(TrajectoryModel::<N>::new(description, Trajectory::new(std::array::from_fn(|i| joints[i])))?)
-            }, else return Err(format!("{} joints are not supported", arm.dof()))),
-        })
+        let robot = self.robot;
+        Ok(crate::with_joint_count!(robot.dof(), N => {
+            let joints = robot.reference();
+            Box::new(TrajectoryModel::<N>::new(description, Trajectory::new(std::array::from_fn(|i| joints[i])))?)
+        }, else return Err(format!("{} joints are not supported", robot.dof()))))
     }
 
     fn example_html(&self) -> String {
@@ -279,7 +267,9 @@ mod tests {
 
     #[test]
     fn outputs_match_the_closed_form() {
-        let definition = TrajectoryFmu { robot: Robot::Ur10 };
+        let definition = TrajectoryFmu {
+            robot: Robot::builtin("ur10").unwrap(),
+        };
         let description = runtime_description(&definition).unwrap();
         let mut model = TrajectoryModel::new(&description, trajectory::thesis_ur10()).unwrap();
         model.enter_initialization(0.0);
@@ -295,7 +285,7 @@ mod tests {
 
     #[test]
     fn every_declared_variable_is_known_to_the_model() {
-        for robot in Robot::ALL {
+        for robot in Robot::all() {
             let definition = TrajectoryFmu { robot };
             let description = runtime_description(&definition).unwrap();
             let mut model = definition.instantiate(&description).unwrap();

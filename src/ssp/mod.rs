@@ -46,7 +46,7 @@ use xml::{
 use crate::control::Law;
 use crate::dynamics::ArmState;
 use crate::fmu::{FmuKind, Robot, package, runtime_description};
-use crate::scenarios::{self, DISTURBANCE_ROWS, PlantUncertainty, Scenario};
+use crate::scenarios::{DISTURBANCE_ROWS, PlantUncertainty, Scenario};
 use crate::simulate::SimulationConfig;
 use crate::trajectory::Trajectory;
 use crate::uncertainty::{Disturbance, DisturbanceKind, Uncertainty};
@@ -285,32 +285,38 @@ fn values_of<const N: usize>(scenario: LoopScenario<N>) -> LoopValues {
 pub fn loop_values(robot: Robot, law: Law, set: ParameterSetName) -> Result<LoopValues, SspError> {
     let kind = set.disturbance().unwrap_or(DisturbanceKind::None);
     let nominal = set == ParameterSetName::Nominal;
-    fn finish<const N: usize>(mut scenario: LoopScenario<N>, nominal: bool) -> LoopValues {
-        if nominal {
-            scenario.uncertainty = Uncertainty::nominal();
-        }
-        values_of(scenario)
+    match thesis_table(robot) {
+        Some(table) => (table.loop_values)(law, kind, nominal),
+        None => Err(SspError::Invalid(format!(
+            "arm {:?}: the thesis' parameter sets are for its three arms only",
+            robot.name()
+        ))),
     }
-    Ok(match robot {
-        Robot::Rr => finish(
-            table_scenario(scenarios::table_5_3(), scenarios::rr_uncertainty(), law, kind)?,
-            nominal,
-        ),
-        Robot::Scara => finish(
-            table_scenario(scenarios::table_5_6(), scenarios::scara_uncertainty(), law, kind)?,
-            nominal,
-        ),
-        Robot::Ur10 => finish(
-            table_scenario(scenarios::table_5_10(), scenarios::ur10_uncertainty(), law, kind)?,
-            nominal,
-        ),
-        Robot::Loaded(arm) => {
-            return Err(SspError::Invalid(format!(
-                "arm {:?}: the thesis' parameter sets are for its three arms only",
-                arm.name
-            )));
-        }
-    })
+}
+
+/// The thesis table of a built-in arm's registry entry, if it has one.
+fn thesis_table(robot: Robot) -> Option<&'static crate::arms::ThesisTable> {
+    match robot {
+        Robot::Builtin(arm) => arm.thesis_table.as_ref(),
+        Robot::Loaded(_) => None,
+    }
+}
+
+/// The values of the `law` loop in the row of `kind` of a thesis table (`table`, with the
+/// arm's `uncertainty`); `nominal` takes the plant's uncertainty away. The hook of the
+/// built-in arms' registry entries ([`crate::arms::ThesisTable`]).
+pub(crate) fn thesis_loop_values<const N: usize>(
+    table: Vec<Scenario<N>>,
+    uncertainty: PlantUncertainty<N>,
+    law: Law,
+    kind: DisturbanceKind,
+    nominal: bool,
+) -> Result<LoopValues, SspError> {
+    let mut scenario = table_scenario(table, uncertainty, law, kind)?;
+    if nominal {
+        scenario.uncertainty = Uncertainty::nominal();
+    }
+    Ok(values_of(scenario))
 }
 
 /// One component of a package: its name, its FMU and that FMU's description.
@@ -502,12 +508,7 @@ fn component_parameters(member: &Member, values: &[(String, f64)]) -> Result<Vec
 }
 
 fn set_description(robot: Robot, law: Law, set: ParameterSetName) -> String {
-    let table = match robot {
-        Robot::Rr => "5.3",
-        Robot::Scara => "5.6",
-        Robot::Ur10 => "5.10",
-        Robot::Loaded(_) => "-",
-    };
+    let table = thesis_table(robot).map_or("-", |table| table.label);
     let what = match set {
         ParameterSetName::Nominal => "nominal arm (no perturbation, payload, friction or disturbance)".to_owned(),
         other => {
@@ -674,7 +675,8 @@ pub fn write_closed_loops(fmu_dir: &Path) -> Result<Vec<PathBuf>, SspError> {
     let out_dir = fmu_dir.join(SSP_DIR);
     std::fs::create_dir_all(&out_dir)?;
     let mut written = Vec::new();
-    for robot in Robot::ALL {
+    // The built-in arms with a thesis table (the parameter sets come from it).
+    for robot in Robot::all().filter(|robot| thesis_table(*robot).is_some()) {
         for law in Law::ALL {
             let path = write_closed_loop(robot, law, fmu_dir, &out_dir)?;
             for set in ParameterSetName::ALL {

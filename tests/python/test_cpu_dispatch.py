@@ -22,6 +22,7 @@ from functools import cache
 import pytest
 
 from conftest import REPO_ROOT, cargo
+from robofmu.master import ARMS
 
 pytestmark = pytest.mark.skipif(
     platform.machine() not in ("x86_64", "AMD64"), reason="the dispatch exists on x86-64 only"
@@ -55,7 +56,7 @@ def test_emulated_cpu_takes_the_expected_path(cpu):
     assert run(["dynamics_dump", "--cpu-path"], cpu).strip() == EMULATED[cpu]
 
 
-@pytest.mark.parametrize("arm", ["rr", "scara", "ur10"])
+@pytest.mark.parametrize("arm", list(ARMS))
 def test_dynamics_are_bit_identical_on_both_paths(arm):
     args = ["dynamics_dump", "--arm", arm, "--count", "50", "--seed", "11"]
     native = run(args, None)
