@@ -86,7 +86,7 @@ fn a_stiff_loaded_arm_gets_an_internal_step_that_divides_1_ms() {
 
 #[test]
 fn the_thesis_arms_keep_1_ms() {
-    for robot in Robot::ALL {
+    for robot in Robot::all() {
         assert_eq!(robot.default_internal_step(), NOMINAL_STEP, "{}", robot.name());
     }
 }

@@ -24,7 +24,7 @@ use crate::control::gain_rule::{SAMPLE_CONFIGURATIONS, sample_configuration};
 use crate::dynamics::damping_stable_step;
 use crate::dynamics::description::{ArmDescription, MAX_JOINTS};
 use crate::dynamics::{Arm, JointKind, JointVector};
-use crate::trajectory::{Sinusoid, Trajectory, default_sinusoid};
+use crate::trajectory::{Sinusoid, Trajectory};
 
 /// `resources/` file with the arm (an arm file of ours, JSON).
 pub const ARM_RESOURCE: &str = "robofmu_arm.json";
@@ -136,7 +136,7 @@ pub fn check_arm_name(name: &str) -> Result<(), String> {
              not starting with a digit (--name)"
         ));
     }
-    if Robot::ALL.iter().any(|robot| robot.name() == name) {
+    if Robot::builtin(name).is_some() {
         return Err(format!(
             "arm name {name:?} is a built-in arm's: choose another with --name"
         ));
@@ -183,12 +183,7 @@ impl LoadedArm {
         }
         let description = arm_from_text(json, ArmFormat::Json).map_err(|error| error.to_string())?;
         let arm_json = json.to_owned();
-        let damping_limit = with_joint_count!(description.dof(), N => {
-                let arm = description.to_arm::<N>().map_err(|e| e.to_string())?;
-                let samples = (0..SAMPLE_CONFIGURATIONS).map(|k| sample_configuration(&arm, k));
-                damping_stable_step(&arm, samples).map_err(|e| format!("arm {:?}: {e}", description.name))?
-            },
-            else return Err(format!("arm {:?} has {} joints: 1 to {MAX_JOINTS} are supported", description.name, description.dof())));
+        let internal_step = stable_internal_step(&description)?;
         let digest: String = Sha256::digest(arm_json.as_bytes())
             .iter()
             .map(|byte| format!("{byte:02x}"))
@@ -209,7 +204,7 @@ impl LoadedArm {
             description,
             arm_json,
             digest,
-            internal_step: default_internal_step(damping_limit),
+            internal_step,
         }));
         interned
             .lock()
@@ -230,14 +225,7 @@ impl LoadedArm {
     /// The reference of the arm's trajectory FMU by default, per joint
     /// ([`crate::trajectory::default_sinusoid`] of its limits).
     pub fn default_trajectory(&self) -> Vec<Sinusoid> {
-        self.description
-            .joints
-            .iter()
-            .map(|joint| {
-                let l = &joint.limits;
-                default_sinusoid(l.lower, l.upper, l.velocity, joint.joint.kind() == JointKind::Prismatic)
-            })
-            .collect()
+        crate::arms::default_reference(&self.description)
     }
 
     /// The limits of the plant's `torque_limit_preset = 1`: the arm file's (URDF's `<limit
@@ -289,6 +277,19 @@ impl LoadedArm {
 /// thesis' loop and of the built-in plants.
 pub const NOMINAL_STEP: f64 = 1e-3;
 
+/// The plant's default `internal_step` for `description`: [`default_internal_step`] of its
+/// [`damping_stable_step`] over the gain rule's sample configurations. An error names a
+/// joint count beyond [`MAX_JOINTS`] or a degenerate mass matrix.
+pub fn stable_internal_step(description: &ArmDescription) -> Result<f64, String> {
+    let damping_limit = with_joint_count!(description.dof(), N => {
+            let arm = description.to_arm::<N>().map_err(|e| e.to_string())?;
+            let samples = (0..SAMPLE_CONFIGURATIONS).map(|k| sample_configuration(&arm, k));
+            damping_stable_step(&arm, samples).map_err(|e| format!("arm {:?}: {e}", description.name))?
+        },
+        else return Err(format!("arm {:?} has {} joints: 1 to {MAX_JOINTS} are supported", description.name, description.dof())));
+    Ok(default_internal_step(damping_limit))
+}
+
 /// The plant's default `internal_step` for an arm whose viscous damping RK4 integrates
 /// stably up to `damping_limit` ([`damping_stable_step`]): 1 ms when half that limit
 /// allows it, otherwise 1 ms / k for the smallest whole k with 1 ms / k ≤ limit / 2, so
@@ -314,8 +315,14 @@ pub fn kind_from_resources(resource_dir: &Path) -> Result<Option<FmuKind>, Strin
     }
     let read =
         |path: &Path| std::fs::read_to_string(path).map_err(|error| format!("cannot read {}: {error}", path.display()));
+    kind_from_texts(&read(&marker_path)?, &read(&resource_dir.join(ARM_RESOURCE))?).map(Some)
+}
+
+/// The FMU kind of a loaded arm's FMU from the texts of its two resource files,
+/// [`KIND_RESOURCE`] and [`ARM_RESOURCE`].
+pub fn kind_from_texts(marker: &str, arm_json: &str) -> Result<FmuKind, String> {
     let marker: serde_json::Value =
-        serde_json::from_str(&read(&marker_path)?).map_err(|error| format!("resources/{KIND_RESOURCE}: {error}"))?;
+        serde_json::from_str(marker).map_err(|error| format!("resources/{KIND_RESOURCE}: {error}"))?;
     let field = |key: &str| {
         marker
             .get(key)
@@ -323,15 +330,14 @@ pub fn kind_from_resources(resource_dir: &Path) -> Result<Option<FmuKind>, Strin
             .ok_or(format!("resources/{KIND_RESOURCE} has no string {key:?}"))
     };
     let (name, kind) = (field("name")?, field("kind")?);
-    let arm = LoadedArm::from_json(name, &read(&resource_dir.join(ARM_RESOURCE))?)
-        .map_err(|error| format!("resources/{ARM_RESOURCE}: {error}"))?;
+    let arm = LoadedArm::from_json(name, arm_json).map_err(|error| format!("resources/{ARM_RESOURCE}: {error}"))?;
     let robot = Robot::Loaded(arm);
-    Ok(Some(match kind {
+    Ok(match kind {
         "plant" => FmuKind::Plant(robot),
         "trajectory" => FmuKind::Trajectory(robot),
         law => FmuKind::Controller(
             robot,
             Law::from_name(law).ok_or(format!("resources/{KIND_RESOURCE}: unknown kind {law:?}"))?,
         ),
-    }))
+    })
 }
