@@ -1,7 +1,8 @@
 //! The bar of issue 11 over plant seeds: every feedback law on every arm, the tables'
 //! uncertainty at ±20 % and ±30 %, every disturbance row, on the seeds given (default
-//! 101..=104), through the native simulator (all cores). Prints one line per case and
-//! the worst cases.
+//! 101..=104), through the native simulator (all cores). Prints one line per case: mean
+//! and worst RMSE, worst chattering averaged over joints (`chat`) and on the worst joint
+//! (`worst joint`, the bar's measure: ≤ 1 N·m per 1 ms step for every law but FBL).
 //!
 //!     cargo run --release --example control_bar -- [first_seed] [count]
 
@@ -18,6 +19,8 @@ struct Row {
     size: f64,
     rmse: f64,
     chattering: f64,
+    /// The worst joint's mean |Δτ| (the bar's measure).
+    worst_joint: f64,
 }
 
 fn cases<const N: usize>(base: &[Scenario<N>], seeds: &[u64]) -> Vec<(Scenario<N>, u64, f64)> {
@@ -48,9 +51,9 @@ fn run<const N: usize>(list: Vec<(Scenario<N>, u64, f64)>, rows: &Mutex<Vec<Row>
                         break;
                     };
                     s.config.record_history = false;
-                    let (rmse, chattering) = match s.run() {
-                        Ok(r) => (r.metrics.rmse, r.metrics.chattering),
-                        Err(_) => (f64::INFINITY, f64::INFINITY),
+                    let (rmse, chattering, worst_joint) = match s.run() {
+                        Ok(r) => (r.metrics.rmse, r.metrics.chattering, r.metrics.chattering_joint.max()),
+                        Err(_) => (f64::INFINITY, f64::INFINITY, f64::INFINITY),
                     };
                     rows.lock().unwrap().push(Row {
                         name: s.name(),
@@ -58,6 +61,7 @@ fn run<const N: usize>(list: Vec<(Scenario<N>, u64, f64)>, rows: &Mutex<Vec<Row>
                         size,
                         rmse,
                         chattering,
+                        worst_joint,
                     });
                 }
             });
@@ -114,20 +118,22 @@ fn main() {
     let mut i = 0;
     while i < rows.len() {
         let mut j = i;
-        let (mut worst, mut chat, mut mean) = (0.0f64, 0.0f64, 0.0);
+        let (mut worst, mut chat, mut joint, mut mean) = (0.0f64, 0.0f64, 0.0f64, 0.0);
         while j < rows.len() && rows[j].name == rows[i].name && rows[j].size == rows[i].size {
             worst = worst.max(rows[j].rmse);
             chat = chat.max(rows[j].chattering);
+            joint = joint.max(rows[j].worst_joint);
             mean += rows[j].rmse;
             j += 1;
         }
         println!(
-            "{:45} p={:.1} mean {:.4} worst {:.4} chat {:.4}",
+            "{:45} p={:.1} mean {:.4} worst {:.4} chat {:.4} worst joint {:.4}",
             rows[i].name,
             rows[i].size,
             mean / (j - i) as f64,
             worst,
-            chat
+            chat,
+            joint
         );
         i = j;
     }

@@ -939,7 +939,7 @@ const EPSILON_UNITS: &str = "Where it differs: table 5.9 gives every law the sam
      for the sliding laws (rad/s) and of z for RFBL (rad, z = (ė + ζω e)/k_d with our P), so one number is a \
      different layer per law; ASMC's ρ adapts (eq. 4.35) under its sampled-loop ceiling instead of climbing \
      to a cap; and SMC-MERL's finite-time surface is stiffer than SMC-ERL's linear one near e = 0 (slope up \
-     to 4ω = 80 1/s at its error floor against λ = 20 1/s), so where it is lowest its surface, not its \
+     to 2ω = 40 1/s at its error floor against λ = 20 1/s), so where it is lowest its surface, not its \
      reaching law, is why.";
 
 /// The rest of the thesis' uncertainty (§4): each table's "No Error" row again with the
@@ -951,12 +951,15 @@ fn imperfection_section(out: &mut String, study: &Study, imperfect: &Study) {
         out,
         "## Actuator saturation, measurement noise and delay (§4), over the same seeds\n\n\
          The \"{base}\" row of tables 5.3, 5.6 and 5.10 again, with one imperfection switched on each \
-         (src/scenarios.rs): the rated torque limit (UR10: {:?} N·m; RR and SCARA: {}× the peak nominal \
-         effort along the reference), Gaussian noise on the measured q and q̇ (σ = {} rad, {} rad/s on \
+         (src/scenarios.rs): the rated torque limit (UR10: {:?} N·m; RR and SCARA: {}× the peak effort of \
+         the nominal arm carrying the tables' payload along the reference, RR {:.3?} N·m, SCARA {:.3?} N·m \
+         / N), Gaussian noise on the measured q and q̇ (σ = {} rad, {} rad/s on \
          every joint, seed {}), and a measurement delay of k = {} communication steps. Aggregate RMSE, \
          mean ± 95 % interval over the plant seeds; the first row repeats the one without imperfection.\n",
         scenarios::UR10_RATED_TORQUE,
         scenarios::RATED_EFFORT_FACTOR,
+        scenarios::rated_effort(&robofmu::dynamics::rr(), &robofmu::trajectory::thesis_rr()).as_slice(),
+        scenarios::rated_effort(&robofmu::dynamics::scara(), &robofmu::trajectory::thesis_scara()).as_slice(),
         scenarios::NOISE_Q_STD,
         scenarios::NOISE_QD_STD,
         scenarios::NOISE_SEED,

@@ -76,6 +76,14 @@ pub fn scaled_disturbance<const N: usize>(arm: &Arm<N>, trajectory: &Trajectory<
     -(peak * DISTURBANCE_FRACTION).component_mul(&sign)
 }
 
+/// Payload of the tables' RR plant, kg (at the last link's frame origin, as
+/// [`Uncertainty::apply`] places it).
+pub const RR_PAYLOAD_MASS: f64 = 0.2;
+/// Payload of the tables' SCARA plant, kg.
+pub const SCARA_PAYLOAD_MASS: f64 = 2.0;
+/// Payload of the tables' UR10 plant, kg.
+pub const UR10_PAYLOAD_MASS: f64 = 2.0;
+
 /// The uncertainty of one robot, without its disturbance (see the module table).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlantUncertainty<const N: usize> {
@@ -107,7 +115,7 @@ impl<const N: usize> PlantUncertainty<N> {
 pub fn rr_uncertainty() -> PlantUncertainty<2> {
     PlantUncertainty {
         perturbation: Perturbation::new(0.2, 1),
-        payload_mass: 0.2,
+        payload_mass: RR_PAYLOAD_MASS,
         friction: JointVector::repeat(0.1),
         disturbance_amplitude: scaled_disturbance(&rr(), &thesis_rr()),
     }
@@ -117,7 +125,7 @@ pub fn rr_uncertainty() -> PlantUncertainty<2> {
 pub fn scara_uncertainty() -> PlantUncertainty<4> {
     PlantUncertainty {
         perturbation: Perturbation::new(0.3, 2),
-        payload_mass: 2.0,
+        payload_mass: SCARA_PAYLOAD_MASS,
         friction: JointVector::repeat(0.1),
         disturbance_amplitude: scaled_disturbance(&scara(), &thesis_scara()),
     }
@@ -127,7 +135,7 @@ pub fn scara_uncertainty() -> PlantUncertainty<4> {
 pub fn ur10_uncertainty() -> PlantUncertainty<6> {
     PlantUncertainty {
         perturbation: Perturbation::new(0.3, 3),
-        payload_mass: 2.0,
+        payload_mass: UR10_PAYLOAD_MASS,
         friction: JointVector::repeat(0.1),
         disturbance_amplitude: scaled_disturbance(&ur10(), &thesis_ur10()),
     }
@@ -461,7 +469,11 @@ pub fn table_5_10() -> Vec<Scenario<6>> {
 pub const UR10_RATED_TORQUE: [f64; 6] = [330.0, 330.0, 150.0, 56.0, 56.0, 56.0];
 
 /// For arms without a manufacturer (RR, SCARA): the rated effort is this multiple of the
-/// peak nominal effort along the thesis reference ([`peak_reference_effort`]).
+/// peak effort of the nominal arm carrying its rated payload along the thesis reference
+/// ([`rated_effort_carrying`]). The factor is the margin for what the model does not know:
+/// the tables perturb every mass and inertia by up to 30 % (the declared model error of the
+/// gain rule, 1/(1 − 0.3) = 1.43), and a feedback law needs headroom above the reference's
+/// effort to remove an error.
 pub const RATED_EFFORT_FACTOR: f64 = 2.0;
 
 /// Standard deviation of the measurement noise on q (rad, or m on a prismatic joint): a
@@ -481,14 +493,45 @@ pub const TORQUE_LIMIT_ROW: &str = "No Error + torque limit";
 pub const NOISE_ROW: &str = "No Error + noise";
 pub const DELAY_ROW: &str = "No Error + delay k=5";
 
-/// The rated effort per joint: [`UR10_RATED_TORQUE`] for the UR10, else
-/// [`RATED_EFFORT_FACTOR`] × the peak nominal effort along `trajectory`.
+/// The payload the rated effort of a built-in arm without a manufacturer's rating is sized
+/// for: the tables' ([`RR_PAYLOAD_MASS`], [`SCARA_PAYLOAD_MASS`]); 0 for any other name.
+pub fn rated_payload_mass(arm_name: &str) -> f64 {
+    match arm_name {
+        "rr" => RR_PAYLOAD_MASS,
+        "scara" => SCARA_PAYLOAD_MASS,
+        _ => 0.0,
+    }
+}
+
+/// The rated effort per joint of a built-in arm: [`UR10_RATED_TORQUE`] for the UR10, else
+/// [`rated_effort_carrying`] its rated payload ([`rated_payload_mass`]): for RR and SCARA
+/// [`RATED_EFFORT_FACTOR`] × the peak effort of the nominal arm carrying the tables'
+/// payload along `trajectory`. Sized on the loaded arm because a payload at the tip is what
+/// the tables' plants carry and what a joint near the tip feels most (SCARA joint 4: 2 × the
+/// bare arm's peak is 1.88 N·m, the tables' perturbed plant with its 2 kg needs 2.11 N·m).
 pub fn rated_effort<const N: usize>(arm: &Arm<N>, trajectory: &Trajectory<N>) -> JointVector<N> {
     if N == 6 && arm.name == "ur10" {
         JointVector::from_iterator(UR10_RATED_TORQUE.iter().copied())
     } else {
-        peak_reference_effort(arm, trajectory).0 * RATED_EFFORT_FACTOR
+        rated_effort_carrying(arm, trajectory, rated_payload_mass(&arm.name))
     }
+}
+
+/// [`RATED_EFFORT_FACTOR`] × the peak effort along `trajectory` ([`peak_reference_effort`])
+/// of `arm` carrying a point mass of `payload_mass` kg at its last link's frame origin (where
+/// [`Uncertainty::apply`] puts the tables' payload); `payload_mass = 0` is the bare arm.
+pub fn rated_effort_carrying<const N: usize>(
+    arm: &Arm<N>,
+    trajectory: &Trajectory<N>,
+    payload_mass: f64,
+) -> JointVector<N> {
+    let mut carrying = arm.clone();
+    if payload_mass > 0.0
+        && let Some(end_link) = carrying.links.last_mut()
+    {
+        *end_link = end_link.with_point_mass(payload_mass, nalgebra::Vector3::zeros());
+    }
+    peak_reference_effort(&carrying, trajectory).0 * RATED_EFFORT_FACTOR
 }
 
 /// The three imperfection rows of a disturbance table: each of its "No Error" cells again

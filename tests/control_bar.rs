@@ -5,10 +5,11 @@
 //! it bit for bit, tests/python/test_fmu_closed_loop.py); `ROBOFMU_BAR_SEEDS=a,b` checks
 //! other seeds.
 //!
-//! Bar: RMSE ≤ 0.5 rad; every boundary-layer law's chattering (mean |τ_k − τ_{k−1}| per
-//! 1 ms step averaged over joints, the tables' measure) ≤ 1 N·m (the worst joint is printed
-//! too: on the UR10 shoulder the smooth torque profile alone is ~0.4 N·m per step); the best of RFBL/ARFBL/MARFBL ≥ 20 % better than
-//! FBL on RR and UR10, not worse on SCARA; UR10 ASMC RMSE ≤ 0.15 at every ε.
+//! Bar: RMSE ≤ 0.5 rad; every boundary-layer law's chattering ≤ 1 N·m **on every joint**:
+//! the worst joint's mean |τ_k − τ_{k−1}| per 1 ms step (the mean over joints, the tables'
+//! measure, is printed beside it; on the UR10 shoulder the smooth torque profile alone is
+//! ~0.4 N·m per step); the best of RFBL/ARFBL/MARFBL ≥ 20 % better than FBL on RR and UR10,
+//! not worse on SCARA; UR10 ASMC RMSE ≤ 0.15 at every ε.
 
 use std::sync::Mutex;
 
@@ -128,14 +129,18 @@ fn every_law_holds_the_bar_on_unseen_plants() {
             o.epsilon.map_or(String::new(), |e| format!(" ε = {e}"))
         );
         println!(
-            "{label}: rmse {:.4}, chattering {:.4} N·m (worst joint {:.4})",
-            o.rmse, o.chattering, o.worst_joint_chattering
+            "{label}: rmse {:.4}, chattering worst joint {:.4} N·m (mean over joints {:.4})",
+            o.rmse, o.worst_joint_chattering, o.chattering
         );
         if !within(o.rmse, RMSE_BAR) {
             failures.push(format!("{label}: rmse {} > {RMSE_BAR}", o.rmse));
         }
-        if o.law != Law::Fbl && !within(o.chattering, CHATTERING_BAR) {
-            failures.push(format!("{label}: chattering {} > {CHATTERING_BAR} N·m", o.chattering));
+        // Every boundary-layer law (all feedback laws but FBL), on its worst joint.
+        if o.law != Law::Fbl && !within(o.worst_joint_chattering, CHATTERING_BAR) {
+            failures.push(format!(
+                "{label}: worst joint's chattering {} > {CHATTERING_BAR} N·m",
+                o.worst_joint_chattering
+            ));
         }
         if o.arm == "ur10" && o.law == Law::Asmc && !within(o.rmse, ASMC_UR10_BAR) {
             failures.push(format!("{label}: rmse {} > {ASMC_UR10_BAR}", o.rmse));

@@ -256,7 +256,8 @@ class ClosedLoopResult:
 def metrics(q_ref: np.ndarray, q: np.ndarray, tau: np.ndarray) -> dict:
     """RMSE of docs/conventions.md over all communication points, summed in increasing k
     like the native MetricsAccumulator: per-joint and aggregate RMSE, max |tau|,
-    chattering = mean |Δτ|. ``np.cumsum`` adds strictly in order (unlike ``np.sum``'s
+    chattering = mean |Δτ| per joint, averaged over joints (``chattering``, the tables'
+    measure) and on the worst joint (``chattering_worst_joint``, the bar's). ``np.cumsum`` adds strictly in order (unlike ``np.sum``'s
     pairwise sums), so these are the native accumulator's bits."""
     e = q_ref - q
     samples = len(e)
@@ -276,6 +277,7 @@ def metrics(q_ref: np.ndarray, q: np.ndarray, tau: np.ndarray) -> dict:
         "max_abs_tau": float(np.max(np.abs(tau))),
         "chattering_joint": chattering_joint,
         "chattering": chattering / e.shape[1],
+        "chattering_worst_joint": float(np.max(chattering_joint)),
     }
 
 

@@ -8,7 +8,7 @@
 //! * PD (FBL, robust FBL family): K_P = ω² I, K_D = 2ζω I (ë + K_D ė + K_P e = 0, eq. 4.3).
 //! * Surfaces (SMC family): λ = ω, the slope of s = ė + λ e (eq. 4.36), so that e decays
 //!   at the same rate on the surface as FBL's dominant mode at ζ = 1; SMC-ERL's reaching
-//!   rate K₁ = ω; SMC-MERL's μ₁ = μ₂ = ω/2.
+//!   rate K₁ = ω; SMC-MERL's μ₁ = μ₂ = ω/2, its surface slope capped at 2ω near e = 0.
 //! * Switching gains from the declared uncertainty, per joint, at the worst of a fixed set
 //!   of sample configurations of the nominal arm ([`ArmScales`]):
 //!   effort bound  φ_i = m (|ĝ_i| + D̂_ii φ_M) + d̄_i  (N·m or N),
@@ -341,7 +341,8 @@ impl<const N: usize> GainRule<N> {
     }
 
     /// ε of SMC-ERL/MERL: inside the layer ṡ = −(K₁ + K₂/ε) s, so
-    /// ε = max_i K₂_i/(g − K₁) (and K₁ is reduced to g/2 if it is not below g).
+    /// ε = max_i K₂_i/(g − K₁) (and K₁ is reduced to g/2 if it is not below g). SMC-MERL
+    /// passes K₁ plus its surface's peak slope, which feeds ė back beside K₁ (eq. 4.41).
     pub fn reaching_layer(&self, k1: f64, k2: &JointVector<N>) -> f64 {
         let room = (self.layer_rate() - k1).max(0.5 * self.layer_rate());
         k2.max() / room

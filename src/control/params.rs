@@ -118,12 +118,12 @@ pub trait Gains<const N: usize>: Clone + Sized {
 
     /// Sets the named gains; an unknown name is an error (a typo must not pass silently).
     fn set_by_name(&mut self, values: &[(&str, f64)]) -> Result<(), GainError> {
-        set_by_name_of(&mut |v| self.visit(v), values)
+        set_by_name_of(&mut |v| self.visit(v), values).map(drop)
     }
 
     /// Sets every gain from a slice in [`Gains::parameter_list`] order.
     fn set_in_order(&mut self, values: &[f64]) -> Result<(), GainError> {
-        set_in_order_of(&mut |v| self.visit(v), values)
+        set_in_order_of(&mut |v| self.visit(v), values, None).map(drop)
     }
 }
 
@@ -141,34 +141,61 @@ fn list_of(visit: &mut dyn FnMut(&mut ParameterVisitor<'_>)) -> Vec<ParameterInf
     list
 }
 
-fn set_by_name_of(visit: &mut dyn FnMut(&mut ParameterVisitor<'_>), values: &[(&str, f64)]) -> Result<(), GainError> {
+/// Sets the named parameters; an unknown name is an error. Returns, per visited parameter
+/// (in visit order), whether it was set.
+fn set_by_name_of(
+    visit: &mut dyn FnMut(&mut ParameterVisitor<'_>),
+    values: &[(&str, f64)],
+) -> Result<Vec<bool>, GainError> {
     let mut found = vec![false; values.len()];
+    let mut touched = Vec::new();
     let mut apply = |name: &str, _unit: &'static str, _description: &'static str, value: &mut f64| {
+        let mut set = false;
         for (k, (wanted, new_value)) in values.iter().enumerate() {
             if *wanted == name {
                 *value = *new_value;
                 found[k] = true;
+                set = true;
             }
         }
+        touched.push(set);
     };
     visit(&mut ParameterVisitor::new(&mut apply));
     match found.iter().position(|f| !f) {
         Some(k) => Err(GainError(format!("unknown parameter {:?}", values[k].0))),
-        None => Ok(()),
+        None => Ok(touched),
     }
 }
 
-fn set_in_order_of(visit: &mut dyn FnMut(&mut ParameterVisitor<'_>), values: &[f64]) -> Result<(), GainError> {
+/// Sets every parameter from `values` in visit order. Returns, per parameter, whether it
+/// counts as set: `explicit[k]` when given, else whether `values[k]` differs (in bits)
+/// from the value it replaced (a list of values carries no record of what was set).
+fn set_in_order_of(
+    visit: &mut dyn FnMut(&mut ParameterVisitor<'_>),
+    values: &[f64],
+    explicit: Option<&[bool]>,
+) -> Result<Vec<bool>, GainError> {
+    if let Some(explicit) = explicit
+        && explicit.len() != values.len()
+    {
+        return Err(GainError(format!(
+            "got {} parameter values and {} set-flags",
+            values.len(),
+            explicit.len()
+        )));
+    }
     let mut index = 0;
+    let mut touched = Vec::with_capacity(values.len());
     let mut apply = |_name: &str, _unit: &'static str, _description: &'static str, value: &mut f64| {
         if let Some(new_value) = values.get(index) {
+            touched.push(explicit.map_or(new_value.to_bits() != value.to_bits(), |e| e[index]));
             *value = *new_value;
         }
         index += 1;
     };
     visit(&mut ParameterVisitor::new(&mut apply));
     if index == values.len() {
-        Ok(())
+        Ok(touched)
     } else {
         Err(GainError(format!(
             "expected {index} parameter values, got {}",
@@ -182,20 +209,26 @@ fn values_of<const N: usize, G: Gains<N>>(gains: &G) -> Vec<f64> {
 }
 
 /// The design parameters (feedback laws only) followed by the law's gains: what an FMU
-/// and a scenario set. A gain left at its default follows the rule (or the thesis preset)
-/// for the design as set; a gain set to any other value is taken as given.
+/// and a scenario set. A gain that was not set follows the rule (or the thesis preset) for
+/// the design as set; a gain that was set — by name, or through an FMU's setter — is taken
+/// as given, even when it was set to exactly its default value.
 #[derive(Clone)]
 struct Tuned<const N: usize, G> {
     design: Option<DesignSpec<N>>,
     gains: G,
+    /// Per gain, in the gains' parameter order: set explicitly.
+    set: Vec<bool>,
 }
 
 impl<const N: usize, G: Gains<N>> Tuned<N, G> {
     fn defaults(nominal: &Arm<N>, feedback: bool) -> Result<Self, GainError> {
         let design = DesignSpec::default_for(nominal);
+        let gains = G::from_rule(&GainRule::new(nominal, design)?);
+        let count = gains.parameter_list().len();
         Ok(Self {
             design: feedback.then_some(design),
-            gains: G::from_rule(&GainRule::new(nominal, design)?),
+            gains,
+            set: vec![false; count],
         })
     }
 
@@ -206,19 +239,26 @@ impl<const N: usize, G: Gains<N>> Tuned<N, G> {
         self.gains.visit(visitor);
     }
 
-    /// The gains for the design as set (see the type's docs); `defaults` is the untouched
-    /// parameter set.
-    fn resolve(&self, nominal: &Arm<N>, defaults: &Self) -> Result<G, GainError> {
+    /// Records which gains were set, from per-parameter flags in [`Tuned::visit`] order
+    /// (design parameters first: they are always used as set, so their flags are dropped).
+    fn mark(&mut self, touched: &[bool]) {
+        let design_count = self.design.map_or(0, |mut d| list_of(&mut |v| d.visit(v)).len());
+        for (flag, touched) in self.set.iter_mut().zip(touched.iter().skip(design_count)) {
+            *flag |= *touched;
+        }
+    }
+
+    /// The gains for the design as set (see the type's docs).
+    fn resolve(&self, nominal: &Arm<N>) -> Result<G, GainError> {
         let base = match self.design {
             Some(design) if design.thesis_preset => G::for_arm(&nominal.name),
             Some(design) => G::from_rule(&GainRule::new(nominal, design)?),
             None => G::for_arm(&nominal.name),
         };
         let set = values_of(&self.gains);
-        let untouched = values_of(&defaults.gains);
         let mut resolved: Vec<f64> = values_of(&base);
         for k in 0..resolved.len() {
-            if set[k].to_bits() != untouched[k].to_bits() {
+            if self.set[k] {
                 resolved[k] = set[k];
             }
         }
@@ -364,12 +404,13 @@ impl Law {
             feedback: bool,
             overrides: &[(&str, f64)],
         ) -> Result<Vec<ParameterInfo>, GainError> {
-            let defaults = Tuned::<N, G>::defaults(nominal, feedback)?;
-            let mut tuned = defaults.clone();
-            set_by_name_of(&mut |v| tuned.visit(v), overrides)?;
+            let mut tuned = Tuned::<N, G>::defaults(nominal, feedback)?;
+            let touched = set_by_name_of(&mut |v| tuned.visit(v), overrides)?;
+            tuned.mark(&touched);
             let mut resolved = Tuned {
                 design: tuned.design,
-                gains: tuned.resolve(nominal, &defaults)?,
+                gains: tuned.resolve(nominal)?,
+                set: tuned.set,
             };
             Ok(list_of(&mut |v| resolved.visit(v)))
         }
@@ -397,31 +438,45 @@ impl Law {
         self.build_with(nominal, |visit| set_by_name_of(visit, overrides))
     }
 
-    /// As [`Law::build`], with every parameter given in [`Law::parameters`] order.
+    /// As [`Law::build`], with every parameter given in [`Law::parameters`] order. A plain
+    /// list does not say which values were set: a gain counts as set when its value differs
+    /// (in bits) from its default. [`Law::build_from_set_values`] takes the flags.
     pub fn build_from_values<const N: usize>(
         self,
         nominal: Arm<N>,
         values: &[f64],
     ) -> Result<Box<dyn Controller<N>>, GainError> {
-        self.build_with(nominal, |visit| set_in_order_of(visit, values))
+        self.build_with(nominal, |visit| set_in_order_of(visit, values, None))
+    }
+
+    /// As [`Law::build_from_values`], with `set[k]` telling whether parameter k was set
+    /// (what an FMU's setters record): a set gain is used as given even when it equals its
+    /// default, an unset one follows the rule for the design as set.
+    pub fn build_from_set_values<const N: usize>(
+        self,
+        nominal: Arm<N>,
+        values: &[f64],
+        set: &[bool],
+    ) -> Result<Box<dyn Controller<N>>, GainError> {
+        self.build_with(nominal, |visit| set_in_order_of(visit, values, Some(set)))
     }
 
     fn build_with<const N: usize>(
         self,
         nominal: Arm<N>,
-        mut configure: impl FnMut(&mut dyn FnMut(&mut ParameterVisitor<'_>)) -> Result<(), GainError>,
+        mut configure: impl FnMut(&mut dyn FnMut(&mut ParameterVisitor<'_>)) -> Result<Vec<bool>, GainError>,
     ) -> Result<Box<dyn Controller<N>>, GainError> {
-        type Configure<'a> = dyn FnMut(&mut dyn FnMut(&mut ParameterVisitor<'_>)) -> Result<(), GainError> + 'a;
+        type Configure<'a> = dyn FnMut(&mut dyn FnMut(&mut ParameterVisitor<'_>)) -> Result<Vec<bool>, GainError> + 'a;
         fn make<const N: usize, G: Gains<N>, C: Controller<N> + 'static>(
             nominal: Arm<N>,
             feedback: bool,
             configure: &mut Configure<'_>,
             construct: fn(Arm<N>, G) -> Result<C, GainError>,
         ) -> Result<Box<dyn Controller<N>>, GainError> {
-            let defaults = Tuned::<N, G>::defaults(&nominal, feedback)?;
-            let mut tuned = defaults.clone();
-            configure(&mut |v| tuned.visit(v))?;
-            let gains = tuned.resolve(&nominal, &defaults)?;
+            let mut tuned = Tuned::<N, G>::defaults(&nominal, feedback)?;
+            let touched = configure(&mut |v| tuned.visit(v))?;
+            tuned.mark(&touched);
+            let gains = tuned.resolve(&nominal)?;
             Ok(Box::new(construct(nominal, gains)?))
         }
         let configure = &mut configure;
@@ -437,5 +492,62 @@ impl Law {
             Law::SmcMerl => make(nominal, f, configure, SmcMerl::new),
             Law::Asmc => make(nominal, f, configure, Asmc::new),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::ControlInput;
+    use crate::dynamics::rr;
+
+    fn value(list: &[ParameterInfo], name: &str) -> f64 {
+        list.iter().find(|p| p.name == name).map(|p| p.default).unwrap()
+    }
+
+    /// A gain set to exactly its default while the bandwidth changes keeps the value set;
+    /// the gains not set follow the rule at the new bandwidth.
+    #[test]
+    fn a_gain_set_to_its_default_counts_as_set() {
+        let defaults = Law::Fbl.parameters_for(&rr());
+        let kp_default = value(&defaults, "kp[1]");
+        assert_eq!(kp_default, 400.0, "ω² at the default ω = 20 rad/s");
+        let resolved = Law::Fbl
+            .resolved_parameters(&rr(), &[("design.bandwidth", 30.0), ("kp[1]", kp_default)])
+            .unwrap();
+        assert_eq!(value(&resolved, "kp[1]"), kp_default, "set, so kept");
+        assert_eq!(value(&resolved, "kp[2]"), 900.0, "not set: the rule at ω = 30");
+
+        // The FMU path: values in parameter order with the setters' flags.
+        let mut values: Vec<f64> = defaults.iter().map(|p| p.default).collect();
+        let mut set = vec![false; values.len()];
+        let bandwidth = defaults.iter().position(|p| p.name == "design.bandwidth").unwrap();
+        let kp1 = defaults.iter().position(|p| p.name == "kp[1]").unwrap();
+        values[bandwidth] = 30.0;
+        set[bandwidth] = true;
+        set[kp1] = true;
+        let input = ControlInput {
+            q_ref: JointVector::from_element(0.1),
+            ..ControlInput::default()
+        };
+        let flagged = Law::Fbl
+            .build_from_set_values(rr(), &values, &set)
+            .unwrap()
+            .torque(&input);
+        let by_name = Law::Fbl
+            .build(rr(), &[("design.bandwidth", 30.0), ("kp[1]", kp_default)])
+            .unwrap()
+            .torque(&input);
+        let rule = Law::Fbl.build(rr(), &[("design.bandwidth", 30.0)]).unwrap().torque(&input);
+        assert_eq!(flagged, by_name);
+        assert_ne!(flagged, rule, "kp[1] = 400 is not the rule's 900 at ω = 30");
+        // Without flags a list cannot tell: the legacy reading takes the rule.
+        assert_eq!(Law::Fbl.build_from_values(rr(), &values).unwrap().torque(&input), rule);
+    }
+
+    #[test]
+    fn set_flags_must_match_the_values() {
+        let values: Vec<f64> = Law::Fbl.parameters_for(&rr()).iter().map(|p| p.default).collect();
+        assert!(Law::Fbl.build_from_set_values(rr(), &values, &[true]).is_err());
     }
 }

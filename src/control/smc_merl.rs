@@ -17,7 +17,8 @@
 //!   e δ^{r−1} (continuous at δ), and a_i is its slope δ^{r−1}: s and a stay consistent
 //!   (a ė is exactly d/dt of the surface terms), so the reaching law 4.38 holds
 //!   everywhere; only inside δ the surface is linear instead of finite-time. δ = 1e-3,
-//!   k/l = 3/5: slope ≤ 15.8 μ₂ (the preset; the gain rule takes δ ≈ 5.5e-3, slope 4ω).
+//!   k/l = 3/5: slope ≤ 15.8 μ₂ (the preset; the gain rule takes δ = 1/32, slope
+//!   [`FLOOR_SLOPE_FACTOR`] ω = 2ω).
 //!
 //! Diagnostics: s, V = ½ sᵀs, V̇ its backward difference.
 
@@ -30,6 +31,10 @@ use super::gain_rule::GainRule;
 use super::params::{GainError, Gains, ParameterVisitor};
 use super::smc::sliding_lyapunov;
 use super::{ControlInput, Controller, ControllerSnapshot, Diagnostics, SampledLoop};
+
+/// The gain rule's cap of the surface slope a at e = 0, in units of ω: μ₂ δ^{k/l−1} = 2ω,
+/// so the finite-time surface (4.37) is at most twice as stiff as the linear one near e = 0.
+pub const FLOOR_SLOPE_FACTOR: f64 = 2.0;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SmcMerlGains<const N: usize> {
@@ -72,22 +77,29 @@ impl<const N: usize> Gains<N> for SmcMerlGains<N> {
     }
 
     /// μ₁ = μ₂ = ω/2 (near e ~ 0.1 rad the surface's slope is then ≈ λ = ω), K₁ = ω,
-    /// K₂ = η and ε as SMC-ERL; m/p, k/l as the preset; the error floor where the k/l
-    /// term's slope μ₂ δ^{k/l−1} is 4ω (δ = 8^{−5/2} ≈ 5.5e-3 rad): the surface is at most
-    /// four times as stiff as the linear one near e = 0, so the a ė term's torque stays
-    /// smooth at 1 kHz (with δ = 1e-3 the UR10 base joints' mean |Δτ| exceeded 1 N·m).
+    /// K₂ = η; m/p, k/l as the preset; the error floor where the k/l term's slope
+    /// μ₂ δ^{k/l−1} is a_max = [`FLOOR_SLOPE_FACTOR`] ω = 2ω (δ = 4^{−5/2} = 1/32 rad).
+    ///
+    /// ε counts that slope: in 4.41 the a ė term goes through the same D̂ as K₁ s and
+    /// K₂ sat(s/ε), so inside the layer ė is fed back at a + K₁ + K₂/ε, not K₁ + K₂/ε
+    /// (SMC-ERL's layer, whose surface 4.36 adds only λ). The layer is therefore sized as
+    /// SMC-ERL's with K₁ + a_max in place of K₁, ε = max_i K₂_i/(g − K₁ − a_max), as
+    /// RFBL's subtracts k_d. Sized without a (ε = K₂/(g − K₁)) and with a_max = 4ω, the
+    /// UR10 shoulder's mean |Δτ| per 1 ms step reached 1.1 N·m on the bar's plants: the
+    /// elbow's near-limit loop, coupled through D̂₂₃; with δ = 1e-3 it was higher still.
     fn from_rule(rule: &GainRule<N>) -> Self {
         let k2 = rule.acceleration_bound;
         let preset = Self::for_arm("");
         let mu2 = 0.5 * rule.lambda;
         let exponent = preset.k / preset.l;
+        let slope_cap = FLOOR_SLOPE_FACTOR * rule.lambda;
         Self {
             mu1: JointVector::repeat(0.5 * rule.lambda),
             mu2: JointVector::repeat(mu2),
             k1: JointVector::repeat(rule.lambda),
             k2,
-            epsilon: rule.reaching_layer(rule.lambda, &k2),
-            error_floor: libm::pow(4.0 * rule.lambda / mu2, 1.0 / (exponent - 1.0)),
+            epsilon: rule.reaching_layer(rule.lambda + slope_cap, &k2),
+            error_floor: libm::pow(slope_cap / mu2, 1.0 / (exponent - 1.0)),
             ..preset
         }
     }

@@ -193,6 +193,9 @@ struct ControllerModel<const N: usize> {
     nominal: Arm<N>,
     defaults: Vec<f64>,
     gains: Vec<f64>,
+    /// Per parameter: set through `fmi2SetReal` since the last reset (a gain set, even to
+    /// its default value, is used as given; one not set follows the rule for the design).
+    set: Vec<bool>,
     controller: Option<Box<dyn Controller<N>>>,
     input: ControlInput<N>,
     /// The `delay_steps` parameter as set.
@@ -250,6 +253,7 @@ impl<const N: usize> ControllerModel<N> {
             law,
             nominal,
             gains: defaults.clone(),
+            set: vec![false; defaults.len()],
             defaults,
             controller: None,
             input: ControlInput::default(),
@@ -283,7 +287,7 @@ impl<const N: usize> ControllerModel<N> {
     /// The law built from the current gains, or the gain that is wrong.
     fn build(&self) -> Result<Box<dyn Controller<N>>, VariableError> {
         self.law
-            .build_from_values(self.nominal.clone(), &self.gains)
+            .build_from_set_values(self.nominal.clone(), &self.gains, &self.set)
             .map_err(|error| {
                 let culprit = self.culprit(&error.0);
                 VariableError::new(self.layout.parameters.get(culprit), format!("is rejected: {}", error.0))
@@ -292,7 +296,7 @@ impl<const N: usize> ControllerModel<N> {
 
     /// The parameter a gain error is about. Messages start with the gain's name, either a
     /// scalar (`rho_max = …`) or a whole vector (`kp must be positive definite`); for a
-    /// vector, the entry that is not finite and positive, or else the first one changed.
+    /// vector, the entry that is not finite and positive, or else the first one set.
     fn culprit(&self, message: &str) -> usize {
         let parameters = self.law.parameters::<N>(&self.nominal.name);
         let base = |name: &str| name.split('[').next().unwrap_or(name).to_owned();
@@ -306,7 +310,7 @@ impl<const N: usize> ControllerModel<N> {
             .iter()
             .copied()
             .find(|&k| !(self.gains[k].is_finite() && self.gains[k] > 0.0))
-            .or_else(|| named.iter().copied().find(|&k| self.gains[k] != self.defaults[k]))
+            .or_else(|| named.iter().copied().find(|&k| self.set[k]))
             .or(named.first().copied())
             .unwrap_or(0)
     }
@@ -410,6 +414,7 @@ impl<const N: usize> Model for ControllerModel<N> {
     fn set_real(&mut self, vr: ValueReference, value: f64) -> Result<(), VariableError> {
         if let Some(k) = self.layout.parameters.index_of(vr) {
             self.gains[k] = value;
+            self.set[k] = true;
             // The ABI allows this only before initialization ends: rebuild on next use.
             self.controller = None;
             self.evaluated = None;
@@ -495,6 +500,7 @@ impl<const N: usize> Model for ControllerModel<N> {
 
     fn reset(&mut self) {
         self.gains.clone_from(&self.defaults);
+        self.set.fill(false);
         self.checked_step = None;
         self.warning = None;
         self.controller = None;
@@ -541,6 +547,10 @@ impl<const N: usize> Model for ControllerModel<N> {
             out.vector(q);
             out.vector(qd);
         }
+        // Appended last, so that a state saved before the flags existed still loads.
+        for flag in &self.set {
+            out.bool(*flag);
+        }
     }
 
     fn restore_state(&mut self, input: &mut StateReader<'_>) -> Result<(), StateError> {
@@ -577,6 +587,17 @@ impl<const N: usize> Model for ControllerModel<N> {
         }
         let delay_line =
             DelayLine::from_parts(slots, head, filled).ok_or(StateError("the saved delay line is inconsistent"))?;
+        // The set-flags; a state without them (saved before they were recorded) counts a
+        // gain as set where it differs from its default, as those versions did.
+        let set = if input.is_empty() {
+            gains
+                .iter()
+                .zip(&self.defaults)
+                .map(|(gain, default)| gain.to_bits() != default.to_bits())
+                .collect()
+        } else {
+            (0..count).map(|_| input.bool()).collect::<Result<Vec<bool>, _>>()?
+        };
         let snapshot = ControllerSnapshot {
             adaptive_gain,
             rate_point: has_point.then_some((t, v, c)),
@@ -585,6 +606,7 @@ impl<const N: usize> Model for ControllerModel<N> {
         };
         // Everything read: commit.
         let previous = std::mem::replace(&mut self.gains, gains);
+        let previous_set = std::mem::replace(&mut self.set, set);
         let controller = if built {
             match self.build() {
                 Ok(mut controller) => {
@@ -593,6 +615,7 @@ impl<const N: usize> Model for ControllerModel<N> {
                 }
                 Err(_) => {
                     self.gains = previous;
+                    self.set = previous_set;
                     return Err(StateError("the saved gains do not make a valid controller"));
                 }
             }
@@ -652,5 +675,53 @@ mod tests {
         model.set_real(kp2, -5.0).unwrap();
         let error = model.exit_initialization().unwrap_err();
         assert_eq!(error.value_reference, kp2, "{error:?}");
+    }
+
+    /// "Set" means set: a gain set to exactly its default while the bandwidth changes is
+    /// used as set, also after a state round trip; a state saved without the flags (the
+    /// format before them) still loads, reading a gain equal to its default as unset.
+    #[test]
+    fn a_gain_set_to_its_default_stays_set() {
+        let definition = ControllerFmu {
+            robot: Robot::Rr,
+            law: Law::Fbl,
+        };
+        let description = runtime_description(&definition).unwrap();
+        let vr = |name: &str| description.value_reference(name).unwrap();
+        let mut model = definition.instantiate(&description).unwrap();
+        model.set_real(vr("design.bandwidth"), 30.0).unwrap();
+        model.set_real(vr("kp[1]"), 400.0).unwrap();
+        let input = ControlInput {
+            q_ref: JointVector::from_element(0.1),
+            ..ControlInput::default()
+        };
+        for (i, name) in ["q_ref[1]", "q_ref[2]"].into_iter().enumerate() {
+            model.set_real(vr(name), input.q_ref[i]).unwrap();
+        }
+        model.exit_initialization().unwrap();
+        let tau = |model: &mut Box<dyn Model>| model.get_real(vr("tau[1]")).unwrap();
+        let set = Law::Fbl
+            .build(rr(), &[("design.bandwidth", 30.0), ("kp[1]", 400.0)])
+            .unwrap()
+            .torque(&input)[0];
+        let rule = Law::Fbl.build(rr(), &[("design.bandwidth", 30.0)]).unwrap().torque(&input)[0];
+        assert_ne!(set, rule);
+        assert_eq!(tau(&mut model).to_bits(), set.to_bits());
+
+        let mut out = StateWriter::new();
+        model.save_state(&mut out);
+        let bytes = out.into_bytes();
+        let mut restored = definition.instantiate(&description).unwrap();
+        let mut input_bytes = StateReader::new(&bytes);
+        restored.restore_state(&mut input_bytes).unwrap();
+        input_bytes.finish().unwrap();
+        assert_eq!(tau(&mut restored).to_bits(), set.to_bits());
+
+        let flags = Law::Fbl.parameters::<2>("rr").len();
+        let mut old = definition.instantiate(&description).unwrap();
+        let mut old_bytes = StateReader::new(&bytes[..bytes.len() - flags]);
+        old.restore_state(&mut old_bytes).unwrap();
+        old_bytes.finish().unwrap();
+        assert_eq!(tau(&mut old).to_bits(), rule.to_bits());
     }
 }

@@ -233,9 +233,12 @@ impl LoadedArm {
 
     /// The limits of the plant's `torque_limit_preset = 1`: the arm file's (URDF's `<limit
     /// effort>`) where every joint has a finite, positive one, the manufacturer's rating;
-    /// otherwise, as for the thesis arms, [`crate::scenarios::rated_effort`] along the
-    /// default reference.
-    pub fn rated_effort<const N: usize>(&self) -> JointVector<N> {
+    /// otherwise the rule of the thesis arms without a rating,
+    /// [`crate::scenarios::rated_effort_carrying`] along the default reference with no
+    /// payload (a loaded arm has no tables' payload; its name is not looked up, so an arm
+    /// called "ur10" does not get the UR10's ratings). An error (an arm that does not have
+    /// `N` joints) is returned, never a silent "no limit".
+    pub fn rated_effort<const N: usize>(&self) -> Result<JointVector<N>, String> {
         let efforts: Vec<f64> = self
             .description
             .joints
@@ -243,13 +246,19 @@ impl LoadedArm {
             .map(|joint| joint.limits.effort)
             .collect();
         if efforts.len() == N && efforts.iter().all(|effort| effort.is_finite() && *effort > 0.0) {
-            return JointVector::from_iterator(efforts);
+            return Ok(JointVector::from_iterator(efforts));
         }
+        let arm = self.arm::<N>()?;
         let joints = self.default_trajectory();
-        match self.arm::<N>() {
-            Ok(arm) => crate::scenarios::rated_effort(&arm, &Trajectory::new(std::array::from_fn(|i| joints[i]))),
-            // The joint count was checked when the arm was loaded.
-            Err(_) => JointVector::zeros(),
+        let trajectory = Trajectory::new(std::array::from_fn(|i| joints[i]));
+        let rated = crate::scenarios::rated_effort_carrying(&arm, &trajectory, 0.0);
+        if rated.iter().all(|effort| effort.is_finite() && *effort >= 0.0) {
+            Ok(rated)
+        } else {
+            Err(format!(
+                "the rated effort of arm {:?} along its default reference is not finite: {rated:?}",
+                self.name
+            ))
         }
     }
 

@@ -42,8 +42,8 @@ fn joint_types(prismatic: bool) -> [&'static str; 3] {
 }
 
 /// Computes the preset's limits when `torque_limit_preset = 1` asks for them (only then: it
-/// runs the arm's reference through its inverse dynamics).
-type RatedEffort<const N: usize> = Box<dyn Fn() -> JointVector<N> + Send + Sync>;
+/// runs the arm's reference through its inverse dynamics), or why they cannot be had.
+type RatedEffort<const N: usize> = Box<dyn Fn() -> Result<JointVector<N>, String> + Send + Sync>;
 
 /// What `torque_limit_preset = 1` means for `robot`, for the variable's description.
 fn rated_effort_text(robot: Robot) -> String {
@@ -55,8 +55,10 @@ fn rated_effort_text(robot: Robot) -> String {
             crate::scenarios::RATED_EFFORT_FACTOR
         ),
         _ => format!(
-            "{} x the peak nominal effort along the thesis reference, crate::scenarios::rated_effort",
-            crate::scenarios::RATED_EFFORT_FACTOR
+            "{} x the peak effort of the nominal arm carrying the tables' {} kg payload along the \
+             thesis reference, crate::scenarios::rated_effort",
+            crate::scenarios::RATED_EFFORT_FACTOR,
+            crate::scenarios::rated_payload_mass(robot.name())
         ),
     }
 }
@@ -212,17 +214,17 @@ impl FmuDefinition for PlantFmu {
             Robot::Rr => Box::new(PlantFmuModel::new(
                 description,
                 rr(),
-                Box::new(|| rated_effort(&rr(), &thesis_rr())),
+                Box::new(|| Ok(rated_effort(&rr(), &thesis_rr()))),
             )?),
             Robot::Scara => Box::new(PlantFmuModel::new(
                 description,
                 scara(),
-                Box::new(|| rated_effort(&scara(), &thesis_scara())),
+                Box::new(|| Ok(rated_effort(&scara(), &thesis_scara()))),
             )?),
             Robot::Ur10 => Box::new(PlantFmuModel::new(
                 description,
                 ur10(),
-                Box::new(|| rated_effort(&ur10(), &thesis_ur10())),
+                Box::new(|| Ok(rated_effort(&ur10(), &thesis_ur10()))),
             )?),
             Robot::Loaded(arm) => crate::with_joint_count!(arm.dof(), N => {
                 Box::new(PlantFmuModel::<N>::new(description, arm.arm::<N>()?, Box::new(|| arm.rated_effort::<N>()))?)
@@ -480,7 +482,9 @@ impl<const N: usize> PlantFmuModel<N> {
         })?;
         let mut imperfections = given;
         if p.torque_limit_preset == 1 {
-            let rated = (self.rated_effort)();
+            let rated = (self.rated_effort)().map_err(|error| {
+                VariableError::new(l.torque_limit_preset, format!("has no rated effort to give: {error}"))
+            })?;
             for i in 0..N {
                 if imperfections.torque_limit[i] == 0.0 {
                     imperfections.torque_limit[i] = rated[i];

@@ -143,6 +143,11 @@ impl<'a> StateReader<'a> {
         self.take(len)
     }
 
+    /// Nothing is left to read (an optional field appended by a later version is absent).
+    pub fn is_empty(&self) -> bool {
+        self.rest.is_empty()
+    }
+
     /// Everything was read: trailing bytes mean the state was written by something else.
     pub fn finish(self) -> Result<(), StateError> {
         if self.rest.is_empty() {

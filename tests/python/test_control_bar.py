@@ -14,7 +14,7 @@ from conftest import SUMMARIES
 from robofmu.master import run_closed_loop, scenario
 
 RMSE_BAR = 0.5
-CHATTERING_BAR = 1.0  # N·m per 1 ms step, averaged over joints (the tables' measure)
+CHATTERING_BAR = 1.0  # N·m per 1 ms step on every joint: the worst joint's mean |Δτ|
 
 
 def loop(name: str, seed: int, law: str | None = None, controller: dict | None = None) -> dict:
@@ -23,8 +23,8 @@ def loop(name: str, seed: int, law: str | None = None, controller: dict | None =
     arm, law = name.split(".")[0], law or s["law"]
     result = run_closed_loop(arm, law, 10.0, plant_params=s["plant"], controller_params=controller)
     m = result.metrics
-    chattering = m["chattering"]
-    SUMMARIES.setdefault("control bar (fmpy, 10 s)", {})[(f"{name} {law} seed {seed} {controller or ''}", "rmse / chattering")] = (
+    chattering = m["chattering_worst_joint"]
+    SUMMARIES.setdefault("control bar (fmpy, 10 s)", {})[(f"{name} {law} seed {seed} {controller or ''}", "rmse / worst joint's chattering")] = (
         f"{m['rmse']:.4f} / {chattering:.4f}"
     )
     return {"rmse": m["rmse"], "chattering": chattering}

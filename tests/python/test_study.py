@@ -156,6 +156,7 @@ def test_metrics_sum_in_order_like_the_native_accumulator():
     assert m["rmse"] == np.sqrt(mean_square / 3)
     assert m["rmse_joint"].tobytes() == np.sqrt(squared / len(e)).tobytes()
     assert m["chattering"] == chattering / 3
+    assert m["chattering_worst_joint"] == float(np.max(change / (len(e) - 1)))
 
 
 def test_local_cluster_of_two_workers(issue_study, tmp_path):
