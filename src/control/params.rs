@@ -538,7 +538,10 @@ mod tests {
             .build(rr(), &[("design.bandwidth", 30.0), ("kp[1]", kp_default)])
             .unwrap()
             .torque(&input);
-        let rule = Law::Fbl.build(rr(), &[("design.bandwidth", 30.0)]).unwrap().torque(&input);
+        let rule = Law::Fbl
+            .build(rr(), &[("design.bandwidth", 30.0)])
+            .unwrap()
+            .torque(&input);
         assert_eq!(flagged, by_name);
         assert_ne!(flagged, rule, "kp[1] = 400 is not the rule's 900 at ω = 30");
         // Without flags a list cannot tell: the legacy reading takes the rule.

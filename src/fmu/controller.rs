@@ -704,7 +704,10 @@ mod tests {
             .build(rr(), &[("design.bandwidth", 30.0), ("kp[1]", 400.0)])
             .unwrap()
             .torque(&input)[0];
-        let rule = Law::Fbl.build(rr(), &[("design.bandwidth", 30.0)]).unwrap().torque(&input)[0];
+        let rule = Law::Fbl
+            .build(rr(), &[("design.bandwidth", 30.0)])
+            .unwrap()
+            .torque(&input)[0];
         assert_ne!(set, rule);
         assert_eq!(tau(&mut model).to_bits(), set.to_bits());
 
