@@ -783,7 +783,7 @@ mod tests {
     fn holding_gravity_torque_keeps_the_arm_still() {
         let definition = PlantFmu { robot: Robot::Ur10 };
         let description = runtime_description(&definition).unwrap();
-        let mut model = PlantFmuModel::new(&description, ur10(), Box::new(JointVector::zeros)).unwrap();
+        let mut model = PlantFmuModel::new(&description, ur10(), Box::new(|| Ok(JointVector::zeros()))).unwrap();
         model.exit_initialization().unwrap();
         let gravity = ur10().gravity_torque(&JointVector::zeros(), &mut Workspace::new());
         for i in 0..6 {
@@ -799,7 +799,7 @@ mod tests {
     fn invalid_parameters_name_the_variable() {
         let definition = PlantFmu { robot: Robot::Rr };
         let description = runtime_description(&definition).unwrap();
-        let mut model = PlantFmuModel::new(&description, rr(), Box::new(JointVector::zeros)).unwrap();
+        let mut model = PlantFmuModel::new(&description, rr(), Box::new(|| Ok(JointVector::zeros()))).unwrap();
         let vr = |name: &str| description.value_reference(name).unwrap();
         model.set_real(vr("internal_step"), 0.0).unwrap();
         assert_eq!(
