@@ -100,18 +100,18 @@ impl Robot {
         }
     }
 
-    /// The limits of the plant's `torque_limit_preset = 1`.
-    pub fn rated_effort<const N: usize>(self) -> JointVector<N> {
+    /// The limits of the plant's `torque_limit_preset = 1`
+    /// ([`crate::scenarios::rated_effort`] for a built-in arm, [`LoadedArm::rated_effort`]
+    /// for a loaded one), or why they cannot be computed.
+    pub fn rated_effort<const N: usize>(self) -> Result<JointVector<N>, String> {
         match self {
             Robot::Builtin(_) => {
                 let joints = self.reference();
-                match self.arm::<N>() {
-                    Ok(arm) => {
-                        crate::scenarios::rated_effort(&arm, &Trajectory::new(std::array::from_fn(|i| joints[i])))
-                    }
-                    // The joint count was checked when the arm was loaded.
-                    Err(_) => JointVector::zeros(),
-                }
+                let arm = self.arm::<N>()?;
+                Ok(crate::scenarios::rated_effort(
+                    &arm,
+                    &Trajectory::new(std::array::from_fn(|i| joints[i])),
+                ))
             }
             Robot::Loaded(arm) => arm.rated_effort::<N>(),
         }

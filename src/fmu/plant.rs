@@ -40,8 +40,8 @@ fn joint_types(prismatic: bool) -> [&'static str; 3] {
 }
 
 /// Computes the preset's limits when `torque_limit_preset = 1` asks for them (only then: it
-/// runs the arm's reference through its inverse dynamics).
-type RatedEffort<const N: usize> = Box<dyn Fn() -> JointVector<N> + Send + Sync>;
+/// runs the arm's reference through its inverse dynamics), or why they cannot be had.
+type RatedEffort<const N: usize> = Box<dyn Fn() -> Result<JointVector<N>, String> + Send + Sync>;
 
 /// What `torque_limit_preset = 1` means for `robot`, for the variable's description.
 fn rated_effort_text(robot: Robot) -> String {
@@ -57,8 +57,10 @@ fn rated_effort_text(robot: Robot) -> String {
             crate::scenarios::RATED_EFFORT_FACTOR
         ),
         _ => format!(
-            "{} x the peak nominal effort along the thesis reference, crate::scenarios::rated_effort",
-            crate::scenarios::RATED_EFFORT_FACTOR
+            "{} x the peak effort of the nominal arm carrying the tables' {} kg payload along the \
+             thesis reference, crate::scenarios::rated_effort",
+            crate::scenarios::RATED_EFFORT_FACTOR,
+            crate::scenarios::rated_payload_mass(robot.name())
         ),
     }
 }
@@ -477,7 +479,9 @@ impl<const N: usize> PlantFmuModel<N> {
         })?;
         let mut imperfections = given;
         if p.torque_limit_preset == 1 {
-            let rated = (self.rated_effort)();
+            let rated = (self.rated_effort)().map_err(|error| {
+                VariableError::new(l.torque_limit_preset, format!("has no rated effort to give: {error}"))
+            })?;
             for i in 0..N {
                 if imperfections.torque_limit[i] == 0.0 {
                     imperfections.torque_limit[i] = rated[i];
@@ -779,7 +783,7 @@ mod tests {
             robot: Robot::builtin("ur10").unwrap(),
         };
         let description = runtime_description(&definition).unwrap();
-        let mut model = PlantFmuModel::new(&description, ur10(), Box::new(JointVector::zeros)).unwrap();
+        let mut model = PlantFmuModel::new(&description, ur10(), Box::new(|| Ok(JointVector::zeros()))).unwrap();
         model.exit_initialization().unwrap();
         let gravity = ur10().gravity_torque(&JointVector::zeros(), &mut Workspace::new());
         for i in 0..6 {
@@ -797,7 +801,7 @@ mod tests {
             robot: Robot::builtin("rr").unwrap(),
         };
         let description = runtime_description(&definition).unwrap();
-        let mut model = PlantFmuModel::new(&description, rr(), Box::new(JointVector::zeros)).unwrap();
+        let mut model = PlantFmuModel::new(&description, rr(), Box::new(|| Ok(JointVector::zeros()))).unwrap();
         let vr = |name: &str| description.value_reference(name).unwrap();
         model.set_real(vr("internal_step"), 0.0).unwrap();
         assert_eq!(
