@@ -162,7 +162,7 @@ fn platforms_are_read_from_library_headers() {
 }
 
 #[test]
-fn trajectory_declarations_follow_spec_section_4() {
+fn trajectory_declarations_follow_the_interface_document() {
     for (kind, n) in [
         (FmuKind::Trajectory(robofmu::fmu::Robot::builtin("rr").unwrap()), 2),
         (FmuKind::Trajectory(robofmu::fmu::Robot::builtin("scara").unwrap()), 4),
