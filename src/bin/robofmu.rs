@@ -91,15 +91,8 @@ enum Command {
         /// Print the modelDescription.xml instead
         #[arg(long)]
         xml: bool,
-        /// The URDF or arm file the FMU was built from (as for build --arm)
-        #[arg(long, value_name = "FILE")]
-        arm: Option<PathBuf>,
-        /// The arm's name given to build --arm [default: the file's robot name]
-        #[arg(long, requires = "arm")]
-        name: Option<String>,
-        /// The URDF link given to build --arm --tip
-        #[arg(long, value_name = "LINK", requires = "arm")]
-        tip: Option<String>,
+        #[command(flatten)]
+        arm: ArmArgs,
     },
     /// Check an SSP package: FMUs present, connections and parameters declared
     CheckSsp {
@@ -126,7 +119,14 @@ struct BuildArgs {
     /// Write the no-op variants (same modelDescription and library, plus resources/noop)
     #[arg(long)]
     noop: bool,
-    /// A URDF (.urdf, .xml) or an arm file of ours (.toml, .json): write its 11 FMUs only
+    #[command(flatten)]
+    arm: ArmArgs,
+}
+
+/// An arm of yours: `build --arm` writes its FMUs, `info --arm` describes them.
+#[derive(clap::Args)]
+struct ArmArgs {
+    /// A URDF (.urdf, .xml) or an arm file of ours (.toml, .json): build writes its 11 FMUs only
     #[arg(long, value_name = "FILE")]
     arm: Option<PathBuf>,
     /// The arm's name, the prefix of its model identifiers [default: the file's robot name]
@@ -135,6 +135,16 @@ struct BuildArgs {
     /// The URDF link that ends the actuated chain [default: the end of the longest chain]
     #[arg(long, value_name = "LINK", requires = "arm")]
     tip: Option<String>,
+}
+
+impl ArmArgs {
+    /// The arm of `--arm` under `--name`, cut at `--tip`; `None` without `--arm`.
+    fn load(&self) -> Result<Option<(&Path, &'static LoadedArm)>, String> {
+        let Some(path) = &self.arm else {
+            return Ok(None);
+        };
+        Ok(Some((path, load_arm(path, self.name.as_deref(), self.tip.as_deref())?)))
+    }
 }
 
 /// The platforms `build` ships when neither `--platforms` nor `--library` says otherwise.
@@ -152,9 +162,7 @@ fn main() -> ExitCode {
             model_identifier,
             xml,
             arm,
-            name,
-            tip,
-        } => info(&model_identifier, xml, arm.as_deref(), name.as_deref(), tip.as_deref()),
+        } => info(&model_identifier, xml, &arm),
         Command::CheckSsp { file, ssd } => check_ssp(&file, ssd.as_deref()),
     };
     match result {
@@ -306,13 +314,15 @@ type ArmFmu = (FmuKind, Box<dyn FmuDefinition>);
 /// The loaded arm of `build --arm`, its FMU kinds and their definitions, all checked before
 /// anything is built or written: a refusal leaves `--out` as it was.
 fn load_arm_fmus(args: &BuildArgs) -> Result<Option<Vec<ArmFmu>>, String> {
-    let Some(path) = &args.arm else {
+    if args.arm.arm.is_none() {
         return Ok(None);
-    };
+    }
     if args.noop {
         return Err("--noop is for the catalogue's FMUs, not with --arm".to_owned());
     }
-    let arm = load_arm(path, args.name.as_deref(), args.tip.as_deref())?;
+    let Some((_, arm)) = args.arm.load()? else {
+        return Ok(None);
+    };
     let mut fmus = Vec::new();
     for kind in arm.kinds() {
         let definition = kind.definition().ok_or(format!("{kind} is not implemented"))?;
@@ -496,9 +506,8 @@ fn list_json() -> Result<(), String> {
 
 /// The FMU `info` describes: `id` is a model identifier of the catalogue, of the arm of
 /// `arm` (a URDF or arm file, with `build --arm`'s `name` and `tip`), or an `.fmu` file.
-fn info_kind(id: &str, arm: Option<&Path>, name: Option<&str>, tip: Option<&str>) -> Result<FmuKind, String> {
-    if let Some(path) = arm {
-        let arm = load_arm(path, name, tip)?;
+fn info_kind(id: &str, arm: &ArmArgs) -> Result<FmuKind, String> {
+    if let Some((path, arm)) = arm.load()? {
         return arm
             .kinds()
             .into_iter()
@@ -553,8 +562,8 @@ fn fmu_file_kind(path: &Path) -> Result<FmuKind, String> {
     catalogue_kind(id).ok_or(format!("{}: {id} is not an FMU of the catalogue", path.display()))
 }
 
-fn info(id: &str, xml: bool, arm: Option<&Path>, name: Option<&str>, tip: Option<&str>) -> Result<(), String> {
-    let kind = info_kind(id, arm, name, tip)?;
+fn info(id: &str, xml: bool, arm: &ArmArgs) -> Result<(), String> {
+    let kind = info_kind(id, arm)?;
     let id = &kind.model_identifier();
     let definition = kind
         .definition()
