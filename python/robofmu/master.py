@@ -41,6 +41,7 @@ import os
 import shutil
 import subprocess
 import tempfile
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -192,6 +193,17 @@ class Unit:
             instanceName=instance_name,
         )
         self.instantiated = False
+        # fmi2Terminate is allowed only after initialization (FMI 2.0 §4.2.4's state
+        # machine): close() calls it only then, so that a start value or an
+        # exitInitializationMode that failed is the error the caller sees.
+        self.initialized = False
+
+    def enter_initialization(self):
+        self.slave.enterInitializationMode()
+
+    def exit_initialization(self):
+        self.slave.exitInitializationMode()
+        self.initialized = True
 
     def vr(self, name: str) -> int:
         try:
@@ -228,12 +240,21 @@ class Unit:
         return self.variables[name]
 
     def close(self):
-        if self.instantiated:
-            try:
+        """fmi2Terminate (when initialized) and fmi2FreeInstance. An instance that an
+        earlier call left in the error state refuses fmi2Terminate: that refusal is a
+        warning, not an exception, so that it neither keeps the instance from being freed
+        nor masks the error that made the caller close it."""
+        if not self.instantiated:
+            return
+        try:
+            if self.initialized:
                 self.slave.terminate()
-            finally:
-                self.slave.freeInstance()
+        except Exception as error:  # noqa: BLE001 - reported, and the instance is freed
+            warnings.warn(f"{self.md.modelName}: fmi2Terminate refused while closing: {error}", stacklevel=2)
+        finally:
+            self.slave.freeInstance()
             self.instantiated = False
+            self.initialized = False
 
 
 SCENARIO_PARAMS = REPO_ROOT / "target/release/examples/scenario_params"
@@ -428,9 +449,9 @@ class ClosedLoop:
     def _run_spec(self, steps: int, h: float) -> ClosedLoopResult:
         n = self.n
         for unit in self.units:
-            unit.slave.enterInitializationMode()
+            unit.enter_initialization()
         for unit in self.units:
-            unit.slave.exitInitializationMode()
+            unit.exit_initialization()
         time, q, qd, q_ref, tau, diag = self._record_arrays(steps)
         ctrl_inputs = np.empty(5 * n)
         plant, traj, ctrl = self.plant.slave, self.trajectory.slave, self.controller.slave
@@ -481,7 +502,7 @@ class ClosedLoop:
             pending_plant[:] = cache_ctrl[:n]
 
         for unit in self.units:
-            unit.slave.enterInitializationMode()
+            unit.enter_initialization()
         get_all()  # slave_simulator::setup reads the outputs after entering init mode
         for _ in range(len(self.units)):
             set_all()
@@ -489,7 +510,7 @@ class ClosedLoop:
             transfer()
         set_all()
         for unit in self.units:
-            unit.slave.exitInitializationMode()
+            unit.exit_initialization()
         get_all()
         transfer()
         time, q, qd, q_ref, tau, diag = self._record_arrays(steps)
@@ -666,9 +687,9 @@ class System:
         for name, unit in self.units.items():
             unit.instantiate(start_values.get(name), stop_time=None)
         for unit in self.units.values():
-            unit.slave.enterInitializationMode()
+            unit.enter_initialization()
         for unit in self.units.values():
-            unit.slave.exitInitializationMode()
+            unit.exit_initialization()
         records = {name: np.empty((steps + 1, port.n)) for name, port in self.output_ports.items()}
         time = np.empty(steps + 1)
         values: dict[str, np.ndarray] = {}

@@ -105,8 +105,8 @@ def replay_fmpy_ssp(arm: str, law: str, ssp: Path, parameter_set: str, stop_time
         for role in COMPONENTS:
             unit = getattr(loop, role)
             unit.instantiate(params[role], stop_time=None)
-            unit.slave.enterInitializationMode()
-            unit.slave.exitInitializationMode()
+            unit.enter_initialization()
+            unit.exit_initialization()
         ctrl_inputs = np.zeros(5 * n)
         plant_inputs = np.zeros(n)
         traj, ctrl, plant = loop.trajectory.slave, loop.controller.slave, loop.plant.slave

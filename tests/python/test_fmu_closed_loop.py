@@ -136,8 +136,8 @@ def test_torque_limit_noise_and_delay_parameters_act_through_fmpy():
 def _run_unit(unit: Unit, start: dict, inputs: list[str], signal, steps: int, h: float, outputs: list[str]):
     """A generator stepping one instance: set inputs signal(k), read outputs, doStep."""
     unit.instantiate(start)
-    unit.slave.enterInitializationMode()
-    unit.slave.exitInitializationMode()
+    unit.enter_initialization()
+    unit.exit_initialization()
     in_vrs = [unit.vr(v) for v in inputs]
     out_vrs = [unit.vr(v) for v in outputs]
     for k in range(steps):
@@ -210,3 +210,13 @@ def test_two_closed_loops_alive_at_once_equal_separate_runs():
     alone2 = run_closed_loop("ur10", "asmc", 0.5)
     np.testing.assert_array_equal(r1.tau, alone1.tau)
     np.testing.assert_array_equal(r2.tau, alone2.tau)
+
+
+def test_a_failed_initialization_is_the_error_the_caller_sees():
+    """Closing a loop whose start failed must not call fmi2Terminate on an instance that
+    was never initialized (the FMU refuses it, which used to replace the real error)."""
+    with pytest.raises(KeyError, match="no_such_gain"):
+        run_closed_loop("rr", "fbl", 0.01, controller_params={"no_such_gain": 1.0})
+    with pytest.raises(Exception, match="(?i)exitInitializationMode") as failed:
+        run_closed_loop("rr", "smc", 0.01, controller_params={"epsilon": -1.0})
+    assert "terminate" not in str(failed.value).lower()
