@@ -3,6 +3,7 @@
 //!
 //! ```toml
 //! name = "two_link"
+//! title = "Two-link planar arm"  # optional: one line for catalogue and FMU descriptions
 //! gravity = [0.0, 0.0, -9.81]
 //!
 //! [[joints]]
@@ -36,6 +37,7 @@ use crate::dynamics::{DhRow, Joint, JointKind, LinkInertia, PlacedJoint, Placeme
 #[serde(deny_unknown_fields)]
 struct ArmFile {
     name: String,
+    title: Option<String>,
     gravity: [f64; 3],
     joints: Vec<JointEntry>,
 }
@@ -134,8 +136,21 @@ fn line_at(text: &str, offset: usize) -> usize {
     text[..offset.min(text.len())].matches('\n').count() + 1
 }
 
-/// The arm of an arm file's text.
+/// An arm file as read: the arm and the file's `title`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ArmFileContents {
+    /// One line for documentation and FMU descriptions, when the file gives one.
+    pub title: Option<String>,
+    pub arm: ArmDescription,
+}
+
+/// The arm of an arm file's text (its `title` left out: see [`arm_file_from_text`]).
 pub fn arm_from_text(text: &str, format: ArmFormat) -> Result<ArmDescription, ArmError> {
+    arm_file_from_text(text, format).map(|contents| contents.arm)
+}
+
+/// The arm and the title of an arm file's text.
+pub fn arm_file_from_text(text: &str, format: ArmFormat) -> Result<ArmFileContents, ArmError> {
     let file: ArmFile = match format {
         ArmFormat::Toml => toml::from_str(text).map_err(|error| {
             ArmError::new(ArmErrorKind::Syntax, "arm file", error.message().to_owned())
@@ -159,6 +174,15 @@ pub fn arm_from_text(text: &str, format: ArmFormat) -> Result<ArmDescription, Ar
             "has no joints",
         ));
     }
+    if let Some(title) = &file.title
+        && (title.trim().is_empty() || title.chars().any(char::is_control))
+    {
+        return Err(ArmError::new(
+            ArmErrorKind::Invalid,
+            "title",
+            format!("{title:?} is not one line of text"),
+        ));
+    }
     let gravity = Vector3::from(file.gravity);
     if !gravity.iter().all(|v| v.is_finite()) {
         return Err(ArmError::new(ArmErrorKind::Invalid, "gravity", "must be finite"));
@@ -169,10 +193,13 @@ pub fn arm_from_text(text: &str, format: ArmFormat) -> Result<ArmDescription, Ar
         .enumerate()
         .map(|(i, entry)| joint_from_entry(i, entry))
         .collect::<Result<_, _>>()?;
-    Ok(ArmDescription {
-        name: file.name,
-        gravity,
-        joints,
+    Ok(ArmFileContents {
+        title: file.title,
+        arm: ArmDescription {
+            name: file.name,
+            gravity,
+            joints,
+        },
     })
 }
 

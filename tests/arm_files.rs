@@ -6,7 +6,7 @@ use std::path::Path;
 
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
-use robofmu::arm_file::{ArmFormat, arm_from_text, load_arm};
+use robofmu::arm_file::{ArmFormat, arm_file_from_text, arm_from_text, load_arm};
 use robofmu::dynamics::description::{ArmDescription, ArmErrorKind, MAX_JOINTS};
 use robofmu::dynamics::{Arm, JointVector, Workspace, rr, scara, ur10};
 
@@ -232,4 +232,46 @@ fn the_written_arm_file_reads_back_to_the_same_arm() {
     assert_eq!(once.joints[0].limits.lower, -1.5);
     assert!(once.joints[0].limits.effort.is_infinite());
     assert_eq!(once.joints[0].friction, 0.25);
+}
+
+#[test]
+fn an_arm_file_title_is_optional_one_line_text() {
+    let joint = format!(
+        "[[joints]]\ntype = \"revolute\"\ndh = {{ theta = 0.0, d = 0.0, a = 1.0, alpha = 0.0 }}\n{GOOD_LINK}\n"
+    );
+    let file = |title: &str| format!("name = \"titled\"\n{title}gravity = [0, 0, -9.81]\n{joint}");
+    let read = arm_file_from_text(&file("title = \"A titled arm\"\n"), ArmFormat::Toml).unwrap();
+    assert_eq!(read.title.as_deref(), Some("A titled arm"));
+    assert_eq!(read.arm, arm_from_text(&file(""), ArmFormat::Toml).unwrap());
+    assert_eq!(arm_file_from_text(&file(""), ArmFormat::Toml).unwrap().title, None);
+    // The thesis arms' files carry their catalogue titles; the arm is the same without.
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("arms/ur10.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let read = arm_file_from_text(&text, ArmFormat::Toml).unwrap();
+    assert_eq!(read.title.as_deref(), Some("UR10 arm (6 revolute joints)"));
+    assert_eq!(read.arm, load_arm(&path, None).unwrap());
+    // JSON takes it too (one schema).
+    let json = r#"{"name": "j", "title": "JSON arm", "gravity": [0, 0, -9.81], "joints": [
+        {"type": "revolute", "dh": {"theta": 0, "d": 0, "a": 1, "alpha": 0},
+         "link": {"mass": 1, "center_of_mass": [0, 0, 0], "inertia": {"ixx": 0.1, "iyy": 0.1, "izz": 0.1}}}]}"#;
+    assert_eq!(
+        arm_file_from_text(json, ArmFormat::Json).unwrap().title.as_deref(),
+        Some("JSON arm")
+    );
+    // Not text: a syntax error at its line.
+    let error = toml_error(&file("title = 3\n"));
+    assert_eq!((error.kind, error.line), (ArmErrorKind::Syntax, Some(2)), "{error}");
+    // Empty or more than one line.
+    for title in ["title = \"  \"\n", "title = \"two\\nlines\"\n"] {
+        let error = toml_error(&file(title));
+        assert_eq!(
+            (error.kind, error.element.as_str()),
+            (ArmErrorKind::Invalid, "title"),
+            "{error}"
+        );
+    }
+    // A misspelt key is still refused, naming it.
+    let error = toml_error(&file("titel = \"typo\"\n"));
+    assert_eq!(error.kind, ArmErrorKind::Syntax, "{error}");
+    assert!(error.problem.contains("titel"), "{error}");
 }

@@ -41,6 +41,7 @@ import os
 import shutil
 import subprocess
 import tempfile
+import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -56,10 +57,14 @@ from fmpy.fmi2 import (
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 FMU_DIR = Path(os.environ.get("ROBOFMU_FMU_DIR", REPO_ROOT / "fmus"))
-# The catalogue's arms and laws when no robofmu executable can print them: the one copy of
-# the registries of src/arms.rs and src/control/mod.rs in Python (tests/python/test_catalogue.py
-# checks it against `robofmu list --json`).
-FALLBACK_ARMS = {"rr": 2, "scara": 4, "ur10": 6}
+# The catalogue's arms and laws when no robofmu executable can print them: the arms read
+# from the arm files of arms/ as build.rs lists them (sorted by file name), the laws the one
+# copy of the registry of src/control/mod.rs in Python (tests/python/test_catalogue.py checks
+# both against `robofmu list --json`).
+FALLBACK_ARMS = {
+    path.stem: len(tomllib.loads(path.read_text(encoding="utf-8"))["joints"])
+    for path in sorted((REPO_ROOT / "arms").glob("*.toml"), key=lambda path: path.name.encode())
+}
 FALLBACK_LAWS = (
     "inverse_dynamics",
     "fbl",

@@ -17,7 +17,7 @@ use crate::dynamics::description::ArmDescription;
 use crate::dynamics::{Arm, JointKind, JointVector};
 use crate::trajectory::{Sinusoid, Trajectory};
 
-/// A built-in arm (an entry of [`crate::arms::BUILTIN_ARMS`]: the thesis' three), or an
+/// A built-in arm (an entry of [`crate::arms::BUILTIN_ARMS`], one per arm file of `arms/`), or an
 /// arm loaded from a file (`robofmu build --arm`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Robot {
@@ -47,7 +47,7 @@ impl Robot {
     /// For documentation and descriptions.
     pub fn title(self) -> &'static str {
         match self {
-            Robot::Builtin(arm) => arm.title,
+            Robot::Builtin(arm) => &arm.title,
             Robot::Loaded(arm) => &arm.title,
         }
     }
