@@ -185,9 +185,12 @@ pub fn default_reference(description: &ArmDescription) -> Vec<Sinusoid> {
 // `BUILTIN_ARM_FILES`: every `arms/*.toml`, sorted by file name (build.rs).
 include!(concat!(env!("OUT_DIR"), "/builtin_arm_files.rs"));
 
+/// Adds an arm's hooks to its entry.
+type AddHooks = fn(BuiltinArm) -> BuiltinArm;
+
 /// What the thesis adds to its arms, by arm name; an arm without an entry gets the defaults
 /// (module docs). Every name must be an arm file's (a unit test checks).
-static THESIS_HOOKS: &[(&str, fn(BuiltinArm) -> BuiltinArm)] = &[
+static THESIS_HOOKS: &[(&str, AddHooks)] = &[
     ("rr", |arm| {
         arm.with_reference(|| trajectory::thesis_rr().joints.to_vec())
             .with_icon_pose(&[0.7, 1.1])
