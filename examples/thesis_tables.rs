@@ -942,6 +942,88 @@ const EPSILON_UNITS: &str = "Where it differs: table 5.9 gives every law the sam
      to 2ω = 40 1/s at its error floor against λ = 20 1/s), so where it is lowest its surface, not its \
      reaching law, is why.";
 
+/// From when the torque-limit row is judged again: after the start-up clipping.
+const AFTER_START_UP: f64 = 3.0;
+
+/// What the rated torque limit does to each law of `table` on the table's own plant seed:
+/// the largest |τ_i|/limit_i commanded, the last time any joint is clipped, and the RMSE
+/// over t ≥ [`AFTER_START_UP`] with and without the limit. The loss of the torque-limit row
+/// is where the limit bites; this says when that is.
+fn torque_limit_start_up<const N: usize>(out: &mut String, table: Vec<Scenario<N>>, laws: &[Law]) {
+    let base_row = scenarios::DISTURBANCE_ROWS[0].1;
+    let limited = scenarios::imperfection_rows(&table);
+    let mut parts = Vec::new();
+    let mut back = true;
+    let mut last_clip = 0.0f64;
+    for law in laws {
+        let pick = |list: &[Scenario<N>], row: &str| list.iter().find(|s| s.row == row && s.law == *law).cloned();
+        let (Some(mut free), Some(mut held)) = (pick(&table, base_row), pick(&limited, scenarios::TORQUE_LIMIT_ROW))
+        else {
+            continue;
+        };
+        free.config.record_history = true;
+        held.config.record_history = true;
+        let (Ok(a), Ok(b)) = (free.run(), held.run()) else {
+            continue;
+        };
+        let limit = held.imperfections.torque_limit;
+        let (mut peak, mut clipped_until) = (0.0f64, 0.0f64);
+        for (t, tau) in b.history.time.iter().zip(&b.history.tau) {
+            for i in 0..N {
+                if limit[i] > 0.0 {
+                    let ratio = tau[i].abs() / limit[i];
+                    peak = peak.max(ratio);
+                    if ratio > 1.0 {
+                        clipped_until = clipped_until.max(*t);
+                    }
+                }
+            }
+        }
+        let late_rmse = |r: &SimulationResult<N>| {
+            let (mut sum, mut count) = (0.0, 0usize);
+            for ((t, q), q_ref) in r.history.time.iter().zip(&r.history.q).zip(&r.history.q_ref) {
+                if *t >= AFTER_START_UP {
+                    sum += (q_ref - q).norm_squared() / N as f64;
+                    count += 1;
+                }
+            }
+            (sum / count.max(1) as f64).sqrt()
+        };
+        let (free_late, held_late) = (late_rmse(&a), late_rmse(&b));
+        back &= held_late <= 1.1 * free_late + 1e-4 && clipped_until < AFTER_START_UP;
+        last_clip = last_clip.max(clipped_until);
+        let clipping = if clipped_until > 0.0 {
+            format!("clipped until t = {clipped_until:.2} s")
+        } else if peak > 1.0 {
+            "clipped at t = 0 only".to_owned()
+        } else {
+            "never clipped".to_owned()
+        };
+        parts.push(format!(
+            "{} commands up to {:.1}× the limit, {clipping}, RMSE over t ≥ {AFTER_START_UP} s {} (without the limit {})",
+            law_label(*law),
+            peak,
+            sig(held_late),
+            sig(free_late)
+        ));
+    }
+    let start_offset = (table[0].trajectory.sample(0.0).q - table[0].initial.q).amax();
+    let verdict = if back {
+        format!(
+            "every law is clipped only in the start-up (until t ≤ {last_clip:.2} s) and tracks as without the \
+             limit after it: what the rated torques slow down is the start from the initial state, up to \
+             {start_offset:.2} rad off q_d(0), not the tracking."
+        )
+    } else {
+        "the limit also costs tracking after the start-up for some law (numbers above).".to_owned()
+    };
+    let _ = writeln!(
+        out,
+        "- Where the torque limit bites (table seed): {}; {verdict}",
+        parts.join("; ")
+    );
+}
+
 /// The rest of the thesis' uncertainty (§4): each table's "No Error" row again with the
 /// rated torque limit, measurement noise and a delay, over the same seeds.
 fn imperfection_section(out: &mut String, study: &Study, imperfect: &Study) {
@@ -968,10 +1050,10 @@ fn imperfection_section(out: &mut String, study: &Study, imperfect: &Study) {
     let mut merged = study.clone();
     merged.extend(imperfect.iter().map(|(k, v)| (k.clone(), *v)));
     let all_rows: Vec<String> = std::iter::once(base).chain(rows).map(str::to_owned).collect();
-    for (table, title, laws) in [
-        ("5.3", "RR", &TABLE_5_3_LAWS[..]),
-        ("5.6", "SCARA", &TABLE_5_6_LAWS[..]),
-        ("5.10", "UR10", &TABLE_5_10_LAWS[..]),
+    for (table, title, laws, start_up) in [
+        ("5.3", "RR", &TABLE_5_3_LAWS[..], start_up_rr as fn(&mut String)),
+        ("5.6", "SCARA", &TABLE_5_6_LAWS[..], start_up_scara),
+        ("5.10", "UR10", &TABLE_5_10_LAWS[..], start_up_ur10),
     ] {
         let _ = writeln!(out, "### Table {table}: {title}\n");
         interval_grid(out, &merged, table, &all_rows, laws);
@@ -1008,9 +1090,24 @@ fn imperfection_section(out: &mut String, study: &Study, imperfect: &Study) {
                     suffering.join(", ")
                 },
             );
+            if row == scenarios::TORQUE_LIMIT_ROW {
+                start_up(out);
+            }
         }
         out.push('\n');
     }
+}
+
+fn start_up_rr(out: &mut String) {
+    torque_limit_start_up(out, scenarios::table_5_3(), &TABLE_5_3_LAWS);
+}
+
+fn start_up_scara(out: &mut String) {
+    torque_limit_start_up(out, scenarios::table_5_6(), &TABLE_5_6_LAWS);
+}
+
+fn start_up_ur10(out: &mut String) {
+    torque_limit_start_up(out, scenarios::table_5_10(), &TABLE_5_10_LAWS);
 }
 
 fn seed_section(out: &mut String, study: &Study, disturbance_rows: &[String], epsilon_rows: &[String]) {

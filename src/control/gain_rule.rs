@@ -34,6 +34,15 @@ use super::params::{GainError, ParameterVisitor};
 /// g·h of every boundary layer the rule sizes (see the module docs).
 pub const LAYER_STEP_GAIN: f64 = 0.5;
 
+/// The reaching laws' (SMC-ERL, SMC-MERL) layer rate as a share of [`GainRule::layer_rate`].
+/// Their switching term D̂ K₂ sat(s/ε) is an acceleration passed through D̂, so a layer
+/// at the sampled limit couples every joint's stiff loop into its neighbours: from the
+/// tables' unmatched start (0.37–0.68 rad off the reference) the UR10 shoulder's torque
+/// swung +5 700 → −1 500 N·m within 30 ms, the run's mean |Δτ| 1.3–1.45 N·m per step on
+/// the shoulder. A third of the rate (g h = (1 − m)/6) keeps that start-up below 0.6 N·m
+/// per step over 40 unseen plants (docs/control.md §3 gives the measurement).
+pub const REACHING_LAYER_SHARE: f64 = 1.0 / 3.0;
+
 /// The reaching authority of SMC/ASMC in units of φ_M ([`GainRule::switching_effort`]).
 pub const REACHING_FACTOR: f64 = 2.0;
 
@@ -341,10 +350,12 @@ impl<const N: usize> GainRule<N> {
     }
 
     /// ε of SMC-ERL/MERL: inside the layer ṡ = −(K₁ + K₂/ε) s, so
-    /// ε = max_i K₂_i/(g − K₁) (and K₁ is reduced to g/2 if it is not below g). SMC-MERL
-    /// passes K₁ plus its surface's peak slope, which feeds ė back beside K₁ (eq. 4.41).
+    /// ε = max_i K₂_i/(g_r − K₁) with g_r = [`REACHING_LAYER_SHARE`] g (and the room
+    /// g_r − K₁ is at least g_r/2). SMC-MERL passes K₁ plus its surface's peak slope, which
+    /// feeds ė back beside K₁ (eq. 4.41).
     pub fn reaching_layer(&self, k1: f64, k2: &JointVector<N>) -> f64 {
-        let room = (self.layer_rate() - k1).max(0.5 * self.layer_rate());
+        let rate = REACHING_LAYER_SHARE * self.layer_rate();
+        let room = (rate - k1).max(0.5 * rate);
         k2.max() / room
     }
 

@@ -50,7 +50,8 @@ impl<const N: usize> Gains<N> for SmcErlGains<N> {
     }
 
     /// λ = K₁ = ω; K₂_i = η_i, the declared-uncertainty acceleration bound; ε so that the
-    /// layer's ṡ = −(K₁ + K₂/ε) s has g h = ½ (docs/control.md).
+    /// layer's ṡ = −(K₁ + K₂/ε) s runs at the reaching laws' share of the sampled-limit rate
+    /// ([`super::gain_rule::REACHING_LAYER_SHARE`], docs/control.md).
     fn from_rule(rule: &GainRule<N>) -> Self {
         let k2 = rule.acceleration_bound;
         Self {

@@ -83,10 +83,9 @@ impl<const N: usize> Gains<N> for SmcMerlGains<N> {
     /// ε counts that slope: in 4.41 the a ė term goes through the same D̂ as K₁ s and
     /// K₂ sat(s/ε), so inside the layer ė is fed back at a + K₁ + K₂/ε, not K₁ + K₂/ε
     /// (SMC-ERL's layer, whose surface 4.36 adds only λ). The layer is therefore sized as
-    /// SMC-ERL's with K₁ + a_max in place of K₁, ε = max_i K₂_i/(g − K₁ − a_max), as
-    /// RFBL's subtracts k_d. Sized without a (ε = K₂/(g − K₁)) and with a_max = 4ω, the
-    /// UR10 shoulder's mean |Δτ| per 1 ms step reached 1.1 N·m on the bar's plants: the
-    /// elbow's near-limit loop, coupled through D̂₂₃; with δ = 1e-3 it was higher still.
+    /// SMC-ERL's with K₁ + a_max in place of K₁, ε = max_i K₂_i/(g_r − K₁ − a_max) at the
+    /// reaching laws' rate g_r ([`super::gain_rule::REACHING_LAYER_SHARE`]), as RFBL's
+    /// subtracts k_d.
     fn from_rule(rule: &GainRule<N>) -> Self {
         let k2 = rule.acceleration_bound;
         let preset = Self::for_arm("");
