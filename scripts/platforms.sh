@@ -95,6 +95,12 @@ fi
 "$MINGW-gcc" -shared -O2 -Wall -Wextra -Werror -o "$WINEPREFIX/drive_c/windows/system32/bcryptprimitives.dll" \
     scripts/wine/bcryptprimitives.c scripts/wine/bcryptprimitives.def -ladvapi32
 wine --version
+# One persistent wineserver for every wine process below, stopped when this script exits:
+# with the default (a server that quits 3 s after its last client) a test binary that
+# starts as the previous one's server is quitting can lose its connection ("wine client
+# error: recvmsg: Connection reset by peer", seen once in a fresh-clone run).
+wineserver -p
+trap 'wineserver -k 2>/dev/null || true' EXIT
 
 step "win64: cargo test --target $WINDOWS (Wine as runner) against the shipped DLL"
 export CARGO_TARGET_X86_64_PC_WINDOWS_GNU_RUNNER=wine
