@@ -44,24 +44,32 @@ struct Summary {
     final_rho_joint: Vec<f64>,
 }
 
-fn summarize<const N: usize>(result: &SimulationResult<N>) -> Summary {
+/// Aggregate RMSE over the communication points with t ≥ `start` only.
+fn rmse_after<const N: usize>(result: &SimulationResult<N>, start: f64) -> f64 {
     let h = &result.history;
-    let (mut sum, mut count, mut final_max) = (0.0, 0usize, 0.0f64);
-    let end = h.time.last().copied().unwrap_or(0.0);
+    let (mut sum, mut count) = (0.0, 0usize);
     for k in 0..h.len() {
-        let e = h.q_ref[k] - h.q[k];
-        if h.time[k] >= 1.0 - 1e-12 {
-            sum += e.norm_squared();
+        if h.time[k] >= start - 1e-12 {
+            sum += (h.q_ref[k] - h.q[k]).norm_squared();
             count += 1;
         }
+    }
+    (sum / (count.max(1) * N) as f64).sqrt()
+}
+
+fn summarize<const N: usize>(result: &SimulationResult<N>) -> Summary {
+    let h = &result.history;
+    let mut final_max = 0.0f64;
+    let end = h.time.last().copied().unwrap_or(0.0);
+    for k in 0..h.len() {
         if h.time[k] >= end - 2.0 - 1e-12 {
-            final_max = final_max.max(e.amax());
+            final_max = final_max.max((h.q_ref[k] - h.q[k]).amax());
         }
     }
     Summary {
         rmse: result.metrics.rmse,
         rmse_joint: result.metrics.rmse_joint.iter().copied().collect(),
-        rmse_after_1s: (sum / (count.max(1) * N) as f64).sqrt(),
+        rmse_after_1s: rmse_after(result, 1.0),
         final_max_error: final_max,
         max_abs_tau: result.metrics.max_abs_tau,
         chattering: result.metrics.chattering,
@@ -979,17 +987,7 @@ fn torque_limit_start_up<const N: usize>(out: &mut String, table: Vec<Scenario<N
                 }
             }
         }
-        let late_rmse = |r: &SimulationResult<N>| {
-            let (mut sum, mut count) = (0.0, 0usize);
-            for ((t, q), q_ref) in r.history.time.iter().zip(&r.history.q).zip(&r.history.q_ref) {
-                if *t >= AFTER_START_UP {
-                    sum += (q_ref - q).norm_squared() / N as f64;
-                    count += 1;
-                }
-            }
-            (sum / count.max(1) as f64).sqrt()
-        };
-        let (free_late, held_late) = (late_rmse(&a), late_rmse(&b));
+        let (free_late, held_late) = (rmse_after(&a, AFTER_START_UP), rmse_after(&b, AFTER_START_UP));
         back &= held_late <= 1.1 * free_late + 1e-4 && clipped_until < AFTER_START_UP;
         last_clip = last_clip.max(clipped_until);
         let clipping = if clipped_until > 0.0 {
