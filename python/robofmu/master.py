@@ -166,13 +166,31 @@ def unpacked(path: Path) -> tuple[Path, object]:
 LOG_LABELS = ("OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING")
 
 
-def collecting_callbacks(log: list[str]) -> fmi2CallbackFunctions:
-    """FMI callbacks whose logger appends "[STATUS] instance: message" to ``log`` instead
-    of printing (fmpy's default), so that a batch run can report what the FMU said."""
+def _log_line(instance_name: bytes, status: int, message: bytes) -> str:
+    label = LOG_LABELS[status] if 0 <= status < len(LOG_LABELS) else str(status)
+    # robofmu's FMUs hand the logger a printf-ready string, every `%` doubled (docs/interface.md,
+    # "Messages"); no C proxy formats it here, so undo the doubling.
+    text = message.decode("utf-8", "replace").replace("%%", "%")
+    return f"[{label}] {instance_name.decode('utf-8', 'replace')}: {text}"
+
+
+def collecting_callbacks(log: list[str] | None) -> fmi2CallbackFunctions:
+    """FMI callbacks of this instance's own: the logger appends "[STATUS] instance: message"
+    to ``log``, or prints that line when ``log`` is None.
+
+    Never fmpy's default callbacks: their logger goes through fmpy's native proxy, which
+    keeps the Python logger of the latest proxied callbacks in one process-wide pointer
+    (FMPy 0.3.32, `fmpy/logging`). After any `simulate_fmu(..., logger=f)` has returned,
+    that pointer names a freed ctypes thunk, and the next message of an FMU instantiated
+    with the defaults crashes the process (tests/python/test_fmu_closed_loop.py reproduces
+    it). The callbacks made here hold their logger for the Unit's lifetime."""
 
     def logger(_component, instance_name, status, _category, message):
-        label = LOG_LABELS[status] if 0 <= status < len(LOG_LABELS) else str(status)
-        log.append(f"[{label}] {instance_name.decode('utf-8', 'replace')}: {message.decode('utf-8', 'replace')}")
+        line = _log_line(instance_name, status, message)
+        if log is None:
+            print(line, flush=True)
+        else:
+            log.append(line)
 
     callbacks = fmi2CallbackFunctions()
     callbacks.logger = fmi2CallbackLoggerTYPE(logger)
@@ -183,11 +201,11 @@ def collecting_callbacks(log: list[str]) -> fmi2CallbackFunctions:
 
 class Unit:
     """One FMU instance with name-based access to its variables. With ``log``, the FMU's
-    logger messages go into that list (see ``collecting_callbacks``); otherwise fmpy
-    prints them."""
+    logger messages go into that list (see ``collecting_callbacks``); otherwise they are
+    printed."""
 
     def __init__(self, path: Path, instance_name: str, log: list[str] | None = None):
-        self.callbacks = None if log is None else collecting_callbacks(log)
+        self.callbacks = collecting_callbacks(log)
         self.path = Path(path)
         self.unzipdir, self.md = unpacked(self.path)
         self.variables = {v.name: v for v in self.md.modelVariables}

@@ -5,10 +5,32 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+from ctypes import byref
 from pathlib import Path
+
+import pytest
+from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, printLogMessage
+from fmpy.logging import addLoggerProxy
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+
+# fmpy's native logger proxy forwards every message of an FMU run with fmpy's default
+# callbacks to one process-wide Python logger: the one of the latest proxied callbacks.
+# A test's `simulate_fmu(..., logger=f)` leaves that pointer at a thunk freed on return, and
+# the next FMU message under the default callbacks would crash the whole run (see
+# test_fmu_closed_loop.py::test_a_failed_start_is_reported_after_fmpy_logged_elsewhere).
+# After every test, point it back at fmpy's printer, held for the session.
+_DEFAULT_LOGGER = fmi2CallbackLoggerTYPE(printLogMessage)
+_PROXY_TARGET = fmi2CallbackFunctions()
+
+
+@pytest.fixture(autouse=True)
+def fmpy_logger_proxy_kept_alive():
+    yield
+    _PROXY_TARGET.logger = _DEFAULT_LOGGER
+    addLoggerProxy(byref(_PROXY_TARGET))
 
 
 def cargo(*args: str, timeout: float = 1800) -> str:

@@ -17,7 +17,9 @@ Budget: the full matrix (27 loops, nominal and perturbed + sinusoidal disturbanc
 from __future__ import annotations
 
 import json
+import os
 import subprocess
+import sys
 from functools import cache
 
 import numpy as np
@@ -220,3 +222,33 @@ def test_a_failed_initialization_is_the_error_the_caller_sees():
     with pytest.raises(Exception, match="(?i)exitInitializationMode") as failed:
         run_closed_loop("rr", "smc", 0.01, controller_params={"epsilon": -1.0})
     assert "terminate" not in str(failed.value).lower()
+
+
+# Run in a fresh interpreter: fmpy's native logger proxy keeps one process-wide pointer to
+# the Python logger of the latest proxied callbacks, so after `simulate_fmu(logger=f)` has
+# returned it names a freed ctypes thunk. An FMU instantiated with fmpy's default callbacks
+# that then logs crashes the process (SIGSEGV); robofmu.master must not depend on them.
+FAILED_START_AFTER_A_LOGGED_SIMULATION = """
+import gc, sys
+from fmpy import simulate_fmu
+from robofmu.master import fmu_path, run_closed_loop
+simulate_fmu(str(fmu_path("rr_plant")), stop_time=0.01, logger=lambda *message: None)
+gc.collect()
+try:
+    run_closed_loop("rr", "smc", 0.01, controller_params={"epsilon": -1.0})
+except Exception as error:
+    print("refused:", error)
+"""
+
+
+def test_a_failed_start_is_reported_after_fmpy_logged_elsewhere():
+    proc = subprocess.run(
+        [sys.executable, "-c", FAILED_START_AFTER_A_LOGGED_SIMULATION],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={**os.environ, "PYTHONPATH": str(REPO_ROOT / "python")},
+    )
+    assert proc.returncode == 0, f"exit {proc.returncode}\n{proc.stdout}\n{proc.stderr[-2000:]}"
+    # The FMU's own message reached the (robofmu) logger, with the value it refused.
+    assert "epsilon" in proc.stdout and "refused:" in proc.stdout, proc.stdout
