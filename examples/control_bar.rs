@@ -6,8 +6,6 @@
 //!
 //!     cargo run --release --example control_bar -- [first_seed] [count]
 
-use std::sync::Mutex;
-
 use robofmu::control::Law;
 use robofmu::scenarios::{self, Scenario};
 use robofmu::uncertainty::DisturbanceKind;
@@ -41,32 +39,29 @@ fn cases<const N: usize>(base: &[Scenario<N>], seeds: &[u64]) -> Vec<(Scenario<N
     out
 }
 
-fn run<const N: usize>(list: Vec<(Scenario<N>, u64, f64)>, rows: &Mutex<Vec<Row>>) {
-    let queue = Mutex::new(list);
-    std::thread::scope(|scope| {
-        for _ in 0..std::thread::available_parallelism().map_or(2, |n| n.get()) {
-            scope.spawn(|| {
-                loop {
-                    let Some((mut s, seed, size)) = queue.lock().unwrap().pop() else {
-                        break;
-                    };
-                    s.config.record_history = false;
-                    let (rmse, chattering, worst_joint) = match s.run() {
-                        Ok(r) => (r.metrics.rmse, r.metrics.chattering, r.metrics.chattering_joint.max()),
-                        Err(_) => (f64::INFINITY, f64::INFINITY, f64::INFINITY),
-                    };
-                    rows.lock().unwrap().push(Row {
-                        name: s.name(),
-                        seed,
-                        size,
-                        rmse,
-                        chattering,
-                        worst_joint,
-                    });
-                }
-            });
-        }
+fn run<const N: usize>(list: Vec<(Scenario<N>, u64, f64)>, rows: &mut Vec<Row>) {
+    let (mut runs, labels): (Vec<Scenario<N>>, Vec<(u64, f64)>) =
+        list.into_iter().map(|(s, seed, size)| (s, (seed, size))).unzip();
+    for s in &mut runs {
+        s.config.record_history = false;
+    }
+    let measures = scenarios::run_each(&runs, |s, result| {
+        let (rmse, chattering, worst_joint) = match result {
+            Ok(r) => (r.metrics.rmse, r.metrics.chattering, r.metrics.chattering_joint.max()),
+            Err(_) => (f64::INFINITY, f64::INFINITY, f64::INFINITY),
+        };
+        (s.name(), rmse, chattering, worst_joint)
     });
+    for ((name, rmse, chattering, worst_joint), (seed, size)) in measures.into_iter().zip(labels) {
+        rows.push(Row {
+            name,
+            seed,
+            size,
+            rmse,
+            chattering,
+            worst_joint,
+        });
+    }
 }
 
 fn all_laws<const N: usize>(table: Vec<Scenario<N>>) -> Vec<Scenario<N>> {
@@ -89,10 +84,10 @@ fn main() {
     let first = args.first().copied().unwrap_or(101);
     let count = args.get(1).copied().unwrap_or(4);
     let seeds: Vec<u64> = (first..first + count).collect();
-    let rows = Mutex::new(Vec::new());
-    run(cases(&all_laws(scenarios::table_5_3()), &seeds), &rows);
-    run(cases(&all_laws(scenarios::table_5_6()), &seeds), &rows);
-    run(cases(&all_laws(scenarios::table_5_10()), &seeds), &rows);
+    let mut rows = Vec::new();
+    run(cases(&all_laws(scenarios::table_5_3()), &seeds), &mut rows);
+    run(cases(&all_laws(scenarios::table_5_6()), &seeds), &mut rows);
+    run(cases(&all_laws(scenarios::table_5_10()), &seeds), &mut rows);
     let mut t59 = scenarios::table_5_9();
     t59.retain(|s| s.law == Law::Asmc);
     for s in scenarios::table_5_10()
@@ -106,8 +101,7 @@ fn main() {
             t59.push(c);
         }
     }
-    run(cases(&t59, &seeds), &rows);
-    let mut rows = rows.into_inner().unwrap();
+    run(cases(&t59, &seeds), &mut rows);
     rows.sort_by(|a, b| {
         a.name
             .cmp(&b.name)

@@ -42,23 +42,15 @@ fn jobs<const N: usize>(arm: &'static str, list: &[Scenario<N>]) -> Vec<(&'stati
 
 /// Runs `jobs` on every core; one CSV line per run.
 fn run_parallel<const N: usize>(jobs: Vec<(&'static str, Scenario<N>, u64)>) -> Vec<String> {
-    let queue = std::sync::Mutex::new(jobs);
-    let lines = std::sync::Mutex::new(Vec::new());
-    std::thread::scope(|scope| {
-        for _ in 0..std::thread::available_parallelism().map_or(2, |n| n.get()) {
-            scope.spawn(|| {
-                loop {
-                    let Some((arm, s, seed)) = queue.lock().unwrap().pop() else {
-                        break;
-                    };
-                    let rmse = s.run().map_or(f64::NAN, |r| r.metrics.rmse);
-                    let line = format!("{arm},{},{},{},{seed},{rmse:?}", s.table, s.row, s.law.name());
-                    lines.lock().unwrap().push(line);
-                }
-            });
-        }
-    });
-    let mut lines = lines.into_inner().unwrap();
+    let (runs, labels): (Vec<Scenario<N>>, Vec<(&'static str, u64)>) =
+        jobs.into_iter().map(|(arm, s, seed)| (s, (arm, seed))).unzip();
+    let rmses = scenarios::run_each(&runs, |_, result| result.map_or(f64::NAN, |r| r.metrics.rmse));
+    let mut lines: Vec<String> = runs
+        .iter()
+        .zip(labels)
+        .zip(rmses)
+        .map(|((s, (arm, seed)), rmse)| format!("{arm},{},{},{},{seed},{rmse:?}", s.table, s.row, s.law.name()))
+        .collect();
     lines.sort();
     lines
 }

@@ -8,8 +8,6 @@
 //!
 //!     cargo run --release --example reaching_layer
 
-use std::sync::Mutex;
-
 use robofmu::control::smc_merl::FLOOR_SLOPE_FACTOR;
 use robofmu::control::{DesignSpec, GainRule, Law};
 use robofmu::dynamics::ur10;
@@ -34,27 +32,14 @@ fn worst(base: &Scenario<6>, law: Law, epsilon: Option<f64>) -> (f64, f64) {
             cases.push(s);
         }
     }
-    let queue = Mutex::new(cases);
-    let result = Mutex::new((0.0f64, 0.0f64));
-    std::thread::scope(|scope| {
-        for _ in 0..std::thread::available_parallelism().map_or(2, |n| n.get()) {
-            scope.spawn(|| {
-                loop {
-                    // The guard must drop before the run, or the threads take turns.
-                    let next = queue.lock().unwrap().pop();
-                    let Some(s) = next else { break };
-                    let (chattering, rmse) = match s.run() {
-                        Ok(r) => (r.metrics.chattering_joint.max(), r.metrics.rmse),
-                        Err(_) => (f64::INFINITY, f64::INFINITY),
-                    };
-                    let mut w = result.lock().unwrap();
-                    w.0 = w.0.max(chattering);
-                    w.1 = w.1.max(rmse);
-                }
-            });
-        }
-    });
-    result.into_inner().unwrap()
+    scenarios::run_each(&cases, |_, result| match result {
+        Ok(r) => (r.metrics.chattering_joint.max(), r.metrics.rmse),
+        Err(_) => (f64::INFINITY, f64::INFINITY),
+    })
+    .into_iter()
+    .fold((0.0f64, 0.0f64), |(chattering, rmse), (c, r)| {
+        (chattering.max(c), rmse.max(r))
+    })
 }
 
 /// The shoulder's start-up under SMC-ERL with the layer at g, and the same plant's joint-2

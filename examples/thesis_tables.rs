@@ -868,19 +868,12 @@ fn seed_study<const N: usize>(list: &[Scenario<N>]) -> Study {
             })
         })
         .collect();
-    let queue = std::sync::Mutex::new(jobs);
-    let results = std::sync::Mutex::new(vec![Vec::new(); list.len()]);
-    std::thread::scope(|scope| {
-        for _ in 0..std::thread::available_parallelism().map_or(2, |n| n.get()) {
-            scope.spawn(|| {
-                while let Some((k, s)) = queue.lock().unwrap().pop() {
-                    let rmse = s.run().map_or(f64::NAN, |r| r.metrics.rmse);
-                    results.lock().unwrap()[k].push(rmse);
-                }
-            });
-        }
-    });
-    let results = results.into_inner().unwrap();
+    let (cells, runs): (Vec<usize>, Vec<Scenario<N>>) = jobs.into_iter().unzip();
+    let rmses = scenarios::run_each(&runs, |_, result| result.map_or(f64::NAN, |r| r.metrics.rmse));
+    let mut results = vec![Vec::new(); list.len()];
+    for (k, rmse) in cells.into_iter().zip(rmses) {
+        results[k].push(rmse);
+    }
     list.iter()
         .zip(results)
         .map(|(s, mut values)| {
@@ -963,18 +956,23 @@ fn torque_limit_start_up<const N: usize>(out: &mut String, table: Vec<Scenario<N
     let mut parts = Vec::new();
     let mut back = true;
     let mut last_clip = 0.0f64;
+    // Per law, the run without and with the limit (full histories), all on every core.
+    let mut pairs = Vec::new();
     for law in laws {
         let pick = |list: &[Scenario<N>], row: &str| list.iter().find(|s| s.row == row && s.law == *law).cloned();
-        let (Some(mut free), Some(mut held)) = (pick(&table, base_row), pick(&limited, scenarios::TORQUE_LIMIT_ROW))
-        else {
+        if let (Some(free), Some(held)) = (pick(&table, base_row), pick(&limited, scenarios::TORQUE_LIMIT_ROW)) {
+            pairs.extend([free, held]);
+        }
+    }
+    for s in &mut pairs {
+        s.config.record_history = true;
+    }
+    let results = scenarios::run_each(&pairs, |_, result| result.ok());
+    for (runs, results) in pairs.chunks(2).zip(results.chunks(2)) {
+        let (law, limit) = (&runs[1].law, runs[1].imperfections.torque_limit);
+        let (Some(a), Some(b)) = (&results[0], &results[1]) else {
             continue;
         };
-        free.config.record_history = true;
-        held.config.record_history = true;
-        let (Ok(a), Ok(b)) = (free.run(), held.run()) else {
-            continue;
-        };
-        let limit = held.imperfections.torque_limit;
         let (mut peak, mut clipped_until) = (0.0f64, 0.0f64);
         for (t, tau) in b.history.time.iter().zip(&b.history.tau) {
             for i in 0..N {
@@ -987,7 +985,7 @@ fn torque_limit_start_up<const N: usize>(out: &mut String, table: Vec<Scenario<N
                 }
             }
         }
-        let (free_late, held_late) = (rmse_after(&a, AFTER_START_UP), rmse_after(&b, AFTER_START_UP));
+        let (free_late, held_late) = (rmse_after(a, AFTER_START_UP), rmse_after(b, AFTER_START_UP));
         back &= held_late <= 1.1 * free_late + 1e-4 && clipped_until < AFTER_START_UP;
         last_clip = last_clip.max(clipped_until);
         let clipping = if clipped_until > 0.0 {
@@ -1049,9 +1047,19 @@ fn imperfection_section(out: &mut String, study: &Study, imperfect: &Study) {
     merged.extend(imperfect.iter().map(|(k, v)| (k.clone(), *v)));
     let all_rows: Vec<String> = std::iter::once(base).chain(rows).map(str::to_owned).collect();
     for (table, title, laws, start_up) in [
-        ("5.3", "RR", &TABLE_5_3_LAWS[..], start_up_rr as fn(&mut String)),
-        ("5.6", "SCARA", &TABLE_5_6_LAWS[..], start_up_scara),
-        ("5.10", "UR10", &TABLE_5_10_LAWS[..], start_up_ur10),
+        (
+            "5.3",
+            "RR",
+            &TABLE_5_3_LAWS[..],
+            &(|out: &mut String| torque_limit_start_up(out, scenarios::table_5_3(), &TABLE_5_3_LAWS))
+                as &dyn Fn(&mut String),
+        ),
+        ("5.6", "SCARA", &TABLE_5_6_LAWS[..], &|out: &mut String| {
+            torque_limit_start_up(out, scenarios::table_5_6(), &TABLE_5_6_LAWS)
+        }),
+        ("5.10", "UR10", &TABLE_5_10_LAWS[..], &|out: &mut String| {
+            torque_limit_start_up(out, scenarios::table_5_10(), &TABLE_5_10_LAWS)
+        }),
     ] {
         let _ = writeln!(out, "### Table {table}: {title}\n");
         interval_grid(out, &merged, table, &all_rows, laws);
@@ -1094,18 +1102,6 @@ fn imperfection_section(out: &mut String, study: &Study, imperfect: &Study) {
         }
         out.push('\n');
     }
-}
-
-fn start_up_rr(out: &mut String) {
-    torque_limit_start_up(out, scenarios::table_5_3(), &TABLE_5_3_LAWS);
-}
-
-fn start_up_scara(out: &mut String) {
-    torque_limit_start_up(out, scenarios::table_5_6(), &TABLE_5_6_LAWS);
-}
-
-fn start_up_ur10(out: &mut String) {
-    torque_limit_start_up(out, scenarios::table_5_10(), &TABLE_5_10_LAWS);
 }
 
 fn seed_section(out: &mut String, study: &Study, disturbance_rows: &[String], epsilon_rows: &[String]) {

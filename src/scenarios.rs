@@ -292,6 +292,34 @@ impl<const N: usize> Scenario<N> {
     }
 }
 
+/// Runs every scenario on every core and hands each result to `measure`; the measures come
+/// back in the order of `scenarios`, whichever thread finished first, so a study's output
+/// does not depend on the machine.
+pub fn run_each<const N: usize, T: Send>(
+    scenarios: &[Scenario<N>],
+    measure: impl Fn(&Scenario<N>, Result<SimulationResult<N>, ScenarioError>) -> T + Sync,
+) -> Vec<T> {
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let measured = std::sync::Mutex::new(Vec::with_capacity(scenarios.len()));
+    let threads = std::thread::available_parallelism().map_or(2, |n| n.get());
+    std::thread::scope(|scope| {
+        for _ in 0..threads.min(scenarios.len()) {
+            scope.spawn(|| {
+                loop {
+                    let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    let Some(scenario) = scenarios.get(k) else { break };
+                    let value = measure(scenario, scenario.run());
+                    // A panicking `measure` poisons the lock; the scope re-raises that panic.
+                    measured.lock().unwrap().push((k, value));
+                }
+            });
+        }
+    });
+    let mut measured = measured.into_inner().unwrap();
+    measured.sort_by_key(|&(k, _)| k);
+    measured.into_iter().map(|(_, value)| value).collect()
+}
+
 /// The default experiment of docs/conventions.md: 10 s, h = 1 ms, internal step 1 ms.
 pub fn thesis_config() -> SimulationConfig {
     SimulationConfig::default()

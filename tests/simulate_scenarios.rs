@@ -4,8 +4,8 @@
 use robofmu::control::Law;
 use robofmu::scenarios::Scenario;
 use robofmu::scenarios::{
-    DISTURBANCE_ROWS, NOMINAL_ROW, TABLE_5_9_EPSILONS, rr_findings, table_5_3, table_5_6, table_5_9, table_5_10,
-    ur10_findings,
+    DISTURBANCE_ROWS, NOMINAL_ROW, TABLE_5_9_EPSILONS, rr_findings, run_each, table_5_3, table_5_6, table_5_9,
+    table_5_10, ur10_findings,
 };
 use robofmu::uncertainty::DisturbanceKind;
 
@@ -109,4 +109,20 @@ fn a_table_cell_runs_deterministically() {
     assert_eq!(a.history.len(), 10_001);
     // Our uncertainty makes FBL miss by a visible but bounded margin.
     assert!(a.metrics.rmse > 0.01 && a.metrics.rmse < 1.0, "{}", a.metrics.rmse);
+}
+
+#[test]
+fn run_each_returns_every_measure_in_the_order_of_the_scenarios() {
+    let mut list = table_5_3();
+    for s in &mut list {
+        s.config.duration = 0.2;
+        s.config.record_history = false;
+    }
+    let sequential: Vec<(String, f64)> = list
+        .iter()
+        .map(|s| (s.name(), s.run().expect("the run").metrics.rmse))
+        .collect();
+    let parallel = run_each(&list, |s, result| (s.name(), result.expect("the run").metrics.rmse));
+    assert_eq!(parallel, sequential);
+    assert!(run_each(&list[..0], |_, _| ()).is_empty());
 }
