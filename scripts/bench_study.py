@@ -2,7 +2,7 @@
 at 1 kHz with table 5.10's time-varying plant (examples/studies/table_5_10.toml's start
 values), plant seeds 5000, 5001, ...:
 
-    .venv/bin/python scripts/bench_study.py [--runs 1000] [--small 40]
+    .venv/bin/python scripts/bench_study.py [--runs 1000] [--small 100] [--rounds 3]
 
 Prints one table:
 
@@ -10,7 +10,9 @@ Prints one table:
    the other (`--small` runs); its median is the "single-run time" below;
 2. study runner, serial (``--workers 0``), the same runs: per-run wall against (1);
 3. study runner on a local Dask cluster of 1 worker, then 2 workers, the same runs
-   (cluster start-up outside the timing, shown apart): throughput 2 workers ÷ 1 worker;
+   (cluster start-up outside the timing): throughput 2 workers ÷ 1 worker;
+   rows 1–3 are measured in ``--rounds`` rounds, each ratio within its round (the
+   machine's speed drifts), and the median round is shown with the range;
 4. a `--runs`-run Monte Carlo on 2 workers, wall against N × single-run time / 2;
 5. the same runs "the parameter_variation way" (fmpy's examples/parameter_variation.py:
    a dask.bag of chunks over the multiprocessing scheduler, 2 processes, results kept in
@@ -95,7 +97,8 @@ def parameter_variation_way(specs: list[dict], paths: dict, processes: int, chun
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--runs", type=int, default=1000, help="runs of the big Monte Carlo (default 1000)")
-    parser.add_argument("--small", type=int, default=40, help="runs of the overhead and throughput rows (default 40)")
+    parser.add_argument("--small", type=int, default=100, help="runs of the overhead and throughput rows (default 100)")
+    parser.add_argument("--rounds", type=int, default=3, help="rounds of those rows; the median round is shown (default 3)")
     parser.add_argument("--fmus", type=Path, default=REPO / "fmus")
     args = parser.parse_args()
 
@@ -109,42 +112,62 @@ def main() -> int:
     rows = []
     tmp = Path(tempfile.mkdtemp(prefix="robofmu_bench_"))
 
-    bare = bare_runs(small, small.runs())
-    single = statistics.median(bare)
-    rows.append(("bare closed loop, in-process", args.small, sum(bare), single, 1.0, "(the single-run time)"))
-
-    t0 = time.perf_counter()
-    run_study(small, tmp / "serial", workers=0, show_progress=False)
-    wall = time.perf_counter() - t0
-    rows.append(("study runner, serial (--workers 0)", args.small, wall, wall / args.small, wall / args.small / single, "× bare per run; goal ≤ 1.1"))
-
-    throughput = {}
-    for n in (1, 2):
+    # The machine's speed drifts (a shared VM: the same loop took 1.8x as long ten minutes
+    # later), so each round measures the four small rows back to back and every ratio is
+    # formed within its round; the table shows the median round and the range over rounds.
+    rounds = []
+    for k in range(args.rounds):
+        bare = bare_runs(small, small.runs())
+        single = statistics.median(bare)
+        walls = {"bare": sum(bare)}
         t0 = time.perf_counter()
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0")
-        client = Client(cluster)
-        startup = time.perf_counter() - t0
-        try:
-            t0 = time.perf_counter()
-            run_study(small, tmp / f"dask{n}", client=client, show_progress=False)
-            wall = time.perf_counter() - t0
-            throughput[n] = args.small / wall
-            if n == 1:
-                note = f"× bare per run (cluster start {startup:.1f} s apart)"
-                ratio = wall / args.small / single
-            else:
-                ratio = throughput[2] / throughput[1]
-                note = f"throughput ÷ 1 worker; goal ≥ 1.8 (start {startup:.1f} s apart)"
-            rows.append((f"study runner, Dask, {n} worker{'s' if n > 1 else ''}", args.small, wall, wall / args.small, ratio, note))
-            if n == 2:
+        run_study(small, tmp / f"serial{k}", workers=0, show_progress=False)
+        walls["serial"] = time.perf_counter() - t0
+        for n in (1, 2):
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0")
+            client = Client(cluster)
+            try:
+                # Cluster start-up outside the timing; the FMUs' upload to the workers inside.
                 t0 = time.perf_counter()
-                run_study(big, tmp / "big", client=client, show_progress=False)
-                wall = time.perf_counter() - t0
-                ideal = args.runs * single / 2
-                rows.append((f"{args.runs}-run Monte Carlo, Dask, 2 workers", args.runs, wall, wall / args.runs, wall / ideal, f"× N·single/2 = {ideal:.1f} s; goal ≤ 1.15"))
-        finally:
-            client.close()
-            cluster.close()
+                run_study(small, tmp / f"dask{n}_{k}", client=client, show_progress=False)
+                walls[f"dask{n}"] = time.perf_counter() - t0
+            finally:
+                client.close()
+                cluster.close()
+        rounds.append((single, walls))
+    ratios = {
+        "serial": [w["serial"] / args.small / single for single, w in rounds],
+        "dask1": [w["dask1"] / args.small / single for single, w in rounds],
+        "dask2": [w["dask1"] / w["dask2"] for _, w in rounds],
+    }
+
+    def median_round(key):
+        values = ratios[key]
+        k = sorted(range(len(values)), key=values.__getitem__)[len(values) // 2]
+        span = f" (rounds {min(values):.2f}–{max(values):.2f})" if len(values) > 1 else ""
+        return k, values[k], span
+
+    single = statistics.median(single for single, _ in rounds)
+    k = sorted(range(len(rounds)), key=lambda i: rounds[i][0])[len(rounds) // 2]
+    rows.append(("bare closed loop, in-process", args.small, rounds[k][1]["bare"], rounds[k][0], 1.0, "(the single-run time)"))
+    k, ratio, span = median_round("serial")
+    rows.append(("study runner, serial (--workers 0)", args.small, rounds[k][1]["serial"], rounds[k][1]["serial"] / args.small, ratio, f"× bare per run; goal ≤ 1.1{span}"))
+    k, ratio, span = median_round("dask1")
+    rows.append(("study runner, Dask, 1 worker", args.small, rounds[k][1]["dask1"], rounds[k][1]["dask1"] / args.small, ratio, f"× bare per run{span}"))
+    k, ratio, span = median_round("dask2")
+    rows.append(("study runner, Dask, 2 workers", args.small, rounds[k][1]["dask2"], rounds[k][1]["dask2"] / args.small, ratio, f"throughput ÷ 1 worker; goal ≥ 1.8{span}"))
+
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0")
+    client = Client(cluster)
+    try:
+        t0 = time.perf_counter()
+        run_study(big, tmp / "big", client=client, show_progress=False)
+        wall = time.perf_counter() - t0
+    finally:
+        client.close()
+        cluster.close()
+    ideal = args.runs * single / 2
+    rows.append((f"{args.runs}-run Monte Carlo, Dask, 2 workers", args.runs, wall, wall / args.runs, wall / ideal, f"× N·single/2 = {ideal:.1f} s; goal ≤ 1.15"))
 
     specs = [r.spec(big) for r in big.runs()]
     wall, _ = parameter_variation_way(specs, args.fmus.resolve(), processes=2, chunks=10)
