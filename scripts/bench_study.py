@@ -13,7 +13,8 @@ Prints one table:
    (cluster start-up outside the timing): throughput 2 workers ÷ 1 worker;
    rows 1–3 are measured in ``--rounds`` rounds, each ratio within its round (the
    machine's speed drifts), and the median round is shown with the range;
-4. a `--runs`-run Monte Carlo on 2 workers, wall against N × single-run time / 2;
+4. a `--runs`-run Monte Carlo on 2 workers, wall against N × single-run time / 2, the
+   single-run time measured right before and after it (`--small` / 5 bare runs each);
 5. the same runs "the parameter_variation way" (fmpy's examples/parameter_variation.py:
    a dask.bag of chunks over the multiprocessing scheduler, 2 processes, results kept in
    memory, nothing written, no resume).
@@ -157,22 +158,35 @@ def main() -> int:
     k, ratio, span = median_round("dask2")
     rows.append(("study runner, Dask, 2 workers", args.small, rounds[k][1]["dask2"], rounds[k][1]["dask2"] / args.small, ratio, f"throughput ÷ 1 worker; goal ≥ 1.8{span}"))
 
-    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0")
-    client = Client(cluster)
-    try:
-        t0 = time.perf_counter()
-        run_study(big, tmp / "big", client=client, show_progress=False)
-        wall = time.perf_counter() - t0
-    finally:
-        client.close()
-        cluster.close()
-    ideal = args.runs * single / 2
-    rows.append((f"{args.runs}-run Monte Carlo, Dask, 2 workers", args.runs, wall, wall / args.runs, wall / ideal, f"× N·single/2 = {ideal:.1f} s; goal ≤ 1.15"))
+    # The long rows are judged against the single-run time measured right before and right
+    # after each of them (the median of both sets), not the one of the rounds minutes ago.
+    reference = small.runs()[: max(1, args.small // 5)]
+
+    def single_around(measure):
+        before = bare_runs(small, reference)
+        value = measure()
+        after = bare_runs(small, reference)
+        return value, statistics.median(before + after)
+
+    def big_study():
+        cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0")
+        client = Client(cluster)
+        try:
+            t0 = time.perf_counter()
+            run_study(big, tmp / "big", client=client, show_progress=False)
+            return time.perf_counter() - t0
+        finally:
+            client.close()
+            cluster.close()
+
+    wall, around = single_around(big_study)
+    ideal = args.runs * around / 2
+    rows.append((f"{args.runs}-run Monte Carlo, Dask, 2 workers", args.runs, wall, wall / args.runs, wall / ideal, f"× N·single/2 = {ideal:.1f} s (single {around:.3f} s around it); goal ≤ 1.15"))
 
     specs = [r.spec(big) for r in big.runs()]
-    wall, _ = parameter_variation_way(specs, args.fmus.resolve(), processes=2, chunks=10)
-    ideal = args.runs * single / 2
-    rows.append((f"same {args.runs} runs, parameter_variation way (dask.bag, 2 processes)", args.runs, wall, wall / args.runs, wall / ideal, "× N·single/2; in memory, no resume"))
+    wall, around = single_around(lambda: parameter_variation_way(specs, args.fmus.resolve(), processes=2, chunks=10)[0])
+    ideal = args.runs * around / 2
+    rows.append((f"same {args.runs} runs, parameter_variation way (dask.bag, 2 processes)", args.runs, wall, wall / args.runs, wall / ideal, f"× N·single/2 (single {around:.3f} s around it); in memory, no resume"))
 
     load_after = os.getloadavg()
     print(f"UR10 {LAW}, 10 s at h = 1 ms per run; load average before {load_before[0]:.2f}, after {load_after[0]:.2f}; {os.cpu_count()} CPUs")
