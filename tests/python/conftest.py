@@ -8,7 +8,7 @@ import sys
 from ctypes import byref
 from pathlib import Path
 
-import pytest
+import fmpy
 from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, printLogMessage
 from fmpy.logging import addLoggerProxy
 
@@ -18,19 +18,27 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 # fmpy's native logger proxy forwards every message of an FMU run with fmpy's default
 # callbacks to one process-wide Python logger: the one of the latest proxied callbacks.
-# A test's `simulate_fmu(..., logger=f)` leaves that pointer at a thunk freed on return, and
-# the next FMU message under the default callbacks would crash the whole run (see
-# test_fmu_closed_loop.py::test_a_failed_start_is_reported_after_fmpy_logged_elsewhere).
-# After every test, point it back at fmpy's printer, held for the session.
+# `simulate_fmu(..., logger=f)` leaves that pointer at a thunk freed on return, and the next
+# FMU message under the default callbacks, in the same test or a later one, would crash the
+# whole run (see test_fmu_closed_loop.py::
+# test_a_failed_start_is_reported_after_fmpy_logged_elsewhere). So right after every such
+# call, point it back at fmpy's printer, held for the session. Test modules import
+# `simulate_fmu` from fmpy after this conftest has replaced it.
 _DEFAULT_LOGGER = fmi2CallbackLoggerTYPE(printLogMessage)
 _PROXY_TARGET = fmi2CallbackFunctions()
+_fmpy_simulate_fmu = fmpy.simulate_fmu
 
 
-@pytest.fixture(autouse=True)
-def fmpy_logger_proxy_kept_alive():
-    yield
-    _PROXY_TARGET.logger = _DEFAULT_LOGGER
-    addLoggerProxy(byref(_PROXY_TARGET))
+def _simulate_fmu_then_restore_the_logger_proxy(*args, **kwargs):
+    try:
+        return _fmpy_simulate_fmu(*args, **kwargs)
+    finally:
+        if kwargs.get("logger") is not None:
+            _PROXY_TARGET.logger = _DEFAULT_LOGGER
+            addLoggerProxy(byref(_PROXY_TARGET))
+
+
+fmpy.simulate_fmu = _simulate_fmu_then_restore_the_logger_proxy
 
 
 def cargo(*args: str, timeout: float = 1800) -> str:

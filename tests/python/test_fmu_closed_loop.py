@@ -229,7 +229,7 @@ def test_a_failed_initialization_is_the_error_the_caller_sees():
 # returned it names a freed ctypes thunk. An FMU instantiated with fmpy's default callbacks
 # that then logs crashes the process (SIGSEGV); robofmu.master must not depend on them.
 FAILED_START_AFTER_A_LOGGED_SIMULATION = """
-import gc, sys
+import gc
 from fmpy import simulate_fmu
 from robofmu.master import fmu_path, run_closed_loop
 simulate_fmu(str(fmu_path("rr_plant")), stop_time=0.01, logger=lambda *message: None)
