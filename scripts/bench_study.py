@@ -31,6 +31,7 @@ import statistics
 import sys
 import tempfile
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
@@ -95,6 +96,25 @@ def parameter_variation_way(specs: list[dict], paths: dict, processes: int, chun
     return time.perf_counter() - t0, [r for chunk in results for r in chunk]
 
 
+@contextmanager
+def local_client(workers: int):
+    """A Dask client of a fresh local cluster of ``workers`` single-threaded processes."""
+    from distributed import Client, LocalCluster
+
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0")
+    client = Client(cluster)
+    try:
+        yield client
+    finally:
+        client.close()
+        cluster.close()
+
+
+def median_index(values: list[float]) -> int:
+    """Index of the median of ``values`` (the upper one of an even count)."""
+    return sorted(range(len(values)), key=values.__getitem__)[len(values) // 2]
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--runs", type=int, default=1000, help="runs of the big Monte Carlo (default 1000)")
@@ -102,8 +122,6 @@ def main() -> int:
     parser.add_argument("--rounds", type=int, default=3, help="rounds of those rows; the median round is shown (default 3)")
     parser.add_argument("--fmus", type=Path, default=REPO / "fmus")
     args = parser.parse_args()
-
-    from distributed import Client, LocalCluster
 
     from robofmu.study import run_study, study_from_dict
 
@@ -125,16 +143,11 @@ def main() -> int:
         run_study(small, tmp / f"serial{k}", workers=0, show_progress=False)
         walls["serial"] = time.perf_counter() - t0
         for n in (1, 2):
-            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0")
-            client = Client(cluster)
-            try:
+            with local_client(n) as client:
                 # Cluster start-up outside the timing; the FMUs' upload to the workers inside.
                 t0 = time.perf_counter()
                 run_study(small, tmp / f"dask{n}_{k}", client=client, show_progress=False)
                 walls[f"dask{n}"] = time.perf_counter() - t0
-            finally:
-                client.close()
-                cluster.close()
         rounds.append((single, walls))
     ratios = {
         "serial": [w["serial"] / args.small / single for single, w in rounds],
@@ -144,12 +157,12 @@ def main() -> int:
 
     def median_round(key):
         values = ratios[key]
-        k = sorted(range(len(values)), key=values.__getitem__)[len(values) // 2]
+        k = median_index(values)
         span = f" (rounds {min(values):.2f}–{max(values):.2f})" if len(values) > 1 else ""
         return k, values[k], span
 
     single = statistics.median(single for single, _ in rounds)
-    k = sorted(range(len(rounds)), key=lambda i: rounds[i][0])[len(rounds) // 2]
+    k = median_index([single for single, _ in rounds])
     rows.append(("bare closed loop, in-process", args.small, rounds[k][1]["bare"], rounds[k][0], 1.0, "(the single-run time)"))
     k, ratio, span = median_round("serial")
     rows.append(("study runner, serial (--workers 0)", args.small, rounds[k][1]["serial"], rounds[k][1]["serial"] / args.small, ratio, f"× bare per run; goal ≤ 1.1{span}"))
@@ -169,15 +182,10 @@ def main() -> int:
         return value, statistics.median(before + after)
 
     def big_study():
-        cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0")
-        client = Client(cluster)
-        try:
+        with local_client(2) as client:
             t0 = time.perf_counter()
             run_study(big, tmp / "big", client=client, show_progress=False)
             return time.perf_counter() - t0
-        finally:
-            client.close()
-            cluster.close()
 
     wall, around = single_around(big_study)
     ideal = args.runs * around / 2
