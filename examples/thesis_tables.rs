@@ -946,6 +946,9 @@ const EPSILON_UNITS: &str = "Where it differs: table 5.9 gives every law the sam
 /// From when the torque-limit row is judged again: after the start-up clipping.
 const AFTER_START_UP: f64 = 3.0;
 
+/// Writes one table's torque-limit start-up line (`torque_limit_start_up` on that table).
+type StartUpLine<'a> = &'a dyn Fn(&mut String);
+
 /// What the rated torque limit does to each law of `table` on the table's own plant seed:
 /// the largest |τ_i|/limit_i commanded, the last time any joint is clipped, and the RMSE
 /// over t ≥ [`AFTER_START_UP`] with and without the limit. The loss of the torque-limit row
@@ -1046,21 +1049,18 @@ fn imperfection_section(out: &mut String, study: &Study, imperfect: &Study) {
     let mut merged = study.clone();
     merged.extend(imperfect.iter().map(|(k, v)| (k.clone(), *v)));
     let all_rows: Vec<String> = std::iter::once(base).chain(rows).map(str::to_owned).collect();
-    for (table, title, laws, start_up) in [
-        (
-            "5.3",
-            "RR",
-            &TABLE_5_3_LAWS[..],
-            &(|out: &mut String| torque_limit_start_up(out, scenarios::table_5_3(), &TABLE_5_3_LAWS))
-                as &dyn Fn(&mut String),
-        ),
-        ("5.6", "SCARA", &TABLE_5_6_LAWS[..], &|out: &mut String| {
+    let tables: [(&str, &str, &[Law], StartUpLine); 3] = [
+        ("5.3", "RR", &TABLE_5_3_LAWS, &|out| {
+            torque_limit_start_up(out, scenarios::table_5_3(), &TABLE_5_3_LAWS)
+        }),
+        ("5.6", "SCARA", &TABLE_5_6_LAWS, &|out| {
             torque_limit_start_up(out, scenarios::table_5_6(), &TABLE_5_6_LAWS)
         }),
-        ("5.10", "UR10", &TABLE_5_10_LAWS[..], &|out: &mut String| {
+        ("5.10", "UR10", &TABLE_5_10_LAWS, &|out| {
             torque_limit_start_up(out, scenarios::table_5_10(), &TABLE_5_10_LAWS)
         }),
-    ] {
+    ];
+    for (table, title, laws, start_up) in tables {
         let _ = writeln!(out, "### Table {table}: {title}\n");
         interval_grid(out, &merged, table, &all_rows, laws);
         for row in rows {
