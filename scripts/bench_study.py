@@ -2,7 +2,7 @@
 at 1 kHz with table 5.10's time-varying plant (examples/studies/table_5_10.toml's start
 values), plant seeds 5000, 5001, ...:
 
-    .venv/bin/python scripts/bench_study.py [--runs 1000] [--small 100] [--rounds 3]
+    .venv/bin/python scripts/bench_study.py [--runs 1000] [--small 100] [--rounds 3] [--big-rounds 1] [--blocks 10]
 
 Prints one table:
 
@@ -11,10 +11,16 @@ Prints one table:
 2. study runner, serial (``--workers 0``), the same runs: per-run wall against (1);
 3. study runner on a local Dask cluster of 1 worker, then 2 workers, the same runs
    (cluster start-up outside the timing): throughput 2 workers ÷ 1 worker;
+   the machine's own reference beside it: the bare loop of (1) in 2 processes at once
+   (each half of the runs), throughput ÷ (1): what two busy processes get on this VM in
+   that minute, whoever drives them;
    rows 1–3 are measured in ``--rounds`` rounds, each ratio within its round (the
    machine's speed drifts), and the median round is shown with the range;
 4. a `--runs`-run Monte Carlo on 2 workers, wall against N × single-run time / 2, the
-   single-run time measured right before and after it (`--small` / 5 bare runs each);
+   single-run time measured right before and after it (`--small` / 5 bare runs each),
+   and against the Σ of its runs' own wall times / 2 (the same minutes' speed); then the
+   same Monte Carlo grown in `--blocks` steps (the runner's resume), each step against
+   the single-run time measured right before and after it;
 5. the same runs "the parameter_variation way" (fmpy's examples/parameter_variation.py:
    a dask.bag of chunks over the multiprocessing scheduler, 2 processes, results kept in
    memory, nothing written, no resume).
@@ -72,9 +78,43 @@ def bare_runs(study, runs) -> list[float]:
     return times
 
 
+def _bare_half(study_data: dict, indices: list[int], barrier, queue) -> None:
+    """One process of the two-process reference: build the study, wait for the other
+    process, run its share of the bare loops, report (start, end) on the monotonic clock."""
+    from robofmu.study import study_from_dict
+
+    study = study_from_dict(study_data, REPO / "bench_small.toml")
+    runs = [study.runs()[i] for i in indices]
+    bare_runs(study, runs[:1])  # load and warm the FMUs as the one-process row did
+    barrier.wait()
+    t0 = time.monotonic()
+    bare_runs(study, runs)
+    queue.put((t0, time.monotonic()))
+
+
+def bare_two_processes(study_data: dict, runs: int) -> float:
+    """Wall time of ``runs`` bare loops split over two processes started together (process
+    start-up and imports outside the timing)."""
+    import multiprocessing
+
+    context = multiprocessing.get_context("spawn")
+    barrier = context.Barrier(2)
+    queue = context.Queue()
+    halves = [list(range(0, runs, 2)), list(range(1, runs, 2))]
+    processes = [context.Process(target=_bare_half, args=(study_data, half, barrier, queue)) for half in halves]
+    for process in processes:
+        process.start()
+    spans = [queue.get() for _ in processes]
+    for process in processes:
+        process.join()
+        if process.exitcode != 0:
+            raise RuntimeError(f"a reference process ended with exit code {process.exitcode}")
+    return max(end for _, end in spans) - min(start for start, _ in spans)
+
+
 def parameter_variation_way(specs: list[dict], paths: dict, processes: int, chunks: int) -> tuple[float, list]:
     """fmpy's parameter_variation pattern: a dask.bag over chunks of runs, processes
-    scheduler, results in memory."""
+    scheduler, results in memory: (wall, [(run, rmse, the run's own seconds)])."""
     import dask
     from dask import bag
 
@@ -84,8 +124,9 @@ def parameter_variation_way(specs: list[dict], paths: dict, processes: int, chun
         out = []
         for spec in chunk:
             s = spec["start"]
+            t0 = time.perf_counter()
             res = run_closed_loop(spec["robot"], spec["law"], spec["stop_time"], spec["step"], s["plant"], s["controller"], s["trajectory"], fmu_dir=paths)
-            out.append((spec["run"], res.metrics["rmse"]))
+            out.append((spec["run"], res.metrics["rmse"], time.perf_counter() - t0))
         return out
 
     size = max(1, len(specs) // chunks)
@@ -120,13 +161,16 @@ def main() -> int:
     parser.add_argument("--runs", type=int, default=1000, help="runs of the big Monte Carlo (default 1000)")
     parser.add_argument("--small", type=int, default=100, help="runs of the overhead and throughput rows (default 100)")
     parser.add_argument("--rounds", type=int, default=3, help="rounds of those rows; the median round is shown (default 3)")
+    parser.add_argument("--big-rounds", type=int, default=1, help="rounds of the two long rows; the median round is shown (default 1)")
+    parser.add_argument("--blocks", type=int, default=10, help="steps of the grown Monte Carlo (default 10)")
     parser.add_argument("--fmus", type=Path, default=REPO / "fmus")
     args = parser.parse_args()
 
     from robofmu.study import run_study, study_from_dict
 
     load_before = os.getloadavg()
-    small = study_from_dict(study_dict(args.small, args.fmus.resolve()), REPO / "bench_small.toml")
+    small_data = study_dict(args.small, args.fmus.resolve())
+    small = study_from_dict(small_data, REPO / "bench_small.toml")
     big = study_from_dict(study_dict(args.runs, args.fmus.resolve()), REPO / "bench_big.toml")
     rows = []
     tmp = Path(tempfile.mkdtemp(prefix="robofmu_bench_"))
@@ -138,7 +182,7 @@ def main() -> int:
     for k in range(args.rounds):
         bare = bare_runs(small, small.runs())
         single = statistics.median(bare)
-        walls = {"bare": sum(bare)}
+        walls = {"bare": sum(bare), "bare2": bare_two_processes(small_data, args.small)}
         t0 = time.perf_counter()
         run_study(small, tmp / f"serial{k}", workers=0, show_progress=False)
         walls["serial"] = time.perf_counter() - t0
@@ -153,6 +197,7 @@ def main() -> int:
         "serial": [w["serial"] / args.small / single for single, w in rounds],
         "dask1": [w["dask1"] / args.small / single for single, w in rounds],
         "dask2": [w["dask1"] / w["dask2"] for _, w in rounds],
+        "bare2": [args.small * single / w["bare2"] for single, w in rounds],
     }
 
     def median_round(key):
@@ -170,6 +215,8 @@ def main() -> int:
     rows.append(("study runner, Dask, 1 worker", args.small, rounds[k][1]["dask1"], rounds[k][1]["dask1"] / args.small, ratio, f"× bare per run{span}"))
     k, ratio, span = median_round("dask2")
     rows.append(("study runner, Dask, 2 workers", args.small, rounds[k][1]["dask2"], rounds[k][1]["dask2"] / args.small, ratio, f"throughput ÷ 1 worker; goal ≥ 1.8{span}"))
+    k, ratio, span = median_round("bare2")
+    rows.append(("reference: bare closed loop, 2 processes at once", args.small, rounds[k][1]["bare2"], rounds[k][1]["bare2"] / args.small, ratio, f"throughput ÷ 1/single: the VM's own 2-process scaling{span}"))
 
     # The long rows are judged against the single-run time measured right before and right
     # after each of them (the median of both sets), not the one of the rounds minutes ago.
@@ -181,20 +228,74 @@ def main() -> int:
         after = bare_runs(small, reference)
         return value, statistics.median(before + after)
 
+    # Besides the goal's ratio, each long row is set against the time its runs took inside
+    # their processes (Σ of each run's own wall time / 2): the same minutes' speed, so
+    # that second ratio is the share of scheduling, start-up, idle cores and the client,
+    # whatever the VM's speed did meanwhile.
     def big_study():
+        from robofmu.study import read_results
+
         with local_client(2) as client:
             t0 = time.perf_counter()
-            run_study(big, tmp / "big", client=client, show_progress=False)
-            return time.perf_counter() - t0
-
-    wall, around = single_around(big_study)
-    ideal = args.runs * around / 2
-    rows.append((f"{args.runs}-run Monte Carlo, Dask, 2 workers", args.runs, wall, wall / args.runs, wall / ideal, f"× N·single/2 = {ideal:.1f} s (single {around:.3f} s around it); goal ≤ 1.15"))
+            run_study(big, tmp / f"big{len(big_rows)}", client=client, show_progress=False)
+            wall = time.perf_counter() - t0
+        return wall, sum(read_results(tmp / f"big{len(big_rows)}").column("wall_s").to_pylist())
 
     specs = [r.spec(big) for r in big.runs()]
-    wall, around = single_around(lambda: parameter_variation_way(specs, args.fmus.resolve(), processes=2, chunks=10)[0])
-    ideal = args.runs * around / 2
-    rows.append((f"same {args.runs} runs, parameter_variation way (dask.bag, 2 processes)", args.runs, wall, wall / args.runs, wall / ideal, f"× N·single/2 (single {around:.3f} s around it); in memory, no resume"))
+
+    def variation_way():
+        wall, results = parameter_variation_way(specs, args.fmus.resolve(), processes=2, chunks=10)
+        return wall, sum(seconds for _, _, seconds in results)
+
+    big_rows = []
+    for _ in range(args.big_rounds):
+        (wall, inside), around = single_around(big_study)
+        big_rows.append((wall, around, inside))
+    # The same Monte Carlo grown in `--blocks` steps into one output folder (the runner's
+    # resume: each step runs only the new samples) on one cluster, the single-run time
+    # measured (`--small` / 20 bare runs) before every step and after the last: each step's
+    # ideal uses the speed of its own minute, so the VM's drift over the study cancels.
+    # Each step's start (reading the results, the FMUs' plugin) and its tail (one worker
+    # idle while the other ends the step's last run) are counted against the runner.
+    block_rows = []
+    probe = reference[: max(1, args.small // 20)]
+    for round_ in range(args.big_rounds):
+        block_out = tmp / f"blocks{round_}"
+        speeds, walls = [statistics.median(bare_runs(small, probe))], []
+        with local_client(2) as client:
+            for step in range(1, args.blocks + 1):
+                grown = study_from_dict(study_dict(args.runs * step // args.blocks, args.fmus.resolve()), REPO / "bench_big.toml")
+                t0 = time.perf_counter()
+                run_study(grown, block_out, client=client, show_progress=False)
+                walls.append(time.perf_counter() - t0)
+                speeds.append(statistics.median(bare_runs(small, probe)))
+        counts = [args.runs * step // args.blocks - args.runs * (step - 1) // args.blocks for step in range(1, args.blocks + 1)]
+        ideal = sum(n * (speeds[i] + speeds[i + 1]) / 2 / 2 for i, n in enumerate(counts))
+        block_rows.append((sum(walls), ideal, min(speeds), max(speeds)))
+    variation_rows = []
+    for _ in range(args.big_rounds):
+        (wall, inside), around = single_around(variation_way)
+        variation_rows.append((wall, around, inside))
+
+    def big_row(what, measured, goal):
+        ratios = [wall / (args.runs * around / 2) for wall, around, _ in measured]
+        k = median_index(ratios)
+        wall, around, inside = measured[k]
+        span = f"; rounds {min(ratios):.2f}–{max(ratios):.2f}" if len(ratios) > 1 else ""
+        note = f"× N·single/2 = {args.runs * around / 2:.1f} s (single {around:.3f} s around it{span}); {wall / (inside / 2):.2f} × its runs' own Σ/2 = {inside / 2:.1f} s; {goal}"
+        rows.append((what, args.runs, wall, wall / args.runs, ratios[k], note))
+
+    big_row(f"{args.runs}-run Monte Carlo, Dask, 2 workers", big_rows, "goal ≤ 1.15")
+    ratios = [wall / ideal for wall, ideal, _, _ in block_rows]
+    k = median_index(ratios)
+    wall, ideal, fastest, slowest = block_rows[k]
+    span = f"; rounds {min(ratios):.2f}–{max(ratios):.2f}" if len(ratios) > 1 else ""
+    rows.append((
+        f"same {args.runs}-run Monte Carlo grown in {args.blocks} steps, Dask, 2 workers",
+        args.runs, wall, wall / args.runs, ratios[k],
+        f"× Σ per step of its runs · single/2 = {ideal:.1f} s (single {fastest:.3f}–{slowest:.3f} s between the steps{span}); goal ≤ 1.15",
+    ))
+    big_row(f"same {args.runs} runs, parameter_variation way (dask.bag, 2 processes)", variation_rows, "in memory, no resume")
 
     load_after = os.getloadavg()
     print(f"UR10 {LAW}, 10 s at h = 1 ms per run; load average before {load_before[0]:.2f}, after {load_after[0]:.2f}; {os.cpu_count()} CPUs")
