@@ -14,8 +14,9 @@
 #     parameters (robofmu.master takes the tables' plants from them); the study files
 #     of examples/studies/ checked against robofmu::scenarios.
 #  6. pytest over tests/python (the robofmu Python package of python/ included: its batch
-#     studies start local and real Dask clusters on 127.0.0.1); "no tests collected"
-#     (exit 5) is a failure.
+#     studies start local and real Dask clusters on 127.0.0.1), in two processes
+#     (pytest-xdist; `--dist loadfile`: a test file stays in one process, so its module
+#     fixtures run once); "no tests collected" (exit 5) is a failure.
 set -euo pipefail
 
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -97,9 +98,9 @@ step "cargo build --example urdf_dump"
 cargo build --example urdf_dump
 
 # --- 6. Python tests ---------------------------------------------------------------------
-step "pytest tests/python"
+step "pytest tests/python -n 2 --dist loadfile"
 rc=0
-"$VENV/bin/python" -m pytest tests/python -q || rc=$?
+"$VENV/bin/python" -m pytest tests/python -q -n 2 --dist loadfile || rc=$?
 if [ "$rc" -eq 5 ]; then
     echo "pytest collected no tests: failing (tests/python must not be empty)" >&2
     exit 1

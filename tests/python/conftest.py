@@ -9,6 +9,7 @@ from ctypes import byref
 from pathlib import Path
 
 import fmpy
+import pytest
 from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, printLogMessage
 from fmpy.logging import addLoggerProxy
 
@@ -54,6 +55,24 @@ def cargo(*args: str, timeout: float = 1800) -> str:
 # Filled by test modules: {section: {(row, column): text}}; printed after the run so CI
 # logs show the measured agreement, not only pass/fail.
 SUMMARIES: dict[str, dict[tuple[str, str], str]] = {}
+
+
+def pytest_sessionfinish(session):
+    """Under pytest-xdist (the test command runs `-n 2`) each worker hands its tables to the
+    controller, which prints them."""
+    workeroutput = getattr(session.config, "workeroutput", None)
+    if workeroutput is not None:
+        workeroutput["robofmu_summaries"] = [
+            [title, [[row, column, text] for (row, column), text in cells.items()]] for title, cells in SUMMARIES.items()
+        ]
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_testnodedown(node, error):  # noqa: ARG001 — xdist's hook, on the controller
+    for title, cells in getattr(node, "workeroutput", {}).get("robofmu_summaries", []):
+        table = SUMMARIES.setdefault(title, {})
+        for row, column, text in cells:
+            table[(row, column)] = text
 
 
 def pytest_terminal_summary(terminalreporter, exitstatus, config):  # noqa: ARG001
