@@ -15,8 +15,9 @@
 #     of examples/studies/ checked against robofmu::scenarios.
 #  6. pytest over tests/python (the robofmu Python package of python/ included: its batch
 #     studies start local and real Dask clusters on 127.0.0.1), in two processes
-#     (pytest-xdist; `--dist loadfile`: a test file stays in one process, so its module
-#     fixtures run once); "no tests collected" (exit 5) is a failure.
+#     (pytest-xdist; `--dist worksteal`: an idle process takes tests queued for the other,
+#     so that a few long tests do not leave one core idle: 9 min 10 s against 16 min with
+#     whole files per process); "no tests collected" (exit 5) is a failure.
 set -euo pipefail
 
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -98,9 +99,9 @@ step "cargo build --example urdf_dump"
 cargo build --example urdf_dump
 
 # --- 6. Python tests ---------------------------------------------------------------------
-step "pytest tests/python -n 2 --dist loadfile"
+step "pytest tests/python -n 2 --dist worksteal"
 rc=0
-"$VENV/bin/python" -m pytest tests/python -q -n 2 --dist loadfile || rc=$?
+"$VENV/bin/python" -m pytest tests/python -q -n 2 --dist worksteal || rc=$?
 if [ "$rc" -eq 5 ]; then
     echo "pytest collected no tests: failing (tests/python must not be empty)" >&2
     exit 1
