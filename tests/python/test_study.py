@@ -46,7 +46,11 @@ kd = 15.0
 samples = 5
 seed0 = 100
 """
-# Longer: so that a worker or the client can be stopped while runs are still pending.
+# Longer: so that a worker or the client can be stopped while runs are still pending. Rows
+# reach results.parquet at most once a second, and 28 runs of this study once took only about
+# that long on 2 workers: the client's SIGTERM then came after the study had ended, during
+# the interpreter's exit (signal handlers already reset: exit -15, not 130). 80 runs last
+# several flushes.
 LONG_STUDY = """\
 robot = "rr"
 law = ["fbl", "smc"]
@@ -59,7 +63,7 @@ disturbance_kind = 2
 "disturbance_amplitude[1]" = -3.0
 "disturbance_omega[1]" = 5.0
 [monte_carlo]
-samples = 14
+samples = 40
 seed0 = 7
 """
 COMPARED = ("status", "message", "rmse", "rmse_1", "rmse_2", "max_abs_tau", "chattering", "max_abs_error", "seed", "law")
