@@ -139,10 +139,13 @@ def parameter_variation_way(specs: list[dict], paths: dict, processes: int, chun
 
 @contextmanager
 def local_client(workers: int):
-    """A Dask client of a fresh local cluster of ``workers`` single-threaded processes."""
-    from distributed import Client, LocalCluster
+    """A Dask client of a fresh local cluster of ``workers`` single-threaded processes, the
+    one ``python -m robofmu.study run`` starts (robofmu.study.local_cluster)."""
+    from distributed import Client
 
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0")
+    from robofmu.study import local_cluster
+
+    cluster = local_cluster(workers)
     client = Client(cluster)
     try:
         yield client

@@ -119,11 +119,44 @@ _EXTRACTED: dict[tuple[str, str], tuple[Path, object]] = {}
 _EXTRACT_ROOT: Path | None = None
 
 
+EXTRACT_PREFIX = "robofmu_fmus_"
+
+
+def _process_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # someone else's process: alive
+        return True
+    return True
+
+
+def remove_stale_extract_roots(parent: Path | None = None) -> list[Path]:
+    """Remove the extract folders (``robofmu_fmus_<pid>_*``) whose process is gone.
+
+    A process ended by a signal (a Dask worker closed by its nanny or killed, a timed-out
+    test) skips ``atexit``, so its folder stays behind: tens of megabytes per FMU set, and a
+    long study's workers can leave gigabytes. Every new extract root sweeps them. Returns
+    the folders removed."""
+    parent = Path(parent or tempfile.gettempdir())
+    removed = []
+    for folder in parent.glob(f"{EXTRACT_PREFIX}*_*"):
+        pid_text = folder.name[len(EXTRACT_PREFIX) :].split("_", 1)[0]
+        if not pid_text.isdigit() or int(pid_text) == os.getpid() or _process_alive(int(pid_text)):
+            continue
+        shutil.rmtree(folder, ignore_errors=True)
+        removed.append(folder)
+    return removed
+
+
 def extract_root() -> Path:
-    """This process' folder of unzipped FMUs (made on first use, removed at exit)."""
+    """This process' folder of unzipped FMUs (made on first use, removed at exit; folders of
+    processes that died without their exit handlers are swept when a new one is made)."""
     global _EXTRACT_ROOT
     if _EXTRACT_ROOT is None:
-        _EXTRACT_ROOT = Path(tempfile.mkdtemp(prefix="robofmu_fmus_"))
+        remove_stale_extract_roots()
+        _EXTRACT_ROOT = Path(tempfile.mkdtemp(prefix=f"{EXTRACT_PREFIX}{os.getpid()}_"))
         atexit.register(shutil.rmtree, _EXTRACT_ROOT, True)
     return _EXTRACT_ROOT
 

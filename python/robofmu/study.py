@@ -914,16 +914,41 @@ def run_study(
     return tally
 
 
+# Dask's housekeeping intervals for the local cluster of a study. The defaults (event-loop
+# tick check every 20 ms, system monitor every 0.5 s, memory monitor every 0.1 s, the
+# statistical profiler sampling every 10 ms) cost ~5 % of a core in the client's process
+# (which runs the scheduler and the nannies of a LocalCluster) and ~4 % in each idle worker;
+# on a machine with one worker per core that time is taken from the runs. With these: ~0.9 %
+# and ~0.3 % (scripts/bench_study.py measures the study against the bare loop). A study's
+# tasks are seconds long: one-second ticks lose nothing a user sees.
+QUIET_DASK = {
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.worker.profile.enabled": False,
+}
+
+
+def local_cluster(workers: int):
+    """A Dask LocalCluster of ``workers`` single-threaded worker processes with the quieter
+    housekeeping of QUIET_DASK (the nannies hand the configuration to their workers)."""
+    import dask
+    from distributed import LocalCluster
+
+    with dask.config.set(QUIET_DASK):
+        # ":0": the dashboard on a free port (8787 may be taken), its link printed.
+        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0")
+
+
 def _run_dask(study: Study, todo: list[Run], record, scheduler, workers, client, show_progress=False):
-    from distributed import Client, LocalCluster, as_completed
+    from distributed import Client, as_completed
     from distributed.scheduler import KilledWorker
 
     own_cluster = own_client = None
     if client is None:
         if scheduler is None:
             n = workers or os.cpu_count() or 1
-            # ":0": the dashboard on a free port (8787 may be taken), its link printed.
-            own_cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0")
+            own_cluster = local_cluster(n)
             client = own_client = Client(own_cluster)
             if show_progress:
                 print(f"robofmu.study: {n} local workers, dashboard {client.dashboard_link}", file=sys.stderr)

@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 from lxml import etree
 
-from robofmu.master import BUILD_HINT, FMU_DIR, ClosedLoop
+from robofmu.master import BUILD_HINT, FMU_DIR, ClosedLoop, content_digest, extract_root
 
 SSP_DIR = FMU_DIR / "ssp"
 SETS = ("nominal", "perturbed", "constant_disturbance", "time_varying_disturbance")
@@ -85,14 +85,23 @@ def fmpy_parameter_set(ssp: Path, parameter_set: str):
     return read_ssv(str(ssp), resource=f"resources/{parameter_set}.ssv")
 
 
-def extract_fmus(ssp: Path) -> Path:
-    """The FMUs of `ssp` in a fresh directory, under their own file names."""
-    target = Path(tempfile.mkdtemp(prefix=f"{Path(ssp).stem}_fmus_"))
-    with zipfile.ZipFile(ssp) as archive:
-        for name in archive.namelist():
-            if name.startswith("resources/") and name.endswith(".fmu"):
-                (target / Path(name).name).write_bytes(archive.read(name))
+def unpack_ssp(ssp: Path) -> Path:
+    """The whole package `ssp` unzipped, once per process and content, in robofmu.master's
+    extract root (removed when the process ends; a fresh folder per call cost ~40 MB each,
+    gigabytes over a test run, and was never removed)."""
+    target = extract_root() / "ssp_replay" / f"{Path(ssp).stem}-{content_digest(Path(ssp))}"
+    if not target.is_dir():
+        target.parent.mkdir(parents=True, exist_ok=True)
+        scratch = Path(tempfile.mkdtemp(dir=target.parent))  # complete before it is named
+        with zipfile.ZipFile(ssp) as archive:
+            archive.extractall(scratch)
+        scratch.rename(target)
     return target
+
+
+def extract_fmus(ssp: Path) -> Path:
+    """A folder with the FMUs of `ssp` under their own file names (the package unpacked)."""
+    return unpack_ssp(ssp) / "resources"
 
 
 def replay_fmpy_ssp(arm: str, law: str, ssp: Path, parameter_set: str, stop_time: float, step: float = 1e-3) -> dict:

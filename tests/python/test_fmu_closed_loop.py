@@ -252,3 +252,34 @@ def test_a_failed_start_is_reported_after_fmpy_logged_elsewhere():
     assert proc.returncode == 0, f"exit {proc.returncode}\n{proc.stdout}\n{proc.stderr[-2000:]}"
     # The FMU's own message reached the (robofmu) logger, with the value it refused.
     assert "epsilon" in proc.stdout and "refused:" in proc.stdout, proc.stdout
+
+
+def test_extract_folders_of_killed_processes_are_swept(tmp_path):
+    """A process ended by a signal skips atexit, so its unzipped FMUs stay in the temp folder
+    (Dask workers closed by their nanny left gigabytes); the next process that unzips FMUs
+    removes the folders of processes that are gone, and only those."""
+    import signal
+
+    env = {**os.environ, "TMPDIR": str(tmp_path)}
+    unzip_then_die = (
+        "import os, signal\n"
+        "from robofmu.master import fmu_path, unpacked\n"
+        "unpacked(fmu_path('rr_plant'))\n"
+        "os.kill(os.getpid(), signal.SIGKILL)\n"
+    )
+    killed = subprocess.run([sys.executable, "-c", unzip_then_die], env=env, capture_output=True, text=True, timeout=120)
+    assert killed.returncode == -signal.SIGKILL, killed.stderr
+    left = sorted(tmp_path.glob("robofmu_fmus_*"))
+    assert len(left) == 1 and any(left[0].rglob("*.so")), left
+    # A folder of a live process (this one's parent, the pytest worker's own) and a folder
+    # that is not an extract root stay.
+    alive = tmp_path / f"robofmu_fmus_{os.getpid()}_keep"
+    alive.mkdir()
+    other = tmp_path / "robofmu_fmus_notapid"
+    other.mkdir()
+    unzip_and_exit = "from robofmu.master import fmu_path, unpacked, extract_root\nunpacked(fmu_path('rr_plant'))\nprint(extract_root())\n"
+    second = subprocess.run([sys.executable, "-c", unzip_and_exit], env=env, capture_output=True, text=True, timeout=120)
+    assert second.returncode == 0, second.stderr
+    assert not left[0].exists(), "the killed process' folder was not swept"
+    assert alive.is_dir() and other.is_dir()
+    assert not os.path.exists(second.stdout.strip()), "a normal exit removes its own folder"

@@ -49,6 +49,7 @@ from ssp_replay import (
     replay_fmpy_ssp,
     ssd_file,
     ssp_path,
+    unpack_ssp,
 )
 
 TOL = 1e-9
@@ -222,10 +223,7 @@ def compare_libcosim(arm, law, parameter_set, duration):
     if parameter_set == "nominal":
         path = str(ssp)  # libcosim unpacks the .ssp and reads SystemStructure.ssd
     else:
-        unpacked = Path(extract_fmus(ssp))  # a scratch directory; unpack the whole package there
-        with zipfile.ZipFile(ssp) as archive:
-            archive.extractall(unpacked)
-        path = str(unpacked / ssd_file(parameter_set))  # the variant SSD of that set
+        path = str(unpack_ssp(ssp) / ssd_file(parameter_set))  # the variant SSD of that set
     got = run_libcosim(path, {}, ARMS[arm], duration)
     params = component_parameters(ssp, parameter_set)
     want = run_closed_loop(

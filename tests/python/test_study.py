@@ -174,6 +174,26 @@ def test_local_cluster_of_two_workers(issue_study, tmp_path):
     assert run_study(study, tmp_path / "out", workers=0, show_progress=False)["already"] == 15
 
 
+def test_local_cluster_workers_have_the_quiet_housekeeping():
+    """The runner's own cluster: its scheduler and every worker process use QUIET_DASK's
+    intervals (a worker gets its configuration from its nanny), the caller's configuration
+    is left as it was."""
+    import dask
+    from distributed import Client
+
+    from robofmu.study import QUIET_DASK, local_cluster
+
+    before = {key: dask.config.get(key) for key in QUIET_DASK}
+    with local_cluster(2) as cluster, Client(cluster) as client:
+        seen = client.run(lambda: {key: dask.config.get(key) for key in QUIET_DASK})
+        assert len(seen) == 2
+        for worker, config in seen.items():
+            assert config == QUIET_DASK, worker
+        callbacks = cluster.scheduler.periodic_callbacks  # ms; the defaults are 500 and 20
+        assert callbacks["monitor"].callback_time == 5000 and callbacks["tick"].callback_time == 1000
+    assert {key: dask.config.get(key) for key in QUIET_DASK} == before
+
+
 def test_failing_runs_are_rows(tmp_path):
     """An fmi2Error at initialization, a discarded step and a divergence each give a
     failed row with its message; the other runs go on."""
