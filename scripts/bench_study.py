@@ -159,6 +159,12 @@ def median_index(values: list[float]) -> int:
     return sorted(range(len(values)), key=values.__getitem__)[len(values) // 2]
 
 
+def median_round(ratios: list[float]) -> tuple[int, str]:
+    """(index of the median round, "rounds a–b" when there was more than one round)."""
+    span = f"rounds {min(ratios):.2f}–{max(ratios):.2f}" if len(ratios) > 1 else ""
+    return median_index(ratios), span
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--runs", type=int, default=1000, help="runs of the big Monte Carlo (default 1000)")
@@ -203,22 +209,20 @@ def main() -> int:
         "bare2": [args.small * single / w["bare2"] for single, w in rounds],
     }
 
-    def median_round(key):
-        values = ratios[key]
-        k = median_index(values)
-        span = f" (rounds {min(values):.2f}–{max(values):.2f})" if len(values) > 1 else ""
-        return k, values[k], span
+    def median_of(key):
+        k, span = median_round(ratios[key])
+        return k, ratios[key][k], f" ({span})" if span else ""
 
     single = statistics.median(single for single, _ in rounds)
     k = median_index([single for single, _ in rounds])
     rows.append(("bare closed loop, in-process", args.small, rounds[k][1]["bare"], rounds[k][0], 1.0, "(the single-run time)"))
-    k, ratio, span = median_round("serial")
+    k, ratio, span = median_of("serial")
     rows.append(("study runner, serial (--workers 0)", args.small, rounds[k][1]["serial"], rounds[k][1]["serial"] / args.small, ratio, f"× bare per run; goal ≤ 1.1{span}"))
-    k, ratio, span = median_round("dask1")
+    k, ratio, span = median_of("dask1")
     rows.append(("study runner, Dask, 1 worker", args.small, rounds[k][1]["dask1"], rounds[k][1]["dask1"] / args.small, ratio, f"× bare per run{span}"))
-    k, ratio, span = median_round("dask2")
+    k, ratio, span = median_of("dask2")
     rows.append(("study runner, Dask, 2 workers", args.small, rounds[k][1]["dask2"], rounds[k][1]["dask2"] / args.small, ratio, f"throughput ÷ 1 worker; goal ≥ 1.8{span}"))
-    k, ratio, span = median_round("bare2")
+    k, ratio, span = median_of("bare2")
     rows.append(("reference: bare closed loop, 2 processes at once", args.small, rounds[k][1]["bare2"], rounds[k][1]["bare2"] / args.small, ratio, f"throughput ÷ 1/single: the VM's own 2-process scaling{span}"))
 
     # The long rows are judged against the single-run time measured right before and right
@@ -238,11 +242,12 @@ def main() -> int:
     def big_study():
         from robofmu.study import read_results
 
+        out = tmp / f"big{len(big_rows)}"
         with local_client(2) as client:
             t0 = time.perf_counter()
-            run_study(big, tmp / f"big{len(big_rows)}", client=client, show_progress=False)
+            run_study(big, out, client=client, show_progress=False)
             wall = time.perf_counter() - t0
-        return wall, sum(read_results(tmp / f"big{len(big_rows)}").column("wall_s").to_pylist())
+        return wall, sum(read_results(out).column("wall_s").to_pylist())
 
     specs = [r.spec(big) for r in big.runs()]
 
@@ -282,17 +287,17 @@ def main() -> int:
 
     def big_row(what, measured, goal):
         ratios = [wall / (args.runs * around / 2) for wall, around, _ in measured]
-        k = median_index(ratios)
+        k, span = median_round(ratios)
         wall, around, inside = measured[k]
-        span = f"; rounds {min(ratios):.2f}–{max(ratios):.2f}" if len(ratios) > 1 else ""
+        span = f"; {span}" if span else ""
         note = f"× N·single/2 = {args.runs * around / 2:.1f} s (single {around:.3f} s around it{span}); {wall / (inside / 2):.2f} × its runs' own Σ/2 = {inside / 2:.1f} s; {goal}"
         rows.append((what, args.runs, wall, wall / args.runs, ratios[k], note))
 
     big_row(f"{args.runs}-run Monte Carlo, Dask, 2 workers", big_rows, "goal ≤ 1.15")
     ratios = [wall / ideal for wall, ideal, _, _ in block_rows]
-    k = median_index(ratios)
+    k, span = median_round(ratios)
     wall, ideal, fastest, slowest = block_rows[k]
-    span = f"; rounds {min(ratios):.2f}–{max(ratios):.2f}" if len(ratios) > 1 else ""
+    span = f"; {span}" if span else ""
     rows.append((
         f"same {args.runs}-run Monte Carlo grown in {args.blocks} steps, Dask, 2 workers",
         args.runs, wall, wall / args.runs, ratios[k],

@@ -48,6 +48,7 @@ from pathlib import Path
 
 import numpy as np
 from fmpy import calloc, extract, free, read_model_description
+from fmpy import platform as fmpy_platform
 from fmpy.fmi2 import (
     FMU2Slave,
     fmi2CallbackAllocateMemoryTYPE,
@@ -183,6 +184,12 @@ def content_digest(path: Path) -> str:
     return _DIGESTS[key]
 
 
+def _this_platform_only(member: str) -> bool:
+    """Unzip every member but other platforms' binaries (an FMU of ours is 12 MB of win64
+    DLL beside a 7 MB linux64 library: 63 % of the disk an unzipped FMU took)."""
+    return not member.startswith("binaries/") or member.startswith(f"binaries/{fmpy_platform}/")
+
+
 def unpacked(path: Path) -> tuple[Path, object]:
     """(unzip directory, model description) of ``path``, extracted once per content hash."""
     digest = content_digest(path)
@@ -191,7 +198,7 @@ def unpacked(path: Path) -> tuple[Path, object]:
         target = extract_root() / f"{Path(path).stem}-{digest}"
         if target.exists():
             shutil.rmtree(target)
-        extract(str(path), unzipdir=str(target))
+        extract(str(path), unzipdir=str(target), include=_this_platform_only)
         _EXTRACTED[key] = (target, read_model_description(str(path)))
     return _EXTRACTED[key]
 

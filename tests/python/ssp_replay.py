@@ -23,6 +23,7 @@ time) is `robofmu.master.ClosedLoop(..., schedule="libcosim")`, unchanged.
 
 from __future__ import annotations
 
+import shutil
 import tempfile
 import zipfile
 from pathlib import Path
@@ -85,17 +86,28 @@ def fmpy_parameter_set(ssp: Path, parameter_set: str):
     return read_ssv(str(ssp), resource=f"resources/{parameter_set}.ssv")
 
 
+# The packages unpacked by this process, most recent last; only the last KEEP_UNPACKED stay
+# on disk. A fresh folder per call, never removed, had cost ~40 MB each and gigabytes per
+# test run; one per package kept to the end would still be ~1 GB per test process.
+_UNPACKED: list[Path] = []
+KEEP_UNPACKED = 2
+
+
 def unpack_ssp(ssp: Path) -> Path:
-    """The whole package `ssp` unzipped, once per process and content, in robofmu.master's
-    extract root (removed when the process ends; a fresh folder per call cost ~40 MB each,
-    gigabytes over a test run, and was never removed)."""
+    """The whole package `ssp` unzipped into robofmu.master's extract root (removed when the
+    process ends), reused while it is one of the last KEEP_UNPACKED packages asked for."""
     target = extract_root() / "ssp_replay" / f"{Path(ssp).stem}-{content_digest(Path(ssp))}"
-    if not target.is_dir():
+    if target in _UNPACKED:
+        _UNPACKED.remove(target)
+    elif not target.is_dir():
         target.parent.mkdir(parents=True, exist_ok=True)
         scratch = Path(tempfile.mkdtemp(dir=target.parent))  # complete before it is named
         with zipfile.ZipFile(ssp) as archive:
             archive.extractall(scratch)
         scratch.rename(target)
+    _UNPACKED.append(target)
+    while len(_UNPACKED) > KEEP_UNPACKED:
+        shutil.rmtree(_UNPACKED.pop(0), ignore_errors=True)
     return target
 
 
