@@ -43,7 +43,8 @@ modelDescriptions before anything runs: a key that names no parameter, a value o
 ``StudyError`` naming the culprit.
 
 Results: ``DIR/results.parquet``, rewritten atomically (temporary file + rename) with the
-new rows every ``FLUSH_SECONDS`` and at the end, so it is always a valid file; a run is
+new rows every ``FLUSH_SECONDS`` (or 20 × the last rewrite's time, whichever is longer) and
+at the end, so it is always a valid file; a run is
 one row, its ``run`` column a hash of everything that defines the run (robot, law, times,
 schedule, every start value). A run that fails (FMI error, discarded step, divergence,
 a worker that died under it ``allowed-failures`` times) is a row with status "failed" and
@@ -104,6 +105,10 @@ SSP_KEYS = TOP_KEYS - {"robot", "law", "fmus"}
 SCHEDULES = ("spec", "libcosim")
 RESULTS = "results.parquet"
 FLUSH_SECONDS = 1.0
+# A flush rewrites the whole file: 28 ms for 1 000 rows, 1.2 s for 100 000. The next
+# flush waits at least FLUSH_COST_FACTOR × the last one's time, so rewriting never takes
+# more than ~5 % of the client's time, however large the study grows.
+FLUSH_COST_FACTOR = 20.0
 
 
 class StudyError(ValueError):
@@ -791,6 +796,7 @@ class ResultsFile:
         self.done = {r["run"] for r in self.rows}
         self.pending = 0
         self.last_flush = time.monotonic()
+        self.flush_interval = FLUSH_SECONDS
 
     def add(self, row: dict) -> bool:
         if row["run"] in self.done:
@@ -798,7 +804,7 @@ class ResultsFile:
         self.done.add(row["run"])
         self.rows.append({c: row.get(c) for c in self.columns})
         self.pending += 1
-        if time.monotonic() - self.last_flush >= FLUSH_SECONDS:
+        if time.monotonic() - self.last_flush >= self.flush_interval:
             self.flush()
         return True
 
@@ -807,12 +813,14 @@ class ResultsFile:
 
         if not self.pending and self.file.exists():
             return
+        started = time.monotonic()
         table = self.pa.Table.from_pylist([{c: r.get(c) for c in self.columns} for r in self.rows], schema=self._schema())
         tmp = self.file.with_suffix(f".tmp{os.getpid()}")
         pq.write_table(table, tmp)
         os.replace(tmp, self.file)
         self.pending = 0
         self.last_flush = time.monotonic()
+        self.flush_interval = max(FLUSH_SECONDS, FLUSH_COST_FACTOR * (self.last_flush - started))
 
     def _schema(self):
         pa = self.pa
