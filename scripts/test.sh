@@ -22,8 +22,23 @@ set -euo pipefail
 
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
-# Each step's heading says how much disk is left: a CI run once stopped on a full disk.
-step() { printf '\n==> %s  [%s free]\n' "$*" "$(df -h --output=avail . | tail -1 | tr -d ' ')"; }
+# Each step's heading says how much disk is left and how much target/ holds: CI runs
+# stopped twice on a full disk.
+step() {
+    printf '\n==> %s  [%s free, target/ %s]\n' "$*" "$(df -h --output=avail . | tail -1 | tr -d ' ')" \
+        "$(du -sh target 2>/dev/null | cut -f1 || echo 0)"
+}
+# Removes build outputs that no later step needs once the step that used them has passed
+# (cargo rebuilds them when a later run of this command needs them again): on a CI machine
+# with ~7 GB for the clone, the test and Wine builds left no room for the Python tests.
+free_disk() {
+    local what="$1"
+    shift
+    local before
+    before="$(du -sm "$@" 2>/dev/null | awk '{s += $1} END {print s + 0}')"
+    rm -rf "$@"
+    echo "freed ${before} MB: ${what}"
+}
 
 # One run from a fresh clone gains nothing from incremental caches; they cost disk.
 export CARGO_INCREMENTAL=0
@@ -77,6 +92,11 @@ fi
 
 step "cargo test --doc --workspace"
 cargo test --doc --workspace
+# The debug test and example executables (~1.5 GB; the libraries they link stay for the
+# dev-profile example built below).
+free_disk "the debug test and example executables" \
+    $(find target/debug/deps -maxdepth 1 -type f -perm -u+x ! -name '*.so' ! -name '*.rlib' ! -name '*.rmeta' ! -name '*.d') \
+    target/debug/examples
 
 # The shipped library under valgrind memcheck: leaks and invalid accesses fail the run.
 step "bash scripts/memcheck.sh"
@@ -86,6 +106,7 @@ bash scripts/memcheck.sh
 # under Wine and closed loops bit-identical to linux64.
 step "bash scripts/platforms.sh"
 bash scripts/platforms.sh
+free_disk "the win64 test builds and the Wine prefix" target/x86_64-pc-windows-gnu/debug target/wine
 
 # --- 5. Artefacts for the Python tests ---------------------------------------------------
 # The Pinocchio oracle and the FMU-vs-native tests run these examples themselves; building
@@ -101,7 +122,9 @@ cargo build --example urdf_dump
 # --- 6. Python tests ---------------------------------------------------------------------
 step "pytest tests/python -n 2 --dist worksteal"
 rc=0
-"$VENV/bin/python" -m pytest tests/python -q -n 2 --dist worksteal || rc=$?
+# tmp_path_retention_policy=failed: a passing test's tmp_path is removed at its end (the
+# study tests' output folders hold copies of their FMUs: ~1 GB over the suite otherwise).
+"$VENV/bin/python" -m pytest tests/python -q -n 2 --dist worksteal -o tmp_path_retention_policy=failed || rc=$?
 if [ "$rc" -eq 5 ]; then
     echo "pytest collected no tests: failing (tests/python must not be empty)" >&2
     exit 1
