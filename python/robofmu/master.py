@@ -39,6 +39,7 @@ import json
 import math
 import os
 import shutil
+import socket
 import subprocess
 import tempfile
 import tomllib
@@ -121,6 +122,9 @@ _EXTRACT_ROOT: Path | None = None
 
 
 EXTRACT_PREFIX = "robofmu_fmus_"
+# A temp folder may be shared by machines or containers (PID namespaces): a folder is only
+# judged by the processes of the host that made it.
+_HOST_TAG = hashlib.sha256(socket.gethostname().encode()).hexdigest()[:8]
 
 
 def _process_alive(pid: int) -> bool:
@@ -134,7 +138,8 @@ def _process_alive(pid: int) -> bool:
 
 
 def remove_stale_extract_roots(parent: Path | None = None) -> list[Path]:
-    """Remove the extract folders (``robofmu_fmus_<pid>_*``) whose process is gone.
+    """Remove this host's extract folders (``robofmu_fmus_<pid>.<host tag>_*``) whose
+    process is gone.
 
     A process ended by a signal (a Dask worker closed by its nanny or killed, a timed-out
     test) skips ``atexit``, so its folder stays behind: tens of megabytes per FMU set, and a
@@ -142,8 +147,8 @@ def remove_stale_extract_roots(parent: Path | None = None) -> list[Path]:
     the folders removed."""
     parent = Path(parent or tempfile.gettempdir())
     removed = []
-    for folder in parent.glob(f"{EXTRACT_PREFIX}*_*"):
-        pid_text = folder.name[len(EXTRACT_PREFIX) :].split("_", 1)[0]
+    for folder in parent.glob(f"{EXTRACT_PREFIX}*.{_HOST_TAG}_*"):
+        pid_text = folder.name[len(EXTRACT_PREFIX) :].split(".", 1)[0]
         if not pid_text.isdigit() or int(pid_text) == os.getpid() or _process_alive(int(pid_text)):
             continue
         shutil.rmtree(folder, ignore_errors=True)
@@ -157,7 +162,7 @@ def extract_root() -> Path:
     global _EXTRACT_ROOT
     if _EXTRACT_ROOT is None:
         remove_stale_extract_roots()
-        _EXTRACT_ROOT = Path(tempfile.mkdtemp(prefix=f"{EXTRACT_PREFIX}{os.getpid()}_"))
+        _EXTRACT_ROOT = Path(tempfile.mkdtemp(prefix=f"{EXTRACT_PREFIX}{os.getpid()}.{_HOST_TAG}_"))
         atexit.register(shutil.rmtree, _EXTRACT_ROOT, True)
     return _EXTRACT_ROOT
 

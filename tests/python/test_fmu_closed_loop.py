@@ -271,15 +271,20 @@ def test_extract_folders_of_killed_processes_are_swept(tmp_path):
     assert killed.returncode == -signal.SIGKILL, killed.stderr
     left = sorted(tmp_path.glob("robofmu_fmus_*"))
     assert len(left) == 1 and any(left[0].rglob("*.so")), left
-    # A folder of a live process (this one's parent, the pytest worker's own) and a folder
-    # that is not an extract root stay.
-    alive = tmp_path / f"robofmu_fmus_{os.getpid()}_keep"
+    # A folder of a live process (the pytest worker's own), one of a dead PID on another host
+    # (a temp folder shared across machines or PID namespaces) and a folder that is not an
+    # extract root stay.
+    host_tag = left[0].name.removeprefix("robofmu_fmus_").split("_", 1)[0].split(".", 1)[1]
+    alive = tmp_path / f"robofmu_fmus_{os.getpid()}.{host_tag}_keep"
     alive.mkdir()
+    dead_pid = left[0].name.removeprefix("robofmu_fmus_").split(".", 1)[0]
+    other_host = tmp_path / f"robofmu_fmus_{dead_pid}.{'0' * 8 if host_tag != '0' * 8 else '1' * 8}_keep"
+    other_host.mkdir()
     other = tmp_path / "robofmu_fmus_notapid"
     other.mkdir()
     unzip_and_exit = "from robofmu.master import fmu_path, unpacked, extract_root\nunpacked(fmu_path('rr_plant'))\nprint(extract_root())\n"
     second = subprocess.run([sys.executable, "-c", unzip_and_exit], env=env, capture_output=True, text=True, timeout=120)
     assert second.returncode == 0, second.stderr
     assert not left[0].exists(), "the killed process' folder was not swept"
-    assert alive.is_dir() and other.is_dir()
+    assert alive.is_dir() and other_host.is_dir() and other.is_dir()
     assert not os.path.exists(second.stdout.strip()), "a normal exit removes its own folder"
