@@ -26,7 +26,7 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 # stopped twice on a full disk.
 step() {
     printf '\n==> %s  [%s free, target/ %s]\n' "$*" "$(df -h --output=avail . | tail -1 | tr -d ' ')" \
-        "$(du -sh target 2>/dev/null | cut -f1 || echo 0)"
+        "$({ du -sh target 2>/dev/null || echo 0; } | cut -f1)"
 }
 # Removes build outputs that no later step needs once the step that used them has passed
 # (cargo rebuilds them when a later run of this command needs them again): on a CI machine

@@ -274,11 +274,10 @@ def test_extract_folders_of_killed_processes_are_swept(tmp_path):
     # A folder of a live process (the pytest worker's own), one of a dead PID on another host
     # (a temp folder shared across machines or PID namespaces) and a folder that is not an
     # extract root stay.
-    host_tag = left[0].name.removeprefix("robofmu_fmus_").split("_", 1)[0].split(".", 1)[1]
+    dead_pid, host_tag = left[0].name.removeprefix("robofmu_fmus_").split("_", 1)[0].split(".")
     alive = tmp_path / f"robofmu_fmus_{os.getpid()}.{host_tag}_keep"
     alive.mkdir()
-    dead_pid = left[0].name.removeprefix("robofmu_fmus_").split(".", 1)[0]
-    other_host = tmp_path / f"robofmu_fmus_{dead_pid}.{'0' * 8 if host_tag != '0' * 8 else '1' * 8}_keep"
+    other_host = tmp_path / f"robofmu_fmus_{dead_pid}.otherhst_keep"  # not hex: never a host tag
     other_host.mkdir()
     other = tmp_path / "robofmu_fmus_notapid"
     other.mkdir()
