@@ -927,7 +927,7 @@ def run_study(
 # statistical profiler sampling every 10 ms) cost ~5 % of a core in the client's process
 # (which runs the scheduler and the nannies of a LocalCluster) and ~4 % in each idle worker;
 # on a machine with one worker per core that time is taken from the runs. With these: ~0.9 %
-# and ~0.3 % (scripts/bench_study.py measures the study against the bare loop). A study's
+# and ~0.3 % (scripts/bench_dask_idle.py; scripts/bench_study.py measures the study). A study's
 # tasks are seconds long: one-second ticks lose nothing a user sees.
 QUIET_DASK = {
     "distributed.admin.tick.interval": "1s",
