@@ -2,8 +2,8 @@
 //! a shared machine hits both alike:
 //!
 //! ```text
-//! cargo build --release --example dynamics_ab
-//! taskset -c 1 target/release/examples/dynamics_ab [rounds]
+//! cargo build --profile fmu --example dynamics_ab
+//! taskset -c 1 target/fmu/examples/dynamics_ab [rounds]
 //! ```
 //!
 //! - `nalgebra Cholesky`: D(q) and n(q, q̇) from [`Arm::mass_matrix_and_nonlinear_effects`],

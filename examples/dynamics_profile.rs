@@ -1,8 +1,8 @@
 //! A fixed workload for instruction counting:
 //!
 //! ```text
-//! cargo build --release --example dynamics_profile
-//! valgrind --tool=callgrind target/release/examples/dynamics_profile fd 10000
+//! cargo build --profile fmu --example dynamics_profile
+//! valgrind --tool=callgrind target/fmu/examples/dynamics_profile fd 10000
 //! ```
 //!
 //! `fd` runs UR10 forward dynamics, `rk4` UR10 RK4 steps, `loop` the benchmark's UR10 FBL

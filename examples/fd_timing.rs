@@ -115,8 +115,8 @@ fn time_forward_dynamics<const N: usize>(arm: &Arm<N>, options: &Options) -> Res
 }
 
 /// A loaded arm of 6 or 7 joints (the benchmarked ones: UR5, Panda): every other joint
-/// count would be one more copy of the dynamics to compile under the release profile's
-/// fat LTO.
+/// count would be one more copy of the dynamics to compile under the `fmu` profile's
+/// fat LTO (scripts/bench_pinocchio.sh builds it so, to time the shipped code generation).
 fn time_loaded(description: &ArmDescription, options: &Options) -> Result<(), String> {
     match description.dof() {
         6 => time_forward_dynamics(&description.to_arm::<6>().map_err(|e| e.to_string())?, options),

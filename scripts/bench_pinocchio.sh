@@ -3,7 +3,7 @@
 # same minutes (issues 2 and 15): `bash scripts/bench_pinocchio.sh`. Not a test.
 #
 #  1. .venv (scripts/venv.sh) plus Eigen's headers (benches/pinocchio/requirements.txt).
-#  2. Builds examples/fd_timing.rs (release) and benches/pinocchio/forward_dynamics.cpp
+#  2. Builds examples/fd_timing.rs (the `fmu` profile) and benches/pinocchio/forward_dynamics.cpp
 #     with g++ -O3 -march=native against the Pinocchio headers of the pinned `pin` wheel.
 #  3. Per arm (benches/pinocchio/arms.py: the DH UR10 of tests/python/pinocchio_arms.py,
 #     and the UR5 and the Panda's arm chain from example-robot-data's URDFs, which both
@@ -45,8 +45,9 @@ done
 
 # --- 2. Builds ---------------------------------------------------------------------------
 mkdir -p "$OUT"
-step "cargo build --release --example fd_timing"
-cargo build --release --example fd_timing || fail "cargo build --release --example fd_timing failed"
+# The `fmu` profile (Cargo.toml): the code generation of the libraries the FMUs ship.
+step "cargo build --profile fmu --example fd_timing"
+cargo build --profile fmu --example fd_timing || fail "cargo build --profile fmu --example fd_timing failed"
 
 step "$CXX -O3 -march=native benches/pinocchio/forward_dynamics.cpp"
 # Header-only Pinocchio: its algorithms are compiled here with these flags. The defines are
@@ -81,7 +82,7 @@ pinocchio_cpp() {
         --q "$CONFIG" --qd "$QD" --tau "$TAU" --iterations "$ITERATIONS" --repeats "$REPEATS"
 }
 robofmu() {
-    taskset -c "$CPU" target/release/examples/fd_timing "${ROBOFMU_ARM[@]}" \
+    taskset -c "$CPU" target/fmu/examples/fd_timing "${ROBOFMU_ARM[@]}" \
         --q "$Q" --qd "$QD" --tau "$TAU_ROBOFMU" --iterations "$ITERATIONS" --repeats "$REPEATS"
 }
 pinocchio_python() {

@@ -49,15 +49,16 @@ mkdir -p "$OUT"
 # runs below therefore use the same source built once more with the AVX2 copies left out
 # (`--cfg robofmu_baseline_only`, src/dynamics/mod.rs): the baseline x86-64 build that the
 # shipped library itself runs on CPUs without AVX2, beside the FMU's own modelDescription.
-# Its own target folder, so that the other builds keep their flags and caches.
+# Its own target folder, so that the other builds keep their flags and caches; the `fmu`
+# profile of the shipped libraries (Cargo.toml).
 BASELINE_TARGET=target/memcheck-build
 echo "memcheck: building the baseline-only library (--cfg robofmu_baseline_only)"
 RUSTFLAGS="-C llvm-args=-unroll-threshold=2000 --cfg robofmu_baseline_only" \
-    cargo build --quiet --release --lib --target-dir "$BASELINE_TARGET"
+    cargo build --quiet --profile fmu --lib --target-dir "$BASELINE_TARGET"
 BASELINE_LIBRARY="$OUT/librobofmu_baseline.so"
 mkdir -p "$OUT"
-cp "$BASELINE_TARGET/release/librobofmu.so" "$BASELINE_LIBRARY"
-# Only the library is needed: its build folder (a second set of release dependencies) goes,
+cp "$BASELINE_TARGET/fmu/librobofmu.so" "$BASELINE_LIBRARY"
+# Only the library is needed: its build folder (a second set of optimised dependencies) goes,
 # to keep the test command's disk use down.
 rm -rf "$BASELINE_TARGET"
 

@@ -105,12 +105,16 @@ trap 'wineserver -k 2>/dev/null || true' EXIT
 step "win64: cargo test --target $WINDOWS (Wine as runner) against the shipped DLL"
 export CARGO_TARGET_X86_64_PC_WINDOWS_GNU_RUNNER=wine
 dll_for_wine="Z:$(realpath "$DLL" | tr / '\\')"
-ROBOFMU_LIBRARY="$dll_for_wine" cargo test --target "$WINDOWS" \
+# --workspace: the host's build scripts and proc macros get the features of the workspace's
+# other builds (clippy, nextest), so they are reused, not compiled again with the features
+# of this package alone (a fresh-clone run spent 2 to 3 min of this step and of the example
+# build below on such rebuilds).
+ROBOFMU_LIBRARY="$dll_for_wine" cargo test --workspace --target "$WINDOWS" \
     --test fmi2_abi --test fmi2_numerics --test fmi2_random_calls --test fmi2_concurrency
 
 step "closed loops: the DLL under Wine against the .so natively, bit for bit"
-cargo build --target "$WINDOWS" --example fmu_loop_dump
-cargo build --example fmu_loop_dump
+cargo build --workspace --target "$WINDOWS" --example fmu_loop_dump
+cargo build --workspace --example fmu_loop_dump
 ROBOFMU_LIBRARY="$(realpath "$SO")" target/debug/examples/fmu_loop_dump > "$OUT/loops_linux64.txt"
 ROBOFMU_LIBRARY="$dll_for_wine" wine "target/$WINDOWS/debug/examples/fmu_loop_dump.exe" \
     | tr -d '\r' > "$OUT/loops_win64.txt"

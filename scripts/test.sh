@@ -116,8 +116,9 @@ cargo build --release --example dynamics_dump --example closed_loop_dump --examp
 # The study files of examples/studies/ are written from robofmu::scenarios: stale ones fail.
 step "cargo run --release --example thesis_studies -- --check"
 cargo run --release --example thesis_studies -- --check
-step "cargo build --example urdf_dump"
-cargo build --example urdf_dump
+# --workspace: with the features of the Rust tests' build, whose dependencies it reuses.
+step "cargo build --workspace --example urdf_dump"
+cargo build --workspace --example urdf_dump
 
 # --- 6. Python tests ---------------------------------------------------------------------
 step "pytest tests/python -n 2 --dist worksteal"

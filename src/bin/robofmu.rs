@@ -16,7 +16,9 @@
 //! FMU, a connection to an undeclared variable or a mistyped parameter, naming it.
 //!
 //! `build` ships one library per platform in every FMU, built fresh by cargo for the
-//! platform's Rust target with this executable's profile (a no-op when up to date):
+//! platform's Rust target (a no-op when up to date) with the `fmu` profile of Cargo.toml
+//! when this executable is a release build (fat LTO, one codegen unit, stripped), else
+//! with this executable's own profile:
 //! - `linux64`: `cargo zigbuild --lib --target x86_64-unknown-linux-gnu.2.17`, linked by
 //!   zig against glibc 2.17's symbol versions (manylinux2014), so that the `.so` loads on
 //!   RHEL/Rocky 7 and 8, Ubuntu 18.04 and newer. `cargo-zigbuild` and zig come from the
@@ -187,6 +189,17 @@ fn target_dir_and_profile() -> Result<(PathBuf, String), String> {
     Ok((target.to_path_buf(), profile))
 }
 
+/// The cargo profile of the shipped libraries for an executable built with `executable_profile`:
+/// a release executable builds them with `fmu` (Cargo.toml), any other with its own (a debug
+/// executable makes debug FMUs, quick to build).
+fn library_profile(executable_profile: &str) -> &str {
+    if executable_profile == "release" {
+        "fmu"
+    } else {
+        executable_profile
+    }
+}
+
 /// `cargo-zigbuild` (and `python3 -m ziglang`, which it runs to find zig): the repo's
 /// `.venv/bin` first, then PATH.
 fn path_with_venv() -> std::ffi::OsString {
@@ -200,10 +213,11 @@ fn path_with_venv() -> std::ffi::OsString {
 
 /// Build the cdylib for `platform` with cargo (when run under cargo) and return its path.
 fn platform_library(platform: Platform) -> Result<PathBuf, String> {
-    let (target_dir, profile) = target_dir_and_profile()?;
+    let (target_dir, executable_profile) = target_dir_and_profile()?;
+    let profile = library_profile(&executable_profile);
     let path = target_dir
         .join(platform.rust_target())
-        .join(&profile)
+        .join(profile)
         .join(platform.cdylib_file_name());
     let Some(cargo) = std::env::var_os("CARGO") else {
         // Not under cargo (an installed executable): ship what the last build left there.
@@ -235,10 +249,8 @@ fn platform_library(platform: Platform) -> Result<PathBuf, String> {
     command
         .args([subcommand, "--lib", "--manifest-path", manifest, "--target", target])
         .env("PATH", path_with_venv());
-    if profile == "release" {
-        command.arg("--release");
-    } else if profile != "debug" {
-        command.args(["--profile", &profile]);
+    if profile != "debug" {
+        command.args(["--profile", profile]);
     }
     let status = command
         .status()

@@ -10,7 +10,7 @@
   integrated by RK4 in Python, to 1e-6 rad, on the six arms of test_urdf_pinocchio.py.
 
 The FMUs are packaged by ``target/release/robofmu`` (scripts/test.sh builds it in step 3)
-with the linux64 library that build left in ``target/x86_64-unknown-linux-gnu/release``.
+with the linux64 library that build left in ``target/x86_64-unknown-linux-gnu/fmu`` (the `fmu` profile).
 Nothing is skipped: without them the tests fail.
 """
 

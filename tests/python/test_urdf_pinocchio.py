@@ -14,6 +14,7 @@ Nothing is skipped: if the dump cannot be built or run, the tests fail.
 from __future__ import annotations
 
 import json
+import subprocess
 from functools import cache
 
 import numpy as np
@@ -21,7 +22,7 @@ import pinocchio as pin
 import pytest
 
 import urdf_arms
-from conftest import SUMMARIES, cargo
+from conftest import REPO_ROOT, SUMMARIES, cargo
 from urdf_arms import ARMS, ROBOTS_DIR, pin_configuration, urdf_path
 
 COUNT = 20
@@ -36,13 +37,22 @@ def test_robots_dir_found():
 
 
 @cache
+def urdf_dump_executable() -> str:
+    """The dev build of the dump, made with the workspace's features (`--workspace`, as
+    scripts/test.sh builds it): the dependencies of the Rust tests' build are reused, where
+    a build of this package alone compiles them again for its own feature set (minutes)."""
+    cargo("build", "--quiet", "--workspace", "--example", "urdf_dump")
+    return str(REPO_ROOT / "target/debug/examples/urdf_dump")
+
+
+@cache
 def rust_dump(relative: str, tip: str | None) -> tuple[dict, tuple[dict, ...]]:
     args = ["--arm", str(urdf_path(relative)), "--count", str(COUNT), "--seed", str(SEED)]
     if tip is not None:
         args += ["--tip", tip]
-    # The dev profile: scripts/test.sh has built it beside the Rust tests, in a fraction of
-    # the release build's time (twelve monomorphised joint counts under fat LTO).
-    out = cargo("run", "--quiet", "--example", "urdf_dump", "--", *args)
+    proc = subprocess.run([urdf_dump_executable(), *args], capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, f"urdf_dump {' '.join(args)} exited {proc.returncode}\n{proc.stderr[-4000:]}"
+    out = proc.stdout
     lines = [json.loads(line) for line in out.splitlines() if line.strip()]
     assert len(lines) == COUNT + 1, f"dump printed {len(lines)} lines, expected {COUNT + 1}"
     return lines[0], tuple(lines[1:])
