@@ -23,8 +23,11 @@
 //!   zig against glibc 2.17's symbol versions (manylinux2014), so that the `.so` loads on
 //!   RHEL/Rocky 7 and 8, Ubuntu 18.04 and newer. `cargo-zigbuild` and zig come from the
 //!   pinned `requirements.txt` (`source scripts/venv.sh`; found in `.venv/bin` or on PATH).
-//! - `win64`: `cargo build --lib --target x86_64-pc-windows-gnu` (`rustup target add
-//!   x86_64-pc-windows-gnu`; Debian's `gcc-mingw-w64-x86-64` links it).
+//! - `win64`: `cargo build --lib --target x86_64-pc-windows-gnu --target-dir target/win64`
+//!   (`rustup target add x86_64-pc-windows-gnu`; Debian's `gcc-mingw-w64-x86-64` links it).
+//!
+//! The platforms' builds run at the same time (win64 in its own target folder: cargo locks
+//! a target folder for a whole build).
 //! - `darwin64` is known to the packaging ([`Platform::Darwin64`]) but needs a macOS SDK;
 //!   pass a built `.dylib` with `--library` (README, "Platforms").
 //!
@@ -211,17 +214,48 @@ fn path_with_venv() -> std::ffi::OsString {
     std::env::join_paths(paths).unwrap_or_default()
 }
 
-/// Build the cdylib for `platform` with cargo (when run under cargo) and return its path.
-fn platform_library(platform: Platform) -> Result<PathBuf, String> {
+/// A platform's library: the cargo build making it (when run under cargo) and where it lands.
+struct LibraryBuild {
+    platform: Platform,
+    path: PathBuf,
+    cargo: Option<CargoBuild>,
+}
+
+/// A running `cargo build` / `cargo zigbuild` of one platform's library.
+struct CargoBuild {
+    child: std::process::Child,
+    subcommand: &'static str,
+    hint: &'static str,
+}
+
+/// The target folder of `platform`'s library build: win64 has its own, because cargo locks
+/// a target folder's host artifacts (build scripts, proc macros) for the whole of a build,
+/// and the two platforms' builds run at the same time (each ends in minutes of fat LTO on
+/// one core).
+fn library_target_dir(target_dir: &Path, platform: Platform) -> PathBuf {
+    match platform {
+        Platform::Win64 => target_dir.join(platform.folder()),
+        Platform::Linux64 | Platform::Darwin64 => target_dir.to_path_buf(),
+    }
+}
+
+/// Start cargo building the cdylib for `platform` (when run under cargo; otherwise the file
+/// the last build left is shipped); [`LibraryBuild::finish`] waits for it.
+fn start_library_build(platform: Platform) -> Result<LibraryBuild, String> {
     let (target_dir, executable_profile) = target_dir_and_profile()?;
     let profile = library_profile(&executable_profile);
-    let path = target_dir
+    let platform_target_dir = library_target_dir(&target_dir, platform);
+    let path = platform_target_dir
         .join(platform.rust_target())
         .join(profile)
         .join(platform.cdylib_file_name());
     let Some(cargo) = std::env::var_os("CARGO") else {
         // Not under cargo (an installed executable): ship what the last build left there.
-        return Ok(path);
+        return Ok(LibraryBuild {
+            platform,
+            path,
+            cargo: None,
+        });
     };
     let manifest = concat!(env!("CARGO_MANIFEST_DIR"), "/Cargo.toml");
     let mut command = std::process::Command::new(&cargo);
@@ -248,19 +282,75 @@ fn platform_library(platform: Platform) -> Result<PathBuf, String> {
     };
     command
         .args([subcommand, "--lib", "--manifest-path", manifest, "--target", target])
+        .arg("--target-dir")
+        .arg(&platform_target_dir)
         .env("PATH", path_with_venv());
     if profile != "debug" {
         command.args(["--profile", profile]);
     }
-    let status = command
-        .status()
+    let child = command
+        .spawn()
         .map_err(|e| format!("cannot run cargo {subcommand} for {platform}: {e}"))?;
-    if !status.success() {
-        return Err(format!(
-            "building the {platform} library with cargo {subcommand} failed ({status}); {hint}"
-        ));
+    Ok(LibraryBuild {
+        platform,
+        path,
+        cargo: Some(CargoBuild {
+            child,
+            subcommand,
+            hint,
+        }),
+    })
+}
+
+impl LibraryBuild {
+    /// Wait for the build and return the library's path.
+    fn finish(self) -> Result<PathBuf, String> {
+        let Some(CargoBuild {
+            mut child,
+            subcommand,
+            hint,
+        }) = self.cargo
+        else {
+            return Ok(self.path);
+        };
+        let platform = self.platform;
+        let status = child
+            .wait()
+            .map_err(|e| format!("cannot wait for cargo {subcommand} of the {platform} library: {e}"))?;
+        if !status.success() {
+            return Err(format!(
+                "building the {platform} library with cargo {subcommand} failed ({status}); {hint}"
+            ));
+        }
+        Ok(self.path)
     }
-    Ok(path)
+}
+
+/// Build the libraries of `platforms` at the same time and return each one's path, in order.
+/// Every started build is waited for, also when another fails or cannot start.
+fn build_libraries(platforms: &[Platform]) -> Result<Vec<(Platform, PathBuf)>, String> {
+    let started: Vec<Result<LibraryBuild, String>> = platforms
+        .iter()
+        .map(|&platform| start_library_build(platform))
+        .collect();
+    let mut first_error = None;
+    let mut built = Vec::new();
+    for build in started {
+        let platform_and_path = build.and_then(|build| {
+            let platform = build.platform;
+            build.finish().map(|path| (platform, path))
+        });
+        match platform_and_path {
+            Ok(platform_and_path) => built.push(platform_and_path),
+            Err(message) => {
+                first_error.get_or_insert(message);
+            }
+        }
+    }
+    match first_error {
+        Some(message) => Err(message),
+        None => Ok(built),
+    }
 }
 
 fn parse_platforms(list: &str) -> Result<Vec<Platform>, String> {
@@ -365,11 +455,11 @@ fn build(args: BuildArgs) -> Result<(), String> {
         }
         libraries.push((platform, bytes));
     }
-    for platform in platforms {
-        if libraries.iter().any(|(known, _)| *known == platform) {
-            continue;
-        }
-        let path = platform_library(platform)?;
+    let to_build: Vec<Platform> = platforms
+        .into_iter()
+        .filter(|platform| !libraries.iter().any(|(known, _)| known == platform))
+        .collect();
+    for (platform, path) in build_libraries(&to_build)? {
         let (found, bytes) = read_library(&path)
             .map_err(|e| format!("{e}\n(run `cargo run --release --bin robofmu -- build`, which builds it)"))?;
         if found != platform {
