@@ -25,11 +25,11 @@
 //!   pinned `requirements.txt` (`source scripts/venv.sh`; found in `.venv/bin` or on PATH).
 //! - `win64`: `cargo build --lib --target x86_64-pc-windows-gnu --target-dir target/win64`
 //!   (`rustup target add x86_64-pc-windows-gnu`; Debian's `gcc-mingw-w64-x86-64` links it).
+//! - `darwin64` is known to the packaging ([`Platform::Darwin64`]) but needs a macOS SDK;
+//!   pass a built `.dylib` with `--library` (README, "Platforms").
 //!
 //! The platforms' builds run at the same time (win64 in its own target folder: cargo locks
 //! a target folder for a whole build).
-//! - `darwin64` is known to the packaging ([`Platform::Darwin64`]) but needs a macOS SDK;
-//!   pass a built `.dylib` with `--library` (README, "Platforms").
 //!
 //! `--library PATH` (repeatable) ships that file instead of building; its platform is read
 //! from its header (ELF, PE or Mach-O x86-64). Without `--platforms`, the libraries given
