@@ -17,8 +17,9 @@
 #    by the CYCLES run - by the one-cycle run) / (CYCLES - 1).
 # valgrind counts the bytes asked of malloc, without the allocator's own overhead.
 #
-# Needs the FMUs built (`cargo run --release --bin robofmu -- build`), a C compiler and
-# valgrind (installed with apt-get if missing). Usage: bash scripts/memcheck.sh
+# Needs the FMUs built (`cargo run --release --bin robofmu -- build`), cargo-zigbuild in
+# .venv (scripts/venv.sh), a C compiler and valgrind (installed with apt-get if missing).
+# Usage: bash scripts/memcheck.sh
 # Environment: ROBOFMU_MEMCHECK_CYCLES (default 100), ROBOFMU_MEMCHECK_STEPS (1000),
 # ROBOFMU_MEMCHECK_MODELS (default "rr_plant scara_plant ur10_plant ur10_asmc").
 set -euo pipefail
@@ -47,17 +48,27 @@ mkdir -p "$OUT"
 # AVX2 build of the hot calls (the first met: vmovq xmm, xmm in its 0xD6 form), so the
 # shipped library, which takes that build on an AVX2 CPU, stops under it with SIGILL. The
 # runs below therefore use the same source built once more with the AVX2 copies left out
-# (`--cfg robofmu_baseline_only`, src/dynamics/mod.rs): the baseline x86-64 build that the
+# (feature `baseline-only`, src/dynamics/mod.rs): the baseline x86-64 build that the
 # shipped library itself runs on CPUs without AVX2, beside the FMU's own modelDescription.
-# Its own target folder, so that the other builds keep their flags and caches; the `fmu`
-# profile of the shipped libraries (Cargo.toml).
+# It is the linux64 build of `robofmu build` (src/bin/robofmu.rs: cargo-zigbuild for glibc
+# 2.17, the `fmu` profile) with that feature added, in a target folder of its own seeded
+# with a copy of that build's: cargo finds the copied dependencies fresh and compiles only
+# this crate. In target/ itself, each feature change would recompile this crate, for this
+# build and again for the next `robofmu build`; its own folder also lets this script run
+# beside builds in target/ (scripts/test.sh runs it beside scripts/platforms.sh).
 BASELINE_TARGET=target/memcheck-build
-echo "memcheck: building the baseline-only library (--cfg robofmu_baseline_only)"
-RUSTFLAGS="-C llvm-args=-unroll-threshold=2000 --cfg robofmu_baseline_only" \
-    cargo build --quiet --profile fmu --lib --target-dir "$BASELINE_TARGET"
+LINUX64=x86_64-unknown-linux-gnu
+rm -rf "$BASELINE_TARGET"
+mkdir -p "$BASELINE_TARGET/$LINUX64"
+if [ -d "target/$LINUX64/fmu" ] && [ -d target/fmu ]; then
+    cp -a target/fmu "$BASELINE_TARGET/fmu"
+    cp -a "target/$LINUX64/fmu" "$BASELINE_TARGET/$LINUX64/fmu"
+fi
+echo "memcheck: building the baseline-only library (feature baseline-only)"
+PATH="$PWD/.venv/bin:$PATH" cargo zigbuild --quiet --lib --target "$LINUX64.2.17" --profile fmu \
+    --features baseline-only --target-dir "$BASELINE_TARGET"
 BASELINE_LIBRARY="$OUT/librobofmu_baseline.so"
-mkdir -p "$OUT"
-cp "$BASELINE_TARGET/fmu/librobofmu.so" "$BASELINE_LIBRARY"
+cp "$BASELINE_TARGET/$LINUX64/fmu/librobofmu.so" "$BASELINE_LIBRARY"
 # Only the library is needed: its build folder (a second set of optimised dependencies) goes,
 # to keep the test command's disk use down.
 rm -rf "$BASELINE_TARGET"

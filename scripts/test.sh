@@ -8,8 +8,8 @@
 #  3. Every FMU into fmus/ (and their no-op variants into fmus/noop/): the importer tests
 #     (Rust and Python) load them. The first build also writes the SSP packages, fmus/ssp/.
 #  4. nextest (or cargo test) over the workspace, importer-tests included; doctests; the
-#     shipped library under valgrind memcheck (scripts/memcheck.sh); the shipped linux64
-#     and win64 libraries on their platforms, win64 under Wine (scripts/platforms.sh).
+#     shipped library under valgrind memcheck (scripts/memcheck.sh) beside the shipped
+#     linux64 and win64 libraries on their platforms, win64 under Wine (scripts/platforms.sh).
 #  5. Artefacts the Python tests use: the dynamics, closed-loop and URDF dumps, the scenario
 #     parameters (robofmu.master takes the tables' plants from them); the study files
 #     of examples/studies/ checked against robofmu::scenarios.
@@ -98,14 +98,32 @@ free_disk "the debug test and example executables" \
     $(find target/debug/deps -maxdepth 1 -type f -perm -u+x ! -name '*.so' ! -name '*.rlib' ! -name '*.rmeta' ! -name '*.d') \
     target/debug/examples
 
-# The shipped library under valgrind memcheck: leaks and invalid accesses fail the run.
-step "bash scripts/memcheck.sh"
-bash scripts/memcheck.sh
-
-# linux64: glibc <= 2.17 and the FMI 2.0 exports; win64: imports, exports, the ABI tests
-# under Wine and closed loops bit-identical to linux64.
-step "bash scripts/platforms.sh"
-bash scripts/platforms.sh
+# The shipped library under valgrind memcheck (leaks and invalid accesses fail the run),
+# and linux64: glibc <= 2.17 and the FMI 2.0 exports; win64: imports, exports, the ABI tests
+# under Wine and closed loops bit-identical to linux64. Side by side: memcheck builds in a
+# target folder of its own and mostly runs one compiler or valgrind job at a time, which
+# leaves a core for the win64 test build (the two one after the other: 8.6 min).
+step "bash scripts/memcheck.sh (log below) beside bash scripts/platforms.sh"
+memcheck_log=target/memcheck.log
+bash scripts/memcheck.sh > "$memcheck_log" 2>&1 &
+memcheck_pid=$!
+# Jobs started with & ignore SIGINT: an interrupted run stops memcheck too.
+trap 'trap - INT TERM; kill 0' INT TERM
+platforms_rc=0
+bash scripts/platforms.sh || platforms_rc=$?
+memcheck_rc=0
+wait "$memcheck_pid" || memcheck_rc=$?
+trap - INT TERM
+step "bash scripts/memcheck.sh: its log"
+cat "$memcheck_log"
+if [ "$memcheck_rc" -ne 0 ]; then
+    echo "scripts/memcheck.sh failed (exit $memcheck_rc)" >&2
+    exit "$memcheck_rc"
+fi
+if [ "$platforms_rc" -ne 0 ]; then
+    echo "scripts/platforms.sh failed (exit $platforms_rc)" >&2
+    exit "$platforms_rc"
+fi
 free_disk "the win64 test builds and the Wine prefix" target/x86_64-pc-windows-gnu/debug target/wine
 
 # --- 5. Artefacts for the Python tests ---------------------------------------------------

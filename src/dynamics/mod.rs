@@ -29,13 +29,13 @@
 /// Compiles the function it wraps for baseline x86-64 and for AVX2, and picks one at run
 /// time (the module docs say why). Attributes written before `fn` apply to the dispatching
 /// function, not to the two builds. The target list lives only here, beside [`cpu_path`],
-/// which reports the same condition. Built with `--cfg robofmu_baseline_only`, the AVX2
-/// copies are left out (one baseline build): `scripts/memcheck.sh` needs that, because
-/// Debian 12's valgrind cannot decode every VEX instruction of the AVX2 build.
+/// which reports the same condition. Built with the `baseline-only` feature, the AVX2 copies
+/// are left out (one baseline build): `scripts/memcheck.sh` needs that, because Debian 12's
+/// valgrind cannot decode every VEX instruction of the AVX2 build.
 macro_rules! compiled_for_each_cpu {
     ($(#[$outer:meta])* fn $($function:tt)*) => {
         $(#[$outer])*
-        #[cfg_attr(not(robofmu_baseline_only), multiversion::multiversion(targets("x86_64+avx+avx2")))]
+        #[cfg_attr(not(feature = "baseline-only"), multiversion::multiversion(targets("x86_64+avx+avx2")))]
         fn $($function)*
     };
 }
@@ -65,7 +65,7 @@ pub use workspace::Workspace;
 /// Which build of the hot calls this process runs: `"avx2"` on a CPU with AVX and AVX2
 /// (the condition the `multiversion` dispatch checks), otherwise `"baseline"`.
 pub fn cpu_path() -> &'static str {
-    #[cfg(all(target_arch = "x86_64", not(robofmu_baseline_only)))]
+    #[cfg(all(target_arch = "x86_64", not(feature = "baseline-only")))]
     if std::arch::is_x86_feature_detected!("avx") && std::arch::is_x86_feature_detected!("avx2") {
         return "avx2";
     }
