@@ -43,26 +43,74 @@ free_disk() {
 # One run from a fresh clone gains nothing from incremental caches; they cost disk.
 export CARGO_INCREMENTAL=0
 
+# Jobs that run beside the steps, each in a process group of its own with its output in
+# target/logs/<name>.log (/ and spaces as _): `await_background <name>` waits for one,
+# prints its log and fails the run if it failed. A run that stops (an error, Ctrl-C) stops
+# those still running.
+declare -A background_pids=()
+background_log() { printf 'target/logs/%s.log' "${1//[^A-Za-z0-9._-]/_}"; }
+start_background() {
+    local name="$1"
+    shift
+    mkdir -p target/logs
+    setsid "$@" > "$(background_log "$name")" 2>&1 < /dev/null &
+    background_pids[$name]=$!
+}
+await_background() {
+    local name="$1" rc=0
+    wait "${background_pids[$name]}" || rc=$?
+    unset "background_pids[$name]"
+    step "$name (beside the steps above): its log"
+    cat "$(background_log "$name")"
+    if [ "$rc" -ne 0 ]; then
+        echo "$name failed (exit $rc)" >&2
+        exit "$rc"
+    fi
+}
+stop_background() {
+    local pid
+    for pid in "${background_pids[@]}"; do
+        kill -- "-$pid" 2>/dev/null || true
+    done
+}
+trap stop_background EXIT
+trap 'exit 130' INT TERM
+
 # --- 1. System packages and Python environment ------------------------------------------
 # importer-tests depends on the `fmi` crate, whose fmi-sys generates its bindings with
-# bindgen at build time: that needs libclang (clippy --workspace builds it too).
+# bindgen at build time: that needs libclang (clippy --workspace builds it too), so it is
+# installed first. The others install beside the static checks (on a fresh machine Wine's
+# packages alone take minutes), like .venv: the first step after those checks needs them.
 # qemu-user runs the dynamics on emulated CPUs with and without AVX2, so that both builds
-# of the dispatched hot calls are tested (tests/python/test_cpu_dispatch.py).
-missing=()
-dpkg -s libclang-dev >/dev/null 2>&1 || missing+=(libclang-dev)
-dpkg -s qemu-user >/dev/null 2>&1 || missing+=(qemu-user)
-# The win64 library: mingw-w64 links it, Wine runs its tests (scripts/platforms.sh).
-dpkg -s gcc-mingw-w64-x86-64 >/dev/null 2>&1 || missing+=(gcc-mingw-w64-x86-64)
-dpkg -s wine64 >/dev/null 2>&1 || missing+=(wine64)
-if [ "${#missing[@]}" -gt 0 ]; then
-    step "apt-get install ${missing[*]}"
-    sudo=""
-    if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
+# of the dispatched hot calls are tested (tests/python/test_cpu_dispatch.py); the win64
+# library: mingw-w64 links it, Wine runs its tests (scripts/platforms.sh); valgrind runs
+# scripts/memcheck.sh.
+sudo=""
+if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
+missing() {
+    local package
+    for package in "$@"; do
+        dpkg -s "$package" >/dev/null 2>&1 || printf '%s\n' "$package"
+    done
+}
+mapfile -t missing_first < <(missing libclang-dev)
+mapfile -t missing_later < <(missing qemu-user gcc-mingw-w64-x86-64 wine64 valgrind)
+if [ "${#missing_first[@]}" -gt 0 ] || [ "${#missing_later[@]}" -gt 0 ]; then
+    step "apt-get update"
     $sudo apt-get update
-    $sudo env DEBIAN_FRONTEND=noninteractive apt-get install -y "${missing[@]}"
+fi
+if [ "${#missing_first[@]}" -gt 0 ]; then
+    step "apt-get install ${missing_first[*]}"
+    $sudo env DEBIAN_FRONTEND=noninteractive apt-get install -y "${missing_first[@]}"
+fi
+if [ "${#missing_later[@]}" -gt 0 ]; then
+    step "apt-get install ${missing_later[*]} (beside the next steps)"
+    start_background "apt-get install" $sudo env DEBIAN_FRONTEND=noninteractive apt-get install -y "${missing_later[@]}"
 fi
 
-source scripts/venv.sh
+step ".venv from requirements.txt (scripts/venv.sh, beside the next steps)"
+start_background "scripts/venv.sh" bash scripts/venv.sh
+VENV=.venv
 if command -v rustup >/dev/null 2>&1; then
     rustup target list --installed | grep -qx x86_64-pc-windows-gnu || rustup target add x86_64-pc-windows-gnu
 fi
@@ -75,6 +123,11 @@ step "cargo clippy --workspace --all-targets -- -D warnings"
 cargo clippy --workspace --all-targets -- -D warnings
 
 # --- 3. The FMUs -------------------------------------------------------------------------
+# cargo-zigbuild and zig (the linux64 library) come from .venv; mingw-w64 links win64.
+await_background "scripts/venv.sh"
+if [ -n "${background_pids["apt-get install"]:-}" ]; then
+    await_background "apt-get install"
+fi
 # Before the Rust tests: importer-tests runs closed loops of fmus/*.fmu through the fmi crate.
 step "cargo run --release --bin robofmu -- build"
 cargo run --release --bin robofmu -- build
@@ -83,8 +136,10 @@ cargo run --release --bin robofmu -- build --noop
 
 # --- 4. Rust tests -----------------------------------------------------------------------
 if command -v cargo-nextest >/dev/null 2>&1; then
-    step "cargo nextest run --workspace"
-    cargo nextest run --workspace
+    # --lib --bins --tests: not the examples, which clippy has checked and the steps that
+    # run one build (a minute of the 2 cores for the ~30 of them).
+    step "cargo nextest run --workspace --lib --bins --tests"
+    cargo nextest run --workspace --lib --bins --tests
 else
     step "cargo test --workspace (cargo-nextest not found)"
     cargo test --workspace
@@ -103,27 +158,11 @@ free_disk "the debug test and example executables" \
 # under Wine and closed loops bit-identical to linux64. Side by side: memcheck builds in a
 # target folder of its own and mostly runs one compiler or valgrind job at a time, which
 # leaves a core for the win64 test build (the two one after the other: 8.6 min).
-step "bash scripts/memcheck.sh (log below) beside bash scripts/platforms.sh"
-memcheck_log=target/memcheck.log
-bash scripts/memcheck.sh > "$memcheck_log" 2>&1 &
-memcheck_pid=$!
-# Jobs started with & ignore SIGINT: an interrupted run stops memcheck too.
-trap 'trap - INT TERM; kill 0' INT TERM
-platforms_rc=0
-bash scripts/platforms.sh || platforms_rc=$?
-memcheck_rc=0
-wait "$memcheck_pid" || memcheck_rc=$?
-trap - INT TERM
-step "bash scripts/memcheck.sh: its log"
-cat "$memcheck_log"
-if [ "$memcheck_rc" -ne 0 ]; then
-    echo "scripts/memcheck.sh failed (exit $memcheck_rc)" >&2
-    exit "$memcheck_rc"
-fi
-if [ "$platforms_rc" -ne 0 ]; then
-    echo "scripts/platforms.sh failed (exit $platforms_rc)" >&2
-    exit "$platforms_rc"
-fi
+step "bash scripts/memcheck.sh (beside the next step, its log after it)"
+start_background "scripts/memcheck.sh" bash scripts/memcheck.sh
+step "bash scripts/platforms.sh"
+bash scripts/platforms.sh
+await_background "scripts/memcheck.sh"
 free_disk "the win64 test builds and the Wine prefix" target/x86_64-pc-windows-gnu/debug target/wine
 
 # --- 5. Artefacts for the Python tests ---------------------------------------------------
