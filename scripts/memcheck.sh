@@ -69,8 +69,8 @@ PATH="$PWD/.venv/bin:$PATH" cargo zigbuild --quiet --lib --target "$LINUX64.2.17
     --features baseline-only --target-dir "$BASELINE_TARGET"
 BASELINE_LIBRARY="$OUT/librobofmu_baseline.so"
 cp "$BASELINE_TARGET/$LINUX64/fmu/librobofmu.so" "$BASELINE_LIBRARY"
-# Only the library is needed: its build folder (a second set of optimised dependencies) goes,
-# to keep the test command's disk use down.
+# Only the library is needed: its build folder (the copy of the linux64 build's) goes, to
+# keep the test command's disk use down.
 rm -rf "$BASELINE_TARGET"
 
 VALGRIND=(valgrind --tool=memcheck --leak-check=full --errors-for-leak-kinds=definite,indirect

@@ -79,8 +79,9 @@ trap 'exit 130' INT TERM
 # --- 1. System packages and Python environment ------------------------------------------
 # importer-tests depends on the `fmi` crate, whose fmi-sys generates its bindings with
 # bindgen at build time: that needs libclang (clippy --workspace builds it too), so it is
-# installed first. The others install beside the static checks (on a fresh machine Wine's
-# packages alone take minutes), like .venv: the first step after those checks needs them.
+# installed first. The others (~1.2 GB installed, libwine 650 MB of it) install beside the
+# static checks when this runs as root, like .venv: the first step after those checks needs
+# them.
 # qemu-user runs the dynamics on emulated CPUs with and without AVX2, so that both builds
 # of the dispatched hot calls are tested (tests/python/test_cpu_dispatch.py); the win64
 # library: mingw-w64 links it, Wine runs its tests (scripts/platforms.sh); valgrind runs
@@ -103,9 +104,13 @@ if [ "${#missing_first[@]}" -gt 0 ]; then
     step "apt-get install ${missing_first[*]}"
     $sudo env DEBIAN_FRONTEND=noninteractive apt-get install -y "${missing_first[@]}"
 fi
-if [ "${#missing_later[@]}" -gt 0 ]; then
+if [ "${#missing_later[@]}" -gt 0 ] && [ -n "$sudo" ]; then
+    # sudo may have to ask for a password: not from a job without a terminal.
+    step "apt-get install ${missing_later[*]}"
+    $sudo env DEBIAN_FRONTEND=noninteractive apt-get install -y "${missing_later[@]}"
+elif [ "${#missing_later[@]}" -gt 0 ]; then
     step "apt-get install ${missing_later[*]} (beside the next steps)"
-    start_background "apt-get install" $sudo env DEBIAN_FRONTEND=noninteractive apt-get install -y "${missing_later[@]}"
+    start_background "apt-get install" env DEBIAN_FRONTEND=noninteractive apt-get install -y "${missing_later[@]}"
 fi
 
 step ".venv from requirements.txt (scripts/venv.sh, beside the next steps)"
