@@ -56,7 +56,10 @@ with other FMUs is refused.
 On Dask, the FMUs travel to the workers through a worker plugin (no shared file
 system); every worker needs this package and fmpy installed. A run on a worker executes
 ``execute_run`` exactly as the serial path does, so rows are bit-identical whatever the
-number of workers.
+number of workers. A Dask task carries a batch of runs (``--batch``; default
+``batch_size``: about 40 000 closed-loop steps, at most 8 runs, at least 4 tasks per
+worker thread), its rows recorded when it ends; a batch whose workers died is run again
+one run per task, so that a run that crashes its worker fails alone.
 """
 
 from __future__ import annotations
@@ -761,11 +764,25 @@ class FmuPlugin(WorkerPlugin):
         pass
 
 
-def execute_on_worker(spec: dict) -> dict:
-    missing = [d for d in spec["fmus"].values() if d not in _WORKER_FMUS]
-    if missing:
-        raise RuntimeError(f"worker {socket.gethostname()}:{os.getpid()} has no FMU {missing[0][:12]}… (plugin not set up)")
-    return execute_run(spec, {role: _WORKER_FMUS[d] for role, d in spec["fmus"].items()})
+class Batch:
+    """The specs of one Dask task: an opaque object, so that Dask does not walk the nested
+    start values of every spec looking for keys when the task is submitted."""
+
+    def __init__(self, specs: list[dict]):
+        self.specs = specs
+
+    def __len__(self):
+        return len(self.specs)
+
+
+def execute_on_worker(batch: Batch) -> list[dict]:
+    rows = []
+    for spec in batch.specs:
+        missing = [d for d in spec["fmus"].values() if d not in _WORKER_FMUS]
+        if missing:
+            raise RuntimeError(f"worker {socket.gethostname()}:{os.getpid()} has no FMU {missing[0][:12]}… (plugin not set up)")
+        rows.append(execute_run(spec, {role: _WORKER_FMUS[d] for role, d in spec["fmus"].items()}))
+    return rows
 
 
 # --- Output folder --------------------------------------------------------------------
@@ -889,9 +906,13 @@ def run_study(
     workers: int | None = None,
     show_progress: bool = True,
     client=None,
+    batch: int | None = None,
 ) -> dict:
     """Run every missing run of ``study`` into ``out``; returns a tally. ``workers = 0``
-    runs them serially in this process (no Dask)."""
+    runs them serially in this process (no Dask). On Dask, ``batch`` runs make one task
+    (default: ``batch_size``); rows are recorded run by run either way."""
+    if batch is not None and batch < 1:
+        raise StudyError("--batch must be ≥ 1")
     out = Path(out)
     prepare_out(study, out)
     runs = study.runs()
@@ -915,7 +936,7 @@ def run_study(
                 paths = {role: study.fmu_file(model) for role, model in study.models(run.law).items()}
                 record(execute_run(spec, paths))
         else:
-            _run_dask(study, todo, record, scheduler, workers, client, show_progress)
+            _run_dask(study, todo, record, scheduler, workers, client, show_progress, batch)
     finally:
         results.flush()
         bar.close()
@@ -948,7 +969,28 @@ def local_cluster(workers: int):
         return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0")
 
 
-def _run_dask(study: Study, todo: list[Run], record, scheduler, workers, client, show_progress=False):
+# Runs per Dask task. Each task costs the client's process (scheduler, nannies, client)
+# ~6–10 ms of CPU here, taken from the runs when every core runs a worker; a batch of runs
+# shares it (measured with 10 s UR10 loops on 2 workers: 11 → 5 ms per run with 4 per task).
+# A task of about BATCH_STEPS closed-loop steps (~1 s here) amortizes it; MAX_BATCH and
+# MIN_TASKS_PER_THREAD keep the progress bar, the tail and a lost worker's redo short.
+BATCH_STEPS = 40_000
+MAX_BATCH = 8
+MIN_TASKS_PER_THREAD = 4
+
+
+def batch_size(specs: list[dict], threads: int) -> int:
+    """Runs per task: ~BATCH_STEPS steps, at most MAX_BATCH runs, and at least
+    MIN_TASKS_PER_THREAD tasks for each of the cluster's ``threads``."""
+    if not specs:
+        return 1
+    steps = max(1, max(round(s["stop_time"] / s["step"]) for s in specs))
+    by_steps = max(1, BATCH_STEPS // steps)
+    by_spread = max(1, -(-len(specs) // (MIN_TASKS_PER_THREAD * max(1, threads))))
+    return min(MAX_BATCH, by_steps, by_spread)
+
+
+def _run_dask(study: Study, todo: list[Run], record, scheduler, workers, client, show_progress=False, batch=None):
     from distributed import Client, as_completed
     from distributed.scheduler import KilledWorker
 
@@ -965,17 +1007,37 @@ def _run_dask(study: Study, todo: list[Run], record, scheduler, workers, client,
     try:
         files = {study.digests[m]: study.fmu_file(m).read_bytes() for m in study.digests}
         client.register_plugin(FmuPlugin(files), name=f"robofmu-fmus-{hashlib.sha256(''.join(sorted(files)).encode()).hexdigest()[:12]}")
-        specs = {run.run: run.spec(study) for run in todo}
-        futures = [client.submit(execute_on_worker, spec, key=f"robofmu-run-{rid}", pure=False, retries=0) for rid, spec in specs.items()]
-        for future in as_completed(futures):
-            rid = future.key.removeprefix("robofmu-run-")
-            try:
-                row = future.result()
-            except KilledWorker as e:
-                row = failed_row(specs[rid], f"KilledWorker: every worker that ran it died ({e})")
-            except Exception as e:  # noqa: BLE001 — the task itself raised: a row, not a stop
-                row = failed_row(specs[rid], f"{type(e).__name__}: {e}")
-            record(row)
+        specs = [run.spec(study) for run in todo]
+        size = batch or batch_size(specs, max(1, sum(client.nthreads().values())))
+        batches: dict[str, Batch] = {}
+
+        def submit(group: list[dict], suffix: str = "", priority: int = 0):
+            key = f"robofmu-runs-{group[0]['run']}-{len(group)}{suffix}"
+            batches[key] = Batch(group)
+            return client.submit(execute_on_worker, batches[key], key=key, pure=False, retries=0, priority=priority)
+
+        completed = as_completed([submit(specs[i : i + size]) for i in range(0, len(specs), size)], with_results=True, raise_errors=False)
+        for future, result in completed:
+            batch_of = batches.pop(future.key)
+            if future.status == "finished":
+                rows = result
+            else:  # the task raised, or every worker that ran it died: rows, not a stop
+                error = result[1] if isinstance(result, tuple) else result
+                if isinstance(error, KilledWorker) and len(batch_of) > 1:
+                    # One run may have killed its workers: each run of the batch alone
+                    # (first, while the queue is long), so that only that one becomes a
+                    # failed row.
+                    for spec in batch_of.specs:
+                        completed.add(submit([spec], "-alone", priority=1))
+                    future.release()
+                    continue
+                if isinstance(error, KilledWorker):
+                    message = f"KilledWorker: every worker that ran it died ({error})"
+                else:
+                    message = f"{type(error).__name__}: {error}"
+                rows = [failed_row(spec, message) for spec in batch_of.specs]
+            for row in rows:
+                record(row)
             future.release()
     finally:
         if own_client is not None:
@@ -996,6 +1058,7 @@ def main(argv: list[str] | None = None) -> int:
     run_p.add_argument("--scheduler", help="address of a running `dask scheduler` (default: a local cluster)")
     run_p.add_argument("--workers", type=int, help="local worker processes (default: CPU count; 0: serial in this process)")
     run_p.add_argument("--fmus", type=Path, help="FMU folder (overrides the study's `fmus`)")
+    run_p.add_argument("--batch", type=int, help="runs per Dask task (default: about 40 000 steps' worth, at most 8, ≥ 4 tasks per worker thread)")
     run_p.add_argument("--no-progress", action="store_true")
     check_p = sub.add_parser("check", help="validate a study file and list its runs' count")
     check_p.add_argument("study", type=Path)
@@ -1026,7 +1089,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.scheduler and args.workers:
             raise StudyError("--workers starts a local cluster; with --scheduler the cluster's workers run the study")
         t0 = time.perf_counter()
-        tally = run_study(study, args.out, args.scheduler, args.workers, show_progress=not args.no_progress)
+        tally = run_study(study, args.out, args.scheduler, args.workers, show_progress=not args.no_progress, batch=args.batch)
         print(
             f"{args.out / RESULTS}: {tally['runs']} runs, {tally['already']} already there, "
             f"{tally['ok']} ok and {tally['failed']} failed now, {time.perf_counter() - t0:.1f} s"

@@ -174,6 +174,66 @@ def test_local_cluster_of_two_workers(issue_study, tmp_path):
     assert run_study(study, tmp_path / "out", workers=0, show_progress=False)["already"] == 15
 
 
+def test_batches_of_runs_and_a_run_that_kills_its_worker(tmp_path):
+    """Runs travel in batches (Dask tasks of several runs); a run that kills its worker
+    process takes only itself down: its batch is split into single runs, the others of
+    the batch finish normally and the culprit alone is a failed row."""
+    import cloudpickle
+    import dask
+    from distributed import Client, WorkerPlugin
+
+    from robofmu.study import batch_size, local_cluster
+
+    # The issue's study with 20 seeds: 60 runs, 15 batches of 4, more than twice as many as
+    # the cluster's threads, so Dask queues them (one task at a time on each worker).
+    path = write_study(tmp_path, ISSUE_STUDY.replace("samples = 5", "samples = 20"))
+    study = load_study(path)
+    serial = run_serial(study)
+    culprit = next(r for r in serial if r["seed"] == 105 and r["controller.kp"] == 120.0)
+
+    class ExitOnRun(WorkerPlugin):
+        """In the worker process: running the culprit's spec ends the process, as a crash would."""
+
+        def __init__(self, run: str):
+            self.run = run
+
+        def setup(self, worker):  # noqa: ARG002
+            import robofmu.study as module
+
+            original, run = module.execute_run, self.run
+
+            def execute_run(spec, paths):
+                if spec["run"] == run:
+                    os._exit(13)
+                return original(spec, paths)
+
+            module.execute_run = execute_run
+
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])  # workers cannot import tests/
+    # No retry of a dying task, and one task per worker thread at a time: no innocent task
+    # shares the dying worker.
+    config = {"distributed.scheduler.allowed-failures": 0, "distributed.scheduler.worker-saturation": 1.0}
+    try:
+        with dask.config.set(config), local_cluster(2) as cluster, Client(cluster) as client:
+            client.register_plugin(ExitOnRun(culprit["run"]), name="exit-on-run")
+            tally = run_study(study, tmp_path / "out", client=client, show_progress=False, batch=4)
+    finally:
+        cloudpickle.unregister_pickle_by_value(sys.modules[__name__])
+    assert tally == {"runs": 60, "already": 0, "ok": 59, "failed": 1}
+    rows = rows_by_run(results(tmp_path / "out"))
+    failed = rows.pop(culprit["run"])
+    assert failed["status"] == "failed" and failed["message"].startswith("KilledWorker"), failed
+    assert_rows_equal(list(rows.values()), [r for r in serial if r["run"] != culprit["run"]])
+    # The default batch: ~40 000 steps, at most 8 runs, at least 4 tasks per worker thread.
+    spec = {"stop_time": 10.0, "step": 0.001}
+    assert batch_size([spec] * 1000, 2) == 4
+    assert batch_size([{"stop_time": 2.0, "step": 0.001}] * 1000, 2) == 8
+    assert batch_size([spec] * 15, 2) == 2
+    assert batch_size([{"stop_time": 100.0, "step": 0.001}] * 1000, 2) == 1
+    with pytest.raises(StudyError, match="--batch"):
+        run_study(study, tmp_path / "out2", workers=2, batch=0, show_progress=False)
+
+
 def test_local_cluster_workers_have_the_quiet_housekeeping():
     """The runner's own cluster: its scheduler and every worker process use QUIET_DASK's
     intervals (a worker gets its configuration from its nanny), the caller's configuration
@@ -302,15 +362,17 @@ def test_bad_study_file_on_the_command_line(tmp_path, index):
     assert not (tmp_path / "out").exists()
 
 
-def wait_for_rows(out: Path, count: int, proc: subprocess.Popen, timeout: float = 120) -> int:
+def wait_for_rows(out: Path, count: int, proc: subprocess.Popen, timeout: float = 120, workers: int = 1) -> int:
+    """Wait until results.parquet holds ``count`` rows, made by ``workers`` distinct workers."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         assert proc.poll() is None, f"the study ended before {count} rows: {proc.communicate()}"
         try:
-            n = pq.read_metadata(out / RESULTS).num_rows
+            table = pq.read_table(out / RESULTS, columns=["worker"])
         except (FileNotFoundError, OSError):
-            n = 0
-        if n >= count:
+            table = None
+        n = 0 if table is None else table.num_rows
+        if n >= count and len(set(table.column("worker").to_pylist())) >= workers:
             return n
         time.sleep(0.05)
     raise AssertionError(f"no {count} rows in {timeout} s")
@@ -390,7 +452,7 @@ def test_dask_scheduler_two_workers_one_killed_client_killed(long_study, tmp_pat
 
         out = tmp_path / "out"
         client_proc = study_cli(path, out, "--scheduler", address)
-        wait_for_rows(out, 3, client_proc)
+        wait_for_rows(out, 3, client_proc, workers=2)  # rows come a batch at a time
         victim = workers[0]
         victim.send_signal(signal.SIGKILL)
         victim.wait(timeout=30)
