@@ -958,13 +958,23 @@ QUIET_DASK = {
 }
 
 
+# Dask's nannies start workers with MALLOC_TRIM_THRESHOLD_=65536 (glibc then hands freed
+# memory back to the system at every large free, against the fragmentation of long-lived
+# dataframe workers). A closed loop allocates and frees its arrays at every run: with it a
+# 10 s UR10 loop took 10× the page faults and ~5 ms more system time (scripts/bench_batch.py --bare).
+# glibc's own dynamic threshold for the runner's own workers; an exported
+# MALLOC_TRIM_THRESHOLD_ still reaches them (they inherit the environment).
+GLIBC_DEFAULT_MALLOC = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
+
+
 def local_cluster(workers: int):
     """A Dask LocalCluster of ``workers`` single-threaded worker processes with the quieter
-    housekeeping of QUIET_DASK (the nannies hand the configuration to their workers)."""
+    housekeeping of QUIET_DASK (the nannies hand the configuration to their workers) and
+    glibc's own malloc trimming (GLIBC_DEFAULT_MALLOC)."""
     import dask
     from distributed import LocalCluster
 
-    with dask.config.set(QUIET_DASK):
+    with dask.config.set({**QUIET_DASK, **GLIBC_DEFAULT_MALLOC}):
         # ":0": the dashboard on a free port (8787 may be taken), its link printed.
         return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0")
 

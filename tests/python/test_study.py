@@ -236,19 +236,23 @@ def test_batches_of_runs_and_a_run_that_kills_its_worker(tmp_path):
 
 def test_local_cluster_workers_have_the_quiet_housekeeping():
     """The runner's own cluster: its scheduler and every worker process use QUIET_DASK's
-    intervals (a worker gets its configuration from its nanny), the caller's configuration
-    is left as it was."""
+    intervals (a worker gets its configuration from its nanny) and glibc's malloc trimming,
+    the caller's configuration is left as it was."""
     import dask
     from distributed import Client
 
     from robofmu.study import QUIET_DASK, local_cluster
 
     before = {key: dask.config.get(key) for key in QUIET_DASK}
+    exported = os.environ.get("MALLOC_TRIM_THRESHOLD_")  # before a nanny sets it here too
     with local_cluster(2) as cluster, Client(cluster) as client:
         seen = client.run(lambda: {key: dask.config.get(key) for key in QUIET_DASK})
         assert len(seen) == 2
         for worker, config in seen.items():
             assert config == QUIET_DASK, worker
+        # glibc's own malloc trimming, not Dask's MALLOC_TRIM_THRESHOLD_=65536 (unless exported).
+        trim = client.run(lambda: os.environ.get("MALLOC_TRIM_THRESHOLD_"))
+        assert set(trim.values()) == {exported}, trim
         callbacks = cluster.scheduler.periodic_callbacks  # ms; the defaults are 500 and 20
         assert callbacks["monitor"].callback_time == 5000 and callbacks["tick"].callback_time == 1000
     assert {key: dask.config.get(key) for key in QUIET_DASK} == before
