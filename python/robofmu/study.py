@@ -56,10 +56,11 @@ with other FMUs is refused.
 On Dask, the FMUs travel to the workers through a worker plugin (no shared file
 system); every worker needs this package and fmpy installed. A run on a worker executes
 ``execute_run`` exactly as the serial path does, so rows are bit-identical whatever the
-number of workers. A Dask task carries a batch of runs (``--batch``; default
+number of workers. A Dask task carries a batch of runs (``--batch``, the largest; default
 ``batch_size``: about 40 000 closed-loop steps, at most 8 runs, at least 4 tasks per
-worker thread), its rows recorded when it ends; a batch whose workers died is run again
-one run per task, so that a run that crashes its worker fails alone.
+worker thread; the last batches shrink to single runs, ``batch_sizes``), its rows recorded
+when it ends; a batch whose workers died is run again one run per task, so that a run that
+crashes its worker fails alone.
 """
 
 from __future__ import annotations
@@ -1000,6 +1001,20 @@ def batch_size(specs: list[dict], threads: int) -> int:
     return min(MAX_BATCH, by_steps, by_spread)
 
 
+def batch_sizes(runs: int, largest: int, threads: int) -> list[int]:
+    """The sizes of the batches of ``runs`` runs in queue order: ``largest`` while the queue
+    is long, then shrinking (a batch is at most 1/(MIN_TASKS_PER_THREAD × threads) of the
+    runs still to hand out) down to single runs, so that the workers finish together instead
+    of one waiting for another's last large batch."""
+    sizes = []
+    left = runs
+    while left > 0:
+        size = max(1, min(largest, -(-left // (MIN_TASKS_PER_THREAD * max(1, threads)))))
+        sizes.append(size)
+        left -= size
+    return sizes
+
+
 def _run_dask(study: Study, todo: list[Run], record, scheduler, workers, client, show_progress=False, batch=None):
     from distributed import Client, as_completed
     from distributed.scheduler import KilledWorker
@@ -1018,7 +1033,9 @@ def _run_dask(study: Study, todo: list[Run], record, scheduler, workers, client,
         files = {study.digests[m]: study.fmu_file(m).read_bytes() for m in study.digests}
         client.register_plugin(FmuPlugin(files), name=f"robofmu-fmus-{hashlib.sha256(''.join(sorted(files)).encode()).hexdigest()[:12]}")
         specs = [run.spec(study) for run in todo]
-        size = batch or batch_size(specs, max(1, sum(client.nthreads().values())))
+        threads = max(1, sum(client.nthreads().values()))
+        sizes = batch_sizes(len(specs), batch or batch_size(specs, threads), threads)
+        starts = [sum(sizes[:i]) for i in range(len(sizes))]
         batches: dict[str, Batch] = {}
 
         def submit(group: list[dict], suffix: str = "", priority: int = 0):
@@ -1026,7 +1043,7 @@ def _run_dask(study: Study, todo: list[Run], record, scheduler, workers, client,
             batches[key] = Batch(group)
             return client.submit(execute_on_worker, batches[key], key=key, pure=False, retries=0, priority=priority)
 
-        completed = as_completed([submit(specs[i : i + size]) for i in range(0, len(specs), size)], with_results=True, raise_errors=False)
+        completed = as_completed([submit(specs[i : i + n]) for i, n in zip(starts, sizes)], with_results=True, raise_errors=False)
         for future, result in completed:
             batch_of = batches.pop(future.key)
             if future.status == "finished":
@@ -1068,7 +1085,7 @@ def main(argv: list[str] | None = None) -> int:
     run_p.add_argument("--scheduler", help="address of a running `dask scheduler` (default: a local cluster)")
     run_p.add_argument("--workers", type=int, help="local worker processes (default: CPU count; 0: serial in this process)")
     run_p.add_argument("--fmus", type=Path, help="FMU folder (overrides the study's `fmus`)")
-    run_p.add_argument("--batch", type=int, help="runs per Dask task (default: about 40 000 steps' worth, at most 8, ≥ 4 tasks per worker thread)")
+    run_p.add_argument("--batch", type=int, help="most runs per Dask task (default: about 40 000 steps' worth, at most 8, ≥ 4 tasks per worker thread); the last tasks shrink to single runs")
     run_p.add_argument("--no-progress", action="store_true")
     check_p = sub.add_parser("check", help="validate a study file and list its runs' count")
     check_p.add_argument("study", type=Path)

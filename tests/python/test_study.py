@@ -182,7 +182,7 @@ def test_batches_of_runs_and_a_run_that_kills_its_worker(tmp_path):
     import dask
     from distributed import Client, WorkerPlugin
 
-    from robofmu.study import batch_size, local_cluster
+    from robofmu.study import batch_size, batch_sizes, local_cluster
 
     # The study with 20 seeds: 60 runs, 15 batches of 4, more than twice as many as
     # the cluster's threads, so Dask queues them (one task at a time on each worker).
@@ -230,6 +230,11 @@ def test_batches_of_runs_and_a_run_that_kills_its_worker(tmp_path):
     assert batch_size([{"stop_time": 2.0, "step": 0.001}] * 1000, 2) == 8
     assert batch_size([spec] * 15, 2) == 2
     assert batch_size([{"stop_time": 100.0, "step": 0.001}] * 1000, 2) == 1
+    # The queue's last batches shrink to single runs: the workers end together.
+    sizes = batch_sizes(100, 4, 2)
+    assert sum(sizes) == 100 and sizes == sorted(sizes, reverse=True) and sizes[0] == 4
+    assert sizes[-7:] == [1] * 7 and sizes.count(4) == 19, sizes
+    assert batch_sizes(15, 2, 2) == [2] * 4 + [1] * 7
     with pytest.raises(StudyError, match="--batch"):
         run_study(study, tmp_path / "out2", workers=2, batch=0, show_progress=False)
 
