@@ -990,15 +990,18 @@ MAX_BATCH = 8
 MIN_TASKS_PER_THREAD = 4
 
 
+def _spread_cap(runs: int, threads: int) -> int:
+    """The largest batch that still leaves MIN_TASKS_PER_THREAD tasks per thread for ``runs``."""
+    return max(1, -(-runs // (MIN_TASKS_PER_THREAD * max(1, threads))))
+
+
 def batch_size(specs: list[dict], threads: int) -> int:
     """Runs per task: ~BATCH_STEPS steps, at most MAX_BATCH runs, and at least
     MIN_TASKS_PER_THREAD tasks for each of the cluster's ``threads``."""
     if not specs:
         return 1
     steps = max(1, max(round(s["stop_time"] / s["step"]) for s in specs))
-    by_steps = max(1, BATCH_STEPS // steps)
-    by_spread = max(1, -(-len(specs) // (MIN_TASKS_PER_THREAD * max(1, threads))))
-    return min(MAX_BATCH, by_steps, by_spread)
+    return min(MAX_BATCH, max(1, BATCH_STEPS // steps), _spread_cap(len(specs), threads))
 
 
 def batch_sizes(runs: int, largest: int, threads: int) -> list[int]:
@@ -1009,7 +1012,7 @@ def batch_sizes(runs: int, largest: int, threads: int) -> list[int]:
     sizes = []
     left = runs
     while left > 0:
-        size = max(1, min(largest, -(-left // (MIN_TASKS_PER_THREAD * max(1, threads)))))
+        size = max(1, min(largest, _spread_cap(left, threads)))
         sizes.append(size)
         left -= size
     return sizes
