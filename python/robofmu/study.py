@@ -1038,7 +1038,7 @@ def _run_dask(study: Study, todo: list[Run], record, scheduler, workers, client,
         specs = [run.spec(study) for run in todo]
         threads = max(1, sum(client.nthreads().values()))
         sizes = batch_sizes(len(specs), batch or batch_size(specs, threads), threads)
-        starts = [sum(sizes[:i]) for i in range(len(sizes))]
+        starts = [0, *itertools.accumulate(sizes)][:-1]
         batches: dict[str, Batch] = {}
 
         def submit(group: list[dict], suffix: str = "", priority: int = 0):
