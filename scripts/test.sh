@@ -24,9 +24,10 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
 # Each step's heading says how much disk is left and how much target/ holds: CI runs
 # stopped twice on a full disk.
+# The time since the start, too: where the run's minutes go (CI's limit is 30 on 2 cores).
 step() {
-    printf '\n==> %s  [%s free, target/ %s]\n' "$*" "$(df -h --output=avail . | tail -1 | tr -d ' ')" \
-        "$({ du -sh target 2>/dev/null || echo 0; } | cut -f1)"
+    printf '\n==> %s  [%dm%02ds, %s free, target/ %s]\n' "$*" $((SECONDS / 60)) $((SECONDS % 60)) \
+        "$(df -h --output=avail . | tail -1 | tr -d ' ')" "$({ du -sh target 2>/dev/null || echo 0; } | cut -f1)"
 }
 # Removes build outputs that no later step needs once the step that used them has passed
 # (cargo rebuilds them when a later run of this command needs them again): on a CI machine
@@ -185,9 +186,9 @@ cargo build --workspace --example urdf_dump
 # --- 6. Python tests ---------------------------------------------------------------------
 step "pytest tests/python -n 2 --dist worksteal"
 rc=0
-# tmp_path_retention_policy=failed: a passing test's tmp_path is removed at its end (the
+# --durations=25: the slowest tests, for the CI time. tmp_path_retention_policy=failed: a passing test's tmp_path is removed at its end (the
 # study tests' output folders hold copies of their FMUs: ~1 GB over the suite otherwise).
-"$VENV/bin/python" -m pytest tests/python -q -n 2 --dist worksteal -o tmp_path_retention_policy=failed || rc=$?
+"$VENV/bin/python" -m pytest tests/python -q -n 2 --dist worksteal --durations=25 -o tmp_path_retention_policy=failed || rc=$?
 if [ "$rc" -eq 5 ]; then
     echo "pytest collected no tests: failing (tests/python must not be empty)" >&2
     exit 1
