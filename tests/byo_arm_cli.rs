@@ -207,6 +207,28 @@ fn a_refusal_does_not_create_a_missing_out_directory() {
     assert!(!Path::new(&out).exists());
 }
 
+/// A `--profile` that is no cargo profile name is refused before anything is built or
+/// written, naming the option (it would otherwise become a path under target/).
+#[test]
+fn build_refuses_a_bad_profile_name() {
+    let sandbox = Sandbox::new("bad_profile");
+    let out = sandbox.root.join("never");
+    for profile in ["", "../fmu", "fmu profile"] {
+        let output = Command::new(env!("CARGO_BIN_EXE_robofmu"))
+            .args(["build", "--profile", profile, "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(!output.status.success(), "--profile {profile:?} accepted");
+        assert!(
+            stderr.contains("--profile") && stderr.contains("not a cargo profile name"),
+            "--profile {profile:?}: {stderr}"
+        );
+        assert!(!out.exists());
+    }
+}
+
 #[test]
 fn version_and_per_subcommand_help() {
     let run = |args: &[&str]| {
@@ -231,6 +253,7 @@ fn version_and_per_subcommand_help() {
         "--platforms",
         "--library",
         "--noop",
+        "--profile",
     ] {
         assert!(help.contains(flag), "build --help lacks {flag}:\n{help}");
     }

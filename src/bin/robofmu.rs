@@ -2,7 +2,7 @@
 //!
 //! ```text
 //! cargo run --release --bin robofmu -- build [--platforms linux64,win64] [--library PATH]...
-//!                                             [--out DIR] [--noop]
+//!                                             [--out DIR] [--noop] [--profile NAME]
 //! cargo run --release --bin robofmu -- build --arm FILE [--name NAME] [--tip LINK] [--out DIR]
 //!                                             [--platforms LIST]
 //! cargo run --release --bin robofmu -- list [--json]
@@ -18,7 +18,11 @@
 //! `build` ships one library per platform in every FMU, built fresh by cargo for the
 //! platform's Rust target (a no-op when up to date) with the `fmu` profile of Cargo.toml
 //! when this executable is a release build (fat LTO, one codegen unit, stripped), else
-//! with this executable's own profile:
+//! with this executable's own profile; `--profile NAME` names the profile whatever this
+//! executable's (scripts/test.sh builds the shipped libraries from the dev build of this
+//! executable, which its tests build anyway, with `--profile fmu`). The libraries are
+//! built when this executable runs under cargo (`cargo run`), or with `CARGO` set to the
+//! cargo to build them with:
 //! - `linux64`: `cargo zigbuild --lib --target x86_64-unknown-linux-gnu.2.17`, linked by
 //!   zig against glibc 2.17's symbol versions (manylinux2014), so that the `.so` loads on
 //!   RHEL/Rocky 7 and 8, Ubuntu 18.04 and newer. `cargo-zigbuild` and zig come from the
@@ -124,6 +128,10 @@ struct BuildArgs {
     /// Write the no-op variants (same modelDescription and library, plus resources/noop)
     #[arg(long)]
     noop: bool,
+    /// The cargo profile of the libraries built and shipped [default: fmu for a release
+    /// build of this executable, else this executable's own profile]
+    #[arg(long, value_name = "NAME")]
+    profile: Option<String>,
     #[command(flatten)]
     arm: ArmArgs,
 }
@@ -203,6 +211,16 @@ fn library_profile(executable_profile: &str) -> &str {
     }
 }
 
+/// The folder under target/<triple>/ of a cargo profile's output: cargo's built-in `dev`
+/// and `test` write to `debug`, `bench` to `release`; every other profile to its own name.
+fn profile_folder(profile: &str) -> &str {
+    match profile {
+        "dev" | "test" => "debug",
+        "bench" => "release",
+        other => other,
+    }
+}
+
 /// `cargo-zigbuild` (and `python3 -m ziglang`, which it runs to find zig): the repo's
 /// `.venv/bin` first, then PATH.
 fn path_with_venv() -> std::ffi::OsString {
@@ -239,15 +257,16 @@ fn library_target_dir(target_dir: &Path, platform: Platform) -> PathBuf {
     }
 }
 
-/// Start cargo building the cdylib for `platform` (when run under cargo; otherwise the file
-/// the last build left is shipped); [`LibraryBuild::finish`] waits for it.
-fn start_library_build(platform: Platform) -> Result<LibraryBuild, String> {
+/// Start cargo building the cdylib for `platform` with cargo profile `profile` (default:
+/// [`library_profile`]) when run under cargo (otherwise the file the last build left is
+/// shipped); [`LibraryBuild::finish`] waits for it.
+fn start_library_build(platform: Platform, profile: Option<&str>) -> Result<LibraryBuild, String> {
     let (target_dir, executable_profile) = target_dir_and_profile()?;
-    let profile = library_profile(&executable_profile);
+    let profile = profile.unwrap_or_else(|| library_profile(&executable_profile));
     let platform_target_dir = library_target_dir(&target_dir, platform);
     let path = platform_target_dir
         .join(platform.rust_target())
-        .join(profile)
+        .join(profile_folder(profile))
         .join(platform.cdylib_file_name());
     let Some(cargo) = std::env::var_os("CARGO") else {
         // Not under cargo (an installed executable): ship what the last build left there.
@@ -285,7 +304,8 @@ fn start_library_build(platform: Platform) -> Result<LibraryBuild, String> {
         .arg("--target-dir")
         .arg(&platform_target_dir)
         .env("PATH", path_with_venv());
-    if profile != "debug" {
+    // "debug" is the dev profile's folder (an executable's own profile), not a profile name.
+    if !matches!(profile, "debug" | "dev") {
         command.args(["--profile", profile]);
     }
     let child = command
@@ -328,10 +348,10 @@ impl LibraryBuild {
 
 /// Build the libraries of `platforms` at the same time and return each one's path, in order.
 /// Every started build is waited for, also when another fails or cannot start.
-fn build_libraries(platforms: &[Platform]) -> Result<Vec<(Platform, PathBuf)>, String> {
+fn build_libraries(platforms: &[Platform], profile: Option<&str>) -> Result<Vec<(Platform, PathBuf)>, String> {
     let started: Vec<Result<LibraryBuild, String>> = platforms
         .iter()
-        .map(|&platform| start_library_build(platform))
+        .map(|&platform| start_library_build(platform, profile))
         .collect();
     let mut first_error = None;
     let mut built = Vec::new();
@@ -350,6 +370,20 @@ fn build_libraries(platforms: &[Platform]) -> Result<Vec<(Platform, PathBuf)>, S
     match first_error {
         Some(message) => Err(message),
         None => Ok(built),
+    }
+}
+
+/// A cargo profile name as cargo accepts one (letters, digits, `-`, `_`), so that a typo
+/// fails here, naming the option, and not as a path under target/.
+fn check_profile_name(profile: &str) -> Result<(), String> {
+    let valid = !profile.is_empty()
+        && profile
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
+    if valid {
+        Ok(())
+    } else {
+        Err(format!("--profile {profile:?} is not a cargo profile name"))
     }
 }
 
@@ -435,6 +469,9 @@ fn load_arm_fmus(args: &BuildArgs) -> Result<Option<Vec<ArmFmu>>, String> {
 }
 
 fn build(args: BuildArgs) -> Result<(), String> {
+    if let Some(profile) = &args.profile {
+        check_profile_name(profile)?;
+    }
     let arm_fmus = load_arm_fmus(&args)?;
     let platforms = match &args.platforms {
         Some(list) => parse_platforms(list)?,
@@ -459,7 +496,7 @@ fn build(args: BuildArgs) -> Result<(), String> {
         .into_iter()
         .filter(|platform| !libraries.iter().any(|(known, _)| known == platform))
         .collect();
-    for (platform, path) in build_libraries(&to_build)? {
+    for (platform, path) in build_libraries(&to_build, args.profile.as_deref())? {
         let (found, bytes) = read_library(&path)
             .map_err(|e| format!("{e}\n(run `cargo run --release --bin robofmu -- build`, which builds it)"))?;
         if found != platform {
