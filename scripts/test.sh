@@ -135,10 +135,19 @@ if [ -n "${background_pids["apt-get install"]:-}" ]; then
     await_background "apt-get install"
 fi
 # Before the Rust tests: importer-tests runs closed loops of fmus/*.fmu through the fmi crate.
-step "cargo run --release --bin robofmu -- build"
-cargo run --release --bin robofmu -- build
-step "cargo run --release --bin robofmu -- build --noop"
-cargo run --release --bin robofmu -- build --noop
+# The FMUs' libraries are the `fmu` profile's, as `cargo run --release --bin robofmu -- build`
+# makes them; the tool that packages them is the dev build the Rust tests build anyway
+# (`--profile fmu` names the libraries' profile; CARGO: the cargo that builds them, which
+# `cargo run` would set). The release build of the tool and of the examples the Python
+# tests run took ~7 CPU-min of a run (3.7 min of the 2 cores) and was built for nothing
+# else. --workspace, here and below: the features of the Rust tests' build (the `fmi` crate
+# of importer-tests turns on more of zip's), so that no dependency compiles twice.
+step "cargo build --workspace --bin robofmu"
+cargo build --workspace --bin robofmu
+step "target/debug/robofmu build --profile fmu"
+CARGO="$(command -v cargo)" target/debug/robofmu build --profile fmu
+step "target/debug/robofmu build --noop --profile fmu"
+CARGO="$(command -v cargo)" target/debug/robofmu build --noop --profile fmu
 
 # --- 4. Rust tests -----------------------------------------------------------------------
 if command -v cargo-nextest >/dev/null 2>&1; then
@@ -172,22 +181,22 @@ await_background "scripts/memcheck.sh"
 free_disk "the win64 test builds and the Wine prefix" target/x86_64-pc-windows-gnu/debug target/wine
 
 # --- 5. Artefacts for the Python tests ---------------------------------------------------
-# The Pinocchio oracle and the FMU-vs-native tests run these examples themselves; building
-# them here keeps compile errors in this log and compile time out of pytest's.
-step "cargo build --release --example dynamics_dump --example closed_loop_dump --example scenario_params"
-cargo build --release --example dynamics_dump --example closed_loop_dump --example scenario_params
+# The Pinocchio oracle, the URDF and FMU-vs-native tests run these examples themselves (dev
+# builds, as tests/python/conftest.py's `example` makes them); building them here keeps
+# compile errors in this log and compile time out of pytest's.
+step "cargo build --workspace --example dynamics_dump --example closed_loop_dump --example scenario_params --example urdf_dump --example thesis_studies"
+cargo build --workspace --example dynamics_dump --example closed_loop_dump --example scenario_params \
+    --example urdf_dump --example thesis_studies
 # The study files of examples/studies/ are written from robofmu::scenarios: stale ones fail.
-step "cargo run --release --example thesis_studies -- --check"
-cargo run --release --example thesis_studies -- --check
-# --workspace: with the features of the Rust tests' build, whose dependencies it reuses.
-step "cargo build --workspace --example urdf_dump"
-cargo build --workspace --example urdf_dump
+step "target/debug/examples/thesis_studies --check"
+target/debug/examples/thesis_studies --check
 
 # --- 6. Python tests ---------------------------------------------------------------------
 step "pytest tests/python -n 2 --dist worksteal"
 rc=0
-# --durations=25: the slowest tests, for the CI time. tmp_path_retention_policy=failed: a passing test's tmp_path is removed at its end (the
-# study tests' output folders hold copies of their FMUs: ~1 GB over the suite otherwise).
+# --durations=25: the slowest tests, for the CI time. tmp_path_retention_policy=failed: a
+# passing test's tmp_path is removed at its end (the study tests' output folders hold
+# copies of their FMUs: ~1 GB over the suite otherwise).
 "$VENV/bin/python" -m pytest tests/python -q -n 2 --dist worksteal --durations=25 -o tmp_path_retention_policy=failed || rc=$?
 if [ "$rc" -eq 5 ]; then
     echo "pytest collected no tests: failing (tests/python must not be empty)" >&2

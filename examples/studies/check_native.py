@@ -2,7 +2,7 @@
 
     .venv/bin/python examples/studies/check_native.py DIR [DIR ...] [--jobs 2]
 
-For every row of DIR/results.parquet, runs `target/release/examples/closed_loop_dump`
+For every row of DIR/results.parquet, runs `target/{release,debug}/examples/closed_loop_dump`
 (`robofmu::simulate`, the Rust closed loop the FMUs must reproduce) with the run's start
 values as `--param plant.NAME=VALUE` / `--param controller.NAME=VALUE`, and compares the
 aggregate and per-joint RMSE, max |τ| and the chattering with the row: the FMU loop
@@ -22,19 +22,26 @@ import math
 import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
+from functools import cache
 from pathlib import Path
 
 from fmpy import read_model_description
 
-from robofmu.master import REPO_ROOT
+from robofmu.master import example_executable
 from robofmu.study import read_results, start_values
 
-DUMP = REPO_ROOT / "target/release/examples/closed_loop_dump"
 TOL = 1e-9
 
 
+@cache
+def dump_executable() -> Path:
+    """The closed_loop_dump of the latest cargo build (release or dev; built with --release
+    if there is none)."""
+    return example_executable("closed_loop_dump")
+
+
 def native(study: dict, law: str, start: dict) -> dict | str:
-    args = [str(DUMP), "--arm", study["robot"], "--law", law, "--duration", repr(study["stop_time"]), "--step", repr(study["step"])]
+    args = [str(dump_executable()), "--arm", study["robot"], "--law", law, "--duration", repr(study["stop_time"]), "--step", repr(study["step"])]
     for section in ("plant", "controller"):
         for name, value in start[section].items():
             args += ["--param", f"{section}.{name}={float(value)!r}"]
@@ -86,8 +93,10 @@ def main() -> int:
     parser.add_argument("dirs", nargs="+", type=Path)
     parser.add_argument("--jobs", type=int, default=2)
     args = parser.parse_args()
-    if not DUMP.exists():
-        print(f"{DUMP} missing: cargo build --release --example closed_loop_dump", file=sys.stderr)
+    try:
+        dump_executable()
+    except subprocess.CalledProcessError as error:
+        print(f"closed_loop_dump could not be built ({error}): cargo build --release --example closed_loop_dump", file=sys.stderr)
         return 1
     failed = False
     for out in args.dirs:

@@ -81,13 +81,30 @@ FALLBACK_LAWS = (
 )
 
 
+def built_executable(relative: str) -> Path | None:
+    """``target/<profile>/RELATIVE`` of this repository's cargo builds, the release or the dev
+    one, whichever was built last (the test command builds only the dev one); None if neither."""
+    built = [path for path in (REPO_ROOT / "target" / p / relative for p in ("release", "debug")) if path.is_file()]
+    return max(built, key=lambda path: path.stat().st_mtime, default=None)
+
+
 def robofmu_executable() -> Path | None:
-    """The robofmu executable of this repository's cargo build (release first), if built."""
-    for profile in ("release", "debug"):
-        path = REPO_ROOT / "target" / profile / "robofmu"
-        if path.is_file():
-            return path
-    return None
+    """The robofmu executable of this repository's cargo build (``built_executable``), if built."""
+    return built_executable("robofmu")
+
+
+def example_executable(name: str) -> Path:
+    """``examples/NAME`` of this repository's cargo build (``built_executable``); when neither
+    build has it, ``cargo build --release --example NAME`` makes it first."""
+    path = built_executable(f"examples/{name}")
+    if path is None:
+        subprocess.run(
+            [os.environ.get("CARGO", "cargo"), "build", "--quiet", "--release", "--example", name],
+            cwd=REPO_ROOT,
+            check=True,
+        )
+        path = REPO_ROOT / "target/release/examples" / name
+    return path
 
 
 def cli_catalogue() -> dict | None:
@@ -325,7 +342,6 @@ class Unit:
             self.initialized = False
 
 
-SCENARIO_PARAMS = REPO_ROOT / "target/release/examples/scenario_params"
 # The disturbance table of each arm (src/scenarios.rs) and its rows by disturbance_kind.
 TABLES = {"rr": "5_3", "scara": "5_6", "ur10": "5_10"}
 # A law of each table (any: every cell of a row has the same plant).
@@ -337,13 +353,7 @@ def scenario(name: str, seed: int | None = None) -> dict:
     """A scenario of src/scenarios.rs by its stable name (`rr.5_3.constant.fbl`), as
     `{"plant": start values, "controller": overrides}`, from `examples/scenario_params.rs`
     (built on first use): the one source of the scenario definitions."""
-    if not SCENARIO_PARAMS.is_file():
-        subprocess.run(
-            [os.environ.get("CARGO", "cargo"), "build", "--quiet", "--release", "--example", "scenario_params"],
-            cwd=REPO_ROOT,
-            check=True,
-        )
-    args = [str(SCENARIO_PARAMS), name] + ([str(seed)] if seed is not None else [])
+    args = [str(example_executable("scenario_params")), name] + ([str(seed)] if seed is not None else [])
     out = subprocess.run(args, capture_output=True, text=True, check=True)
     return json.loads(out.stdout)
 

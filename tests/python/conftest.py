@@ -6,6 +6,7 @@ import os
 import subprocess
 import sys
 from ctypes import byref
+from functools import cache
 from pathlib import Path
 
 import fmpy
@@ -51,6 +52,29 @@ def cargo(*args: str, timeout: float = 1800) -> str:
         f"{' '.join(command)} exited {proc.returncode}\n--- stderr ---\n{proc.stderr[-4000:]}"
     )
     return proc.stdout
+
+
+# The tools and examples the tests run: cargo's dev builds with the workspace's features,
+# the build the Rust tests of the test command make (scripts/test.sh builds these before
+# pytest, so the calls below find them fresh); the FMUs they package or compare against are
+# the shipped ones in fmus/. `cargo run` and builds without --workspace would compile the
+# dependencies a second time for another feature set.
+DEV_BUILD = REPO_ROOT / "target/debug"
+
+
+@cache
+def example(name: str) -> Path:
+    """target/debug/examples/NAME, built first (a no-op when it is up to date)."""
+    cargo("build", "--quiet", "--workspace", "--example", name)
+    return DEV_BUILD / "examples" / name
+
+
+@cache
+def robofmu_cli() -> Path:
+    """target/debug/robofmu, built first (a no-op when it is up to date)."""
+    cargo("build", "--quiet", "--workspace", "--bin", "robofmu")
+    return DEV_BUILD / "robofmu"
+
 
 # Filled by test modules: {section: {(row, column): text}}; printed after the run so CI
 # logs show the measured agreement, not only pass/fail.

@@ -9,8 +9,9 @@
   Pinocchio's ``aba`` on the same URDF (``buildReducedModel`` locking the same joints),
   integrated by RK4 in Python, to 1e-6 rad, on the six arms of test_urdf_pinocchio.py.
 
-The FMUs are packaged by ``target/release/robofmu`` (scripts/test.sh builds it in step 3)
-with the linux64 library that build left in ``target/x86_64-unknown-linux-gnu/fmu`` (the `fmu` profile).
+The FMUs are packaged by ``target/debug/robofmu`` (conftest's ``robofmu_cli``) with the
+shipped linux64 library, the one the test command's ``robofmu build --profile fmu`` left in
+``target/x86_64-unknown-linux-gnu/fmu``.
 Nothing is skipped: without them the tests fail.
 """
 
@@ -29,11 +30,10 @@ import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
-from conftest import REPO_ROOT, SUMMARIES
+from conftest import SUMMARIES, robofmu_cli
 from robofmu.master import LAWS, ClosedLoop
 from test_urdf_pinocchio import ARMS, pin_configuration, reduced_model, urdf_path
 
-ROBOFMU = REPO_ROOT / "target/release/robofmu"
 RMSE_BOUND = 0.5
 LOOP_SECONDS = 2.0
 UNCERTAINTY = {"uncertainty": 0.2, "seed": 5}
@@ -56,8 +56,11 @@ RUN_TABLE = SUMMARIES.setdefault("Arms of `build --arm`: 1 s plant FMU run vs Pi
 
 
 def robofmu(*args: str) -> subprocess.CompletedProcess:
-    assert ROBOFMU.is_file(), f"{ROBOFMU} missing: run `cargo run --release --bin robofmu -- build`"
-    return subprocess.run([str(ROBOFMU), *args], capture_output=True, text=True, timeout=600)
+    """`robofmu ARGS`; `build` ships the `fmu` profile's library, the one in fmus/ (not
+    under cargo, the executable packages what the test command's `robofmu build` left)."""
+    if args[:1] == ("build",):
+        args = (*args, "--profile", "fmu")
+    return subprocess.run([str(robofmu_cli()), *args], capture_output=True, text=True, timeout=600)
 
 
 @cache

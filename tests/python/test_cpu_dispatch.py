@@ -17,31 +17,23 @@ from __future__ import annotations
 import platform
 import shutil
 import subprocess
-from functools import cache
 
 import pytest
 
-from conftest import REPO_ROOT, cargo
+from conftest import example
 from robofmu.master import ARMS
 
 pytestmark = pytest.mark.skipif(
     platform.machine() not in ("x86_64", "AMD64"), reason="the dispatch exists on x86-64 only"
 )
 
-EXAMPLES = REPO_ROOT / "target/release/examples"
 # Emulated CPUs: Westmere (2010) has SSE4.2 and no AVX; Haswell (2013) has AVX2.
 EMULATED = {"Westmere": "baseline", "Haswell": "avx2"}
 
 
-@cache
-def examples() -> None:
-    cargo("build", "--quiet", "--release", "--example", "dynamics_dump", "--example", "closed_loop_dump")
-
-
 def run(args: list[str], cpu: str | None) -> str:
     """stdout of an example, natively (`cpu` None) or under QEMU emulating `cpu`."""
-    examples()
-    command = [str(EXAMPLES / args[0]), *args[1:]]
+    command = [str(example(args[0])), *args[1:]]
     if cpu is not None:
         qemu = shutil.which("qemu-x86_64")
         assert qemu, "qemu-x86_64 not found: scripts/test.sh installs Debian's qemu-user"

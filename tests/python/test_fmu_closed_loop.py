@@ -20,21 +20,17 @@ import json
 import os
 import subprocess
 import sys
-from functools import cache
 
 import numpy as np
 import pytest
 
-from conftest import SUMMARIES, cargo
+from conftest import SUMMARIES, example
 from robofmu.master import ARMS, LAWS, REPO_ROOT, ClosedLoop, Unit, fmu_path, plant_params, run_closed_loop
 
 TOL = 1e-9
-DUMP = REPO_ROOT / "target/release/examples/closed_loop_dump"
 
-@cache
 def dump_binary() -> str:
-    cargo("build", "--quiet", "--release", "--example", "closed_loop_dump")
-    return str(DUMP)
+    return str(example("closed_loop_dump"))
 
 
 def native(arm, law, duration, plant=None, controller=None) -> dict:

@@ -37,8 +37,8 @@ from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
 from libcosimpy.CosimObserver import CosimObserver
 from lxml import etree
 
-from conftest import SUMMARIES, cargo
-from robofmu.master import ARMS, FMU_DIR, LAWS, REPO_ROOT, metrics, run_closed_loop
+from conftest import SUMMARIES, robofmu_cli
+from robofmu.master import ARMS, FMU_DIR, LAWS, metrics, run_closed_loop
 from ssp_replay import (
     COMPONENTS,
     SETS,
@@ -385,10 +385,7 @@ def test_foreign_plant_refuses_what_it_cannot_model(tmp_path):
 
 
 def check_ssp(path: Path, *args: str):
-    binary = REPO_ROOT / "target/release/robofmu"
-    if not binary.exists():
-        cargo("build", "--quiet", "--release", "--bin", "robofmu")
-    return subprocess.run([str(binary), "check-ssp", str(path), *args], capture_output=True, text=True, timeout=120)
+    return subprocess.run([str(robofmu_cli()), "check-ssp", str(path), *args], capture_output=True, text=True, timeout=120)
 
 
 def rewrite(source: Path, target: Path, edit) -> Path:

@@ -11,11 +11,9 @@ dominate).
 from __future__ import annotations
 
 import os
-import shutil
 import signal
 import subprocess
 import sys
-import textwrap
 import time
 from pathlib import Path
 
@@ -534,10 +532,6 @@ def test_thesis_table_study_agrees_with_the_native_simulator(tmp_path, table):
     spec = importlib.util.spec_from_file_location("check_native", REPO_ROOT / "examples/studies/check_native.py")
     check_native = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(check_native)
-    if not check_native.DUMP.exists():
-        from conftest import cargo
-
-        cargo("build", "--quiet", "--release", "--example", "closed_loop_dump")
     total, identical, problems = check_native.check_dir(tmp_path / "out", jobs=2)
     assert problems == [] and identical == total == tally["ok"], (identical, total, problems)
 

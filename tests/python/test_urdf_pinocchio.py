@@ -22,7 +22,7 @@ import pinocchio as pin
 import pytest
 
 import urdf_arms
-from conftest import REPO_ROOT, SUMMARIES, cargo
+from conftest import SUMMARIES, example
 from urdf_arms import ARMS, ROBOTS_DIR, pin_configuration, urdf_path
 
 COUNT = 20
@@ -36,13 +36,9 @@ def test_robots_dir_found():
     assert urdf_path(ARMS[0][1]).is_file(), f"example-robot-data's UR5 not under {ROBOTS_DIR}"
 
 
-@cache
 def urdf_dump_executable() -> str:
-    """The dev build of the dump, made with the workspace's features (`--workspace`, as
-    scripts/test.sh builds it): the dependencies of the Rust tests' build are reused, where
-    a build of this package alone compiles them again for its own feature set (minutes)."""
-    cargo("build", "--quiet", "--workspace", "--example", "urdf_dump")
-    return str(REPO_ROOT / "target/debug/examples/urdf_dump")
+    """The dev build of the dump (conftest's ``example``)."""
+    return str(example("urdf_dump"))
 
 
 @cache
