@@ -109,11 +109,17 @@ dll_for_wine="Z:$(realpath "$DLL" | tr / '\\')"
 # other builds (clippy, nextest), so they are reused, not compiled again with the features
 # of this package alone (a fresh-clone run spent 2 to 3 min of this step and of the example
 # build below on such rebuilds).
-ROBOFMU_LIBRARY="$dll_for_wine" cargo test --workspace --target "$WINDOWS" \
+# Unoptimised, dependencies included (WIN64_TEST_BUILD): these tests and the loop example
+# below drive the shipped DLL, whose code is the `fmu` profile's; their own code and its
+# dependencies at the dev profile's opt-levels 1 and 3 took 4.4 CPU-min (user + system) to
+# build for Windows, 2.3 min on 2 cores, against 2.0 and 1.1 at opt-level 0, for ~10 s of
+# tests under Wine.
+WIN64_TEST_BUILD=(--config 'profile.dev.opt-level=0' --config 'profile.dev.package."*".opt-level=0')
+ROBOFMU_LIBRARY="$dll_for_wine" cargo test "${WIN64_TEST_BUILD[@]}" --workspace --target "$WINDOWS" \
     --test fmi2_abi --test fmi2_numerics --test fmi2_random_calls --test fmi2_concurrency
 
 step "closed loops: the DLL under Wine against the .so natively, bit for bit"
-cargo build --workspace --target "$WINDOWS" --example fmu_loop_dump
+cargo build "${WIN64_TEST_BUILD[@]}" --workspace --target "$WINDOWS" --example fmu_loop_dump
 cargo build --workspace --example fmu_loop_dump
 ROBOFMU_LIBRARY="$(realpath "$SO")" target/debug/examples/fmu_loop_dump > "$OUT/loops_linux64.txt"
 ROBOFMU_LIBRARY="$dll_for_wine" wine "target/$WINDOWS/debug/examples/fmu_loop_dump.exe" \
