@@ -588,11 +588,11 @@ def _load_systems(raw: dict, path: Path) -> dict:
         while any(f"q[{n + 1}]" in o for o in outputs.values()):
             n += 1
         found = {}
-        for signal in ("q", "q_ref", "tau"):
-            owner = [c for c, o in outputs.items() if all(f"{signal}[{i}]" in o for i in range(1, n + 1))]
+        for quantity in ("q", "q_ref", "tau"):
+            owner = [c for c, o in outputs.items() if all(f"{quantity}[{i}]" in o for i in range(1, n + 1))]
             if n == 0 or not owner:
-                raise StudyError(f"{where}: ssp {label!r}: no component has the outputs {signal}[1] … {signal}[{max(n, 1)}] the study's metrics need")
-            found[signal] = owner[0]
+                raise StudyError(f"{where}: ssp {label!r}: no component has the outputs {quantity}[1] … {quantity}[{max(n, 1)}] the study's metrics need")
+            found[quantity] = owner[0]
         if joints is not None and n != joints:
             raise StudyError(f"{where}: ssp {label!r} has {n} joints, another package {joints}")
         joints = n
