@@ -4,12 +4,15 @@ python/robofmu/master.py agree, and the FMU identifiers follow from them."""
 
 from __future__ import annotations
 
-from conftest import cargo
+from conftest import robofmu_cli
 from robofmu import master
 
 
-def test_fallback_lists_are_the_cli_catalogue():
-    cargo("build", "--quiet", "--release", "--bin", "robofmu")
+def test_fallback_lists_are_the_cli_catalogue(monkeypatch):
+    # The package's own lookup (master.robofmu_executable, the latest of the release and dev
+    # builds) pointed at the build the tests use, so that a stale release build cannot answer.
+    cli = robofmu_cli()
+    monkeypatch.setattr(master, "robofmu_executable", lambda: cli)
     catalogue = master.cli_catalogue()
     assert catalogue is not None, "robofmu list --json printed nothing readable"
     arms = {arm["name"]: arm["joints"] for arm in catalogue["arms"]}

@@ -14,6 +14,7 @@ docs/interface.md once it is complete; an empty fmus/ fails with the build comma
 from __future__ import annotations
 
 import re
+import subprocess
 import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
@@ -23,7 +24,7 @@ import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
-from conftest import cargo
+from conftest import robofmu_cli
 from robofmu.master import ARMS, BUILD_HINT, FMU_DIR, LAWS, REPO_ROOT
 
 CATALOGUE = sorted(
@@ -85,7 +86,9 @@ def catalogue_listing() -> list[tuple[str, bool]]:
     """(modelIdentifier, implemented) from `robofmu list`."""
     if not (REPO_ROOT / "src/bin/robofmu.rs").is_file():
         pytest.fail("src/bin/robofmu.rs does not exist: there is no catalogue to compare fmus/ with")
-    listing = cargo("run", "--quiet", "--release", "--bin", "robofmu", "--", "list", timeout=1200)
+    proc = subprocess.run([str(robofmu_cli()), "list"], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, f"robofmu list exited {proc.returncode}: {proc.stderr[-4000:]}"
+    listing = proc.stdout
     rows = []
     for line in listing.splitlines():
         if line.strip():
