@@ -747,6 +747,9 @@ class FmuPlugin(WorkerPlugin):
     joins later or replaces a killed one) writes them into its own local directory."""
 
     name = "robofmu-fmus"
+    # Registered under a name derived from the files' digests: the same name carries the
+    # same files, so the scheduler need not broadcast them again (Dask's `idempotent`).
+    idempotent = True
 
     def __init__(self, files: dict[str, bytes]):
         self.files = files  # sha256 → bytes
@@ -763,6 +766,18 @@ class FmuPlugin(WorkerPlugin):
 
     def teardown(self, worker):  # noqa: ARG002
         pass
+
+
+def _scheduler_has_plugin(client, name: str) -> bool:
+    """Whether the scheduler already holds the worker plugin ``name`` (an earlier study, or
+    an earlier part of this one, with the same FMUs): it has handed it to every worker and
+    hands it to every worker that joins, so the FMUs need not travel again (~0.3 s for
+    the 22 MB of a UR10 loop's three FMUs to two local workers, at every resume or step of a
+    grown study). A lambda, sent by value: the scheduler needs no robofmu to run it."""
+    try:
+        return bool(client.run_on_scheduler(lambda dask_scheduler: name in dask_scheduler.worker_plugins))
+    except Exception:  # noqa: BLE001 - an older or restricted scheduler: send the FMUs
+        return False
 
 
 class Batch:
@@ -1033,8 +1048,11 @@ def _run_dask(study: Study, todo: list[Run], record, scheduler, workers, client,
         else:
             client = own_client = Client(scheduler, timeout="30s")
     try:
-        files = {study.digests[m]: study.fmu_file(m).read_bytes() for m in study.digests}
-        client.register_plugin(FmuPlugin(files), name=f"robofmu-fmus-{hashlib.sha256(''.join(sorted(files)).encode()).hexdigest()[:12]}")
+        digests = sorted(set(study.digests.values()))
+        plugin_name = f"robofmu-fmus-{hashlib.sha256(''.join(digests).encode()).hexdigest()[:12]}"
+        if not _scheduler_has_plugin(client, plugin_name):
+            files = {study.digests[m]: study.fmu_file(m).read_bytes() for m in study.digests}
+            client.register_plugin(FmuPlugin(files), name=plugin_name)
         specs = [run.spec(study) for run in todo]
         threads = max(1, sum(client.nthreads().values()))
         sizes = batch_sizes(len(specs), batch or batch_size(specs, threads), threads)

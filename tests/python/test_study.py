@@ -172,6 +172,35 @@ def test_local_cluster_of_two_workers(issue_study, tmp_path):
     assert run_study(study, tmp_path / "out", workers=0, show_progress=False)["already"] == 15
 
 
+def test_fmus_travel_to_a_cluster_once(issue_study, tmp_path, monkeypatch):
+    """Two studies with the same FMUs on one cluster (a resume, a step of a grown study, a
+    second study against the same scheduler): the second sends no FMU, and a worker that
+    joined in between gets them from the scheduler (its runs would fail without them)."""
+    from distributed import Client
+
+    from robofmu.study import local_cluster
+
+    study, serial = issue_study
+    with local_cluster(1) as cluster, Client(cluster) as client:
+        sent = []
+        register = client.register_plugin
+
+        def counted(plugin, name=None, **kwargs):
+            sent.append(name)
+            return register(plugin, name=name, **kwargs)
+
+        monkeypatch.setattr(client, "register_plugin", counted)
+        run_study(study, tmp_path / "first", client=client, show_progress=False)
+        assert len(sent) == 1
+        cluster.scale(2)
+        client.wait_for_workers(2)
+        assert run_study(study, tmp_path / "second", client=client, show_progress=False)["ok"] == 15
+        assert len(sent) == 1, "the FMUs were sent again"
+        rows = results(tmp_path / "second")
+        assert_rows_equal(rows, serial)
+        assert len({r["worker"] for r in rows}) == 2, "the worker that joined ran some"
+
+
 def test_batches_of_runs_and_a_run_that_kills_its_worker(tmp_path):
     """Runs travel in batches (Dask tasks of several runs); a run that kills its worker
     process takes only itself down: its batch is split into single runs, the others of
