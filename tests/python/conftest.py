@@ -43,15 +43,19 @@ def _simulate_fmu_then_restore_the_logger_proxy(*args, **kwargs):
 fmpy.simulate_fmu = _simulate_fmu_then_restore_the_logger_proxy
 
 
-def cargo(*args: str, timeout: float = 1800) -> str:
-    """stdout of `cargo ARGS` run in the repository; fails the test, with cargo's stderr,
-    if it exits non-zero. `$CARGO` overrides the cargo binary."""
-    command = [os.environ.get("CARGO", "cargo"), *args]
-    proc = subprocess.run(command, cwd=REPO_ROOT, capture_output=True, text=True, timeout=timeout)
+def run_checked(command: list, timeout: float = 600, cwd: Path | None = None) -> str:
+    """stdout of ``command``; fails the test, with the command's stderr, if it exits non-zero."""
+    proc = subprocess.run([str(part) for part in command], cwd=cwd, capture_output=True, text=True, timeout=timeout)
     assert proc.returncode == 0, (
-        f"{' '.join(command)} exited {proc.returncode}\n--- stderr ---\n{proc.stderr[-4000:]}"
+        f"{' '.join(map(str, command))} exited {proc.returncode}\n--- stderr ---\n{proc.stderr[-4000:]}"
     )
     return proc.stdout
+
+
+def cargo(*args: str, timeout: float = 1800) -> str:
+    """stdout of `cargo ARGS` run in the repository (``run_checked``). `$CARGO` overrides
+    the cargo binary."""
+    return run_checked([os.environ.get("CARGO", "cargo"), *args], timeout=timeout, cwd=REPO_ROOT)
 
 
 # The tools and examples the tests run: cargo's dev builds with the workspace's features,

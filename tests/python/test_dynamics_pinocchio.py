@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
 from functools import cache
 
 import numpy as np
@@ -20,7 +19,7 @@ import pinocchio as pin
 import pytest
 
 import pinocchio_arms as P
-from conftest import SUMMARIES, example
+from conftest import SUMMARIES, example, run_checked
 
 ARMS = ("rr", "scara", "ur10")
 COUNT = 50
@@ -139,10 +138,7 @@ def test_pinocchio_kinematics_match_plain_dh_product(name):
 
 @cache
 def rust_dump(name: str) -> tuple[dict, ...]:
-    command = [str(example("dynamics_dump")), "--arm", name, "--count", str(COUNT), "--seed", str(SEED)]
-    proc = subprocess.run(command, capture_output=True, text=True, timeout=600)
-    assert proc.returncode == 0, f"{' '.join(command)} exited {proc.returncode}\n{proc.stderr[-4000:]}"
-    dump = proc.stdout
+    dump = run_checked([example("dynamics_dump"), "--arm", name, "--count", COUNT, "--seed", SEED])
     samples = tuple(json.loads(line) for line in dump.splitlines() if line.strip())
     assert len(samples) == COUNT, f"dump printed {len(samples)} samples, expected {COUNT}"
     return samples

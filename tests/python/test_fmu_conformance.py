@@ -14,7 +14,6 @@ docs/interface.md once it is complete; an empty fmus/ fails with the build comma
 from __future__ import annotations
 
 import re
-import subprocess
 import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
@@ -24,7 +23,7 @@ import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
-from conftest import robofmu_cli
+from conftest import robofmu_cli, run_checked
 from robofmu.master import ARMS, BUILD_HINT, FMU_DIR, LAWS, REPO_ROOT
 
 CATALOGUE = sorted(
@@ -86,9 +85,7 @@ def catalogue_listing() -> list[tuple[str, bool]]:
     """(modelIdentifier, implemented) from `robofmu list`."""
     if not (REPO_ROOT / "src/bin/robofmu.rs").is_file():
         pytest.fail("src/bin/robofmu.rs does not exist: there is no catalogue to compare fmus/ with")
-    proc = subprocess.run([str(robofmu_cli()), "list"], capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 0, f"robofmu list exited {proc.returncode}: {proc.stderr[-4000:]}"
-    listing = proc.stdout
+    listing = run_checked([robofmu_cli(), "list"], timeout=120)
     rows = []
     for line in listing.splitlines():
         if line.strip():

@@ -14,7 +14,6 @@ Nothing is skipped: if the dump cannot be built or run, the tests fail.
 from __future__ import annotations
 
 import json
-import subprocess
 from functools import cache
 
 import numpy as np
@@ -22,7 +21,7 @@ import pinocchio as pin
 import pytest
 
 import urdf_arms
-from conftest import SUMMARIES, example
+from conftest import SUMMARIES, example, run_checked
 from urdf_arms import ARMS, ROBOTS_DIR, pin_configuration, urdf_path
 
 COUNT = 20
@@ -36,19 +35,12 @@ def test_robots_dir_found():
     assert urdf_path(ARMS[0][1]).is_file(), f"example-robot-data's UR5 not under {ROBOTS_DIR}"
 
 
-def urdf_dump_executable() -> str:
-    """The dev build of the dump (conftest's ``example``)."""
-    return str(example("urdf_dump"))
-
-
 @cache
 def rust_dump(relative: str, tip: str | None) -> tuple[dict, tuple[dict, ...]]:
     args = ["--arm", str(urdf_path(relative)), "--count", str(COUNT), "--seed", str(SEED)]
     if tip is not None:
         args += ["--tip", tip]
-    proc = subprocess.run([urdf_dump_executable(), *args], capture_output=True, text=True, timeout=600)
-    assert proc.returncode == 0, f"urdf_dump {' '.join(args)} exited {proc.returncode}\n{proc.stderr[-4000:]}"
-    out = proc.stdout
+    out = run_checked([example("urdf_dump"), *args])
     lines = [json.loads(line) for line in out.splitlines() if line.strip()]
     assert len(lines) == COUNT + 1, f"dump printed {len(lines)} lines, expected {COUNT + 1}"
     return lines[0], tuple(lines[1:])
