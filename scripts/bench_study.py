@@ -2,20 +2,23 @@
 at 1 kHz with table 5.10's time-varying plant (examples/studies/table_5_10.toml's start
 values), plant seeds 5000, 5001, ...:
 
-    .venv/bin/python scripts/bench_study.py [--runs 1000] [--small 100] [--rounds 3] [--big-rounds 1] [--blocks 10]
+    .venv/bin/python scripts/bench_study.py [--runs 1000] [--small 100] [--rounds 5] [--big-rounds 1] [--blocks 10]
 
 Prints one table:
 
 1. bare closed loop: ``run_closed_loop`` + ``metrics`` in this process, one run after
    the other (`--small` runs); its median is the "single-run time" below;
 2. study runner, serial (``--workers 0``), the same runs: per-run wall against (1);
-3. study runner on a local Dask cluster of 1 worker, then 2 workers, the same runs
-   (cluster start-up outside the timing): throughput 2 workers ÷ 1 worker;
+3. study runner on a local Dask cluster of 1 worker and of 2 workers, the same runs, twice
+   each in the order 1, 2, 2, 1 (cluster start-up outside the timing): throughput 2
+   workers ÷ 1 worker;
    the machine's own reference beside it: the bare loop of (1) in 2 processes at once
    (each half of the runs), throughput ÷ (1): what two busy processes get on this VM in
    that minute, whoever drives them;
    rows 1–3 are measured in ``--rounds`` rounds, each ratio within its round (the
-   machine's speed drifts), and the median round is shown with the range;
+   machine's speed drifts; the rows compared run as A B B A within the round, the bare
+   loop's runs in two halves around the serial runner and the two-process reference),
+   and the median round is shown with the range;
 4. a `--runs`-run Monte Carlo on 2 workers, wall against N × single-run time / 2, the
    single-run time measured right before and after it (`--small` / 5 bare runs each),
    and against the Σ of its runs' own wall times / 2 (the same minutes' speed); then the
@@ -169,7 +172,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--runs", type=int, default=1000, help="runs of the big Monte Carlo (default 1000)")
     parser.add_argument("--small", type=int, default=100, help="runs of the overhead and throughput rows (default 100)")
-    parser.add_argument("--rounds", type=int, default=3, help="rounds of those rows; the median round is shown (default 3)")
+    parser.add_argument("--rounds", type=int, default=5, help="rounds of those rows; the median round is shown (default 5)")
     parser.add_argument("--big-rounds", type=int, default=1, help="rounds of the two long rows; the median round is shown (default 1)")
     parser.add_argument("--blocks", type=int, default=10, help="steps of the grown Monte Carlo (default 10)")
     parser.add_argument("--fmus", type=Path, default=REPO / "fmus")
@@ -187,20 +190,29 @@ def main() -> int:
     # The machine's speed drifts (a shared VM: the same loop took 1.8x as long ten minutes
     # later), so each round measures the four small rows back to back and every ratio is
     # formed within its round; the table shows the median round and the range over rounds.
+    # Within a round the compared rows run in the order A B B A (the bare runs in two
+    # halves around the two-process reference and the serial runner; the 1-worker and
+    # 2-worker studies as 1, 2, 2, 1), so that a drift of the machine's speed that is linear
+    # over the round cancels in each ratio.
     rounds = []
+    half = args.small // 2
     for k in range(args.rounds):
-        bare = bare_runs(small, small.runs())
-        single = statistics.median(bare)
-        walls = {"bare": sum(bare), "bare2": bare_two_processes(small_data, args.small)}
+        bare = bare_runs(small, small.runs()[:half])
+        walls = {"bare2": bare_two_processes(small_data, args.small)}
         t0 = time.perf_counter()
         run_study(small, tmp / f"serial{k}", workers=0, show_progress=False)
         walls["serial"] = time.perf_counter() - t0
-        for n in (1, 2):
+        bare += bare_runs(small, small.runs()[half:])
+        single = statistics.median(bare)
+        walls["bare"] = sum(bare)
+        walls["dask1"] = walls["dask2"] = 0.0
+        for i, n in enumerate((1, 2, 2, 1)):
             with local_client(n) as client:
                 # Cluster start-up outside the timing; the FMUs' upload to the workers inside.
                 t0 = time.perf_counter()
-                run_study(small, tmp / f"dask{n}_{k}", client=client, show_progress=False)
-                walls[f"dask{n}"] = time.perf_counter() - t0
+                run_study(small, tmp / f"dask{n}_{k}_{i}", client=client, show_progress=False)
+                # The mean of the two studies of each size.
+                walls[f"dask{n}"] += (time.perf_counter() - t0) / 2
         rounds.append((single, walls))
     ratios = {
         "serial": [w["serial"] / args.small / single for single, w in rounds],
