@@ -1046,7 +1046,16 @@ def _run_dask(study: Study, todo: list[Run], record, scheduler, workers, client,
             if show_progress:
                 print(f"robofmu.study: {n} local workers, dashboard {client.dashboard_link}", file=sys.stderr)
         else:
-            client = own_client = Client(scheduler, timeout="30s")
+            # Dask's connect timeout (distributed.comm.timeouts.connect, 30 s unless set, e.g.
+            # DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT=5s); a wrong or silent address is the
+            # user's error, not a traceback: Dask raises ValueError for a malformed address
+            # and OSError once nothing answered in time.
+            try:
+                client = own_client = Client(scheduler)
+            except (OSError, ValueError) as e:
+                raise StudyError(f"--scheduler {scheduler}: no Dask scheduler to connect to ({e}); the results so far are kept") from None
+            if not client.nthreads():
+                print(f"robofmu.study: the scheduler at {scheduler} has no workers yet; the runs start when one joins", file=sys.stderr)
     try:
         digests = sorted(set(study.digests.values()))
         plugin_name = f"robofmu-fmus-{hashlib.sha256(''.join(digests).encode()).hexdigest()[:12]}"

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import os
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -448,39 +449,10 @@ def test_dask_scheduler_two_workers_one_killed_client_killed(long_study, tmp_pat
     worker is SIGKILLed mid-study and its runs are redone by the other; the client is
     SIGKILLed too and restarted; in the end every run is there once, equal to serial."""
     path, study, serial = long_study
-    scheduler_file = tmp_path / "scheduler.json"
     procs = []
     try:
-        procs.append(
-            subprocess.Popen(
-                [str(VENV_BIN / "dask"), "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard", "--scheduler-file", str(scheduler_file)],
-                cwd=tmp_path,
-                stdout=subprocess.DEVNULL,
-                stderr=subprocess.DEVNULL,
-            )
-        )
-        deadline = time.monotonic() + 60
-        while not scheduler_file.exists() and time.monotonic() < deadline:
-            time.sleep(0.1)
-        import json
-
-        address = json.loads(scheduler_file.read_text())["address"]
-        workers = []
-        for i in range(2):
-            home = tmp_path / f"worker{i}"
-            home.mkdir()
-            workers.append(
-                subprocess.Popen(
-                    [
-                        str(VENV_BIN / "dask"), "worker", address, "--nthreads", "1", "--no-nanny", "--host", "127.0.0.1",
-                        "--no-dashboard", "--local-directory", str(home / "scratch"), "--name", f"w{i}",
-                    ],
-                    cwd=home,
-                    stdout=subprocess.DEVNULL,
-                    stderr=subprocess.DEVNULL,
-                )
-            )
-        procs += workers
+        address = start_dask_scheduler(tmp_path, procs)
+        workers = [start_dask_worker(address, tmp_path / f"worker{i}", f"w{i}", procs) for i in range(2)]
         from distributed import Client
 
         with Client(address, timeout="30s") as client:
@@ -509,14 +481,92 @@ def test_dask_scheduler_two_workers_one_killed_client_killed(long_study, tmp_pat
         shipped = list((tmp_path / "worker1/scratch").rglob("robofmu-fmus/*/model.fmu"))
         assert len(shipped) == len(study.digests), shipped
     finally:
-        for p in reversed(procs):
-            if p.poll() is None:
-                p.terminate()
-        for p in procs:
-            try:
-                p.wait(timeout=30)
-            except subprocess.TimeoutExpired:
-                p.kill()
+        stop_processes(procs)
+
+
+def test_scheduler_out_of_reach_and_workers_that_join_late(tmp_path):
+    """--scheduler: an address where nothing answers is exit 2 naming it, no traceback, and
+    harms nothing (the same folder then runs); a scheduler without workers yet makes the
+    study wait, say so, and run on the worker that joins later."""
+    path = write_study(tmp_path, ISSUE_STUDY)
+    serial = run_serial(load_study(path))
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        silent = f"tcp://127.0.0.1:{probe.getsockname()[1]}"
+    out = tmp_path / "out"
+    env = {**os.environ, "DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT": "2s"}
+    proc = subprocess.run(
+        [sys.executable, "-m", "robofmu.study", "run", str(path), "--out", str(out), "--no-progress", "--scheduler", silent],
+        capture_output=True, text=True, timeout=120, env=env,
+    )
+    assert proc.returncode == 2, proc.stderr
+    assert f"--scheduler {silent}: no Dask scheduler to connect to" in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
+    procs = []
+    try:
+        address = start_dask_scheduler(tmp_path, procs)
+        late = study_cli(path, out, "--scheduler", address)
+        from distributed import Client
+
+        with Client(address, timeout="30s") as client:
+            deadline = time.monotonic() + 60
+            while not client.run_on_scheduler(lambda dask_scheduler: len(dask_scheduler.tasks)):
+                assert late.poll() is None and time.monotonic() < deadline, late.communicate()
+                time.sleep(0.1)
+        start_dask_worker(address, tmp_path / "worker", "late", procs)
+        _, err = late.communicate(timeout=300)
+        assert late.returncode == 0, err
+        assert f"the scheduler at {address} has no workers yet" in err, err
+        assert_rows_equal(results(out), serial)
+    finally:
+        stop_processes(procs)
+
+
+def start_dask_scheduler(folder: Path, procs: list) -> str:
+    """A `dask scheduler` process on 127.0.0.1 (a free port, working in ``folder``), added to
+    ``procs``; its address."""
+    import json
+
+    scheduler_file = folder / "scheduler.json"
+    procs.append(
+        subprocess.Popen(
+            [str(VENV_BIN / "dask"), "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard", "--scheduler-file", str(scheduler_file)],
+            cwd=folder,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+    )
+    deadline = time.monotonic() + 60
+    while not scheduler_file.exists() and time.monotonic() < deadline:
+        time.sleep(0.1)
+    return json.loads(scheduler_file.read_text())["address"]
+
+
+def start_dask_worker(address: str, home: Path, name: str, procs: list) -> subprocess.Popen:
+    """A single-threaded `dask worker` process without nanny, working in its own ``home``
+    (no file shared with the client), added to ``procs``."""
+    home.mkdir()
+    worker = subprocess.Popen(
+        [
+            str(VENV_BIN / "dask"), "worker", address, "--nthreads", "1", "--no-nanny", "--host", "127.0.0.1",
+            "--no-dashboard", "--local-directory", str(home / "scratch"), "--name", name,
+        ],
+        cwd=home,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    procs.append(worker)
+    return worker
+
+
+def stop_processes(procs: list) -> None:
+    for p in reversed(procs):
+        if p.poll() is None:
+            p.terminate()
+    for p in procs:
+        try:
+            p.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            p.kill()
 
 
 def test_report(issue_study, tmp_path):
