@@ -876,6 +876,25 @@ class ResultsFile:
         return pa.schema(fields)
 
 
+# What a study's output folder is bound to (study.json's), by the name an error gives it.
+# Sweeps and samples may grow: the runs already made keep their ids, and every row of the
+# folder is a run of the same study. A change of anything below would put rows of another
+# study beside them (the report would pool a start value of 15 with one of 16 under one
+# sweep point), so it needs a new folder.
+FOLDER_IDENTITY = {
+    "robot": lambda j: j.get("robot"),
+    "laws": lambda j: j.get("laws"),
+    "stop_time": lambda j: j.get("stop_time"),
+    "step": lambda j: j.get("step"),
+    "schedule": lambda j: j.get("schedule"),
+    "max_error": lambda j: j.get("max_error"),
+    "digests": lambda j: j.get("digests"),
+    "start values": lambda j: (j.get("base"), j.get("per_law"), j.get("system_start")),
+    "swept keys": lambda j: sorted(j.get("sweep") or {}),
+    "SSP packages": lambda j: {label: (s.get("digest"), s.get("ssd"), s.get("parameter_set")) for label, s in (j.get("ssp") or {}).items()},
+}
+
+
 def prepare_out(study: Study, out: Path):
     """Make ``out`` (study.json, fmus/) or check that it belongs to this study."""
     out = Path(out)
@@ -884,12 +903,11 @@ def prepare_out(study: Study, out: Path):
     current = study.to_json()
     if manifest.exists():
         previous = json.loads(manifest.read_text())
-        changed = [k for k in ("robot", "laws", "stop_time", "step", "schedule", "max_error", "digests") if previous.get(k) != current.get(k)]
+        changed = [label for label, key in FOLDER_IDENTITY.items() if key(previous) != key(current)]
         if changed:
             raise StudyError(
                 f"{out} holds a study made with other {', '.join(changed)} than {study.path}: use a new --out (or delete {out})"
             )
-        # Sweeps and samples may grow: the runs already made keep their ids.
     fmus = out / "fmus"
     fmus.mkdir(exist_ok=True)
     for model, digest in study.digests.items():

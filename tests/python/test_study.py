@@ -173,6 +173,32 @@ def test_local_cluster_of_two_workers(issue_study, tmp_path):
     assert run_study(study, tmp_path / "out", workers=0, show_progress=False)["already"] == 15
 
 
+def test_an_output_folder_grows_only_its_own_study(tmp_path):
+    """Samples and sweep values may grow into the same --out (only the new runs run);
+    another start value, another swept key or other FMUs are another study: refused before
+    anything runs, the folder's rows and study.json untouched."""
+    short = ISSUE_STUDY.replace("stop_time = 2.0", "stop_time = 0.2").replace("[60.0, 120.0, 240.0]", "[60.0, 120.0]").replace("samples = 5", "samples = 2")
+    out = tmp_path / "out"
+    assert run_study(load_study(write_study(tmp_path, short, "first.toml")), out, workers=0, show_progress=False)["ok"] == 4
+    manifest = (out / "study.json").read_text()
+    others = {
+        "start values": short.replace("kd = 15.0", "kd = 16.0"),
+        # kd from the start values into the sweep: the same runs' values, another study.
+        "start values, swept keys": short.replace("kd = 15.0\n", "").replace('"controller.kp" = [60.0, 120.0]', '"controller.kp" = [60.0, 120.0]\n"controller.kd" = [15.0]'),
+        "stop_time": short.replace("stop_time = 0.2", "stop_time = 0.3"),
+        "laws, digests, start values": short.replace('law = "fbl"', 'law = "rfbl"'),  # its FMU, its [controller.rfbl]
+    }
+    for culprit, text in others.items():
+        with pytest.raises(StudyError) as error:
+            run_study(load_study(write_study(tmp_path, text, "other.toml")), out, workers=0, show_progress=False)
+        assert f"holds a study made with other {culprit} than" in str(error.value), (culprit, str(error.value))
+    assert len(results(out)) == 4 and (out / "study.json").read_text() == manifest
+    grown = short.replace("[60.0, 120.0]", "[60.0, 120.0, 240.0]").replace("samples = 2", "samples = 3")
+    tally = run_study(load_study(write_study(tmp_path, grown, "grown.toml")), out, workers=0, show_progress=False)
+    assert tally == {"runs": 9, "already": 4, "ok": 5, "failed": 0}
+    assert_rows_equal(results(out), run_serial(load_study(tmp_path / "grown.toml")))
+
+
 def test_fmus_travel_to_a_cluster_once(issue_study, tmp_path, monkeypatch):
     """Two studies with the same FMUs on one cluster (a resume, a step of a grown study, a
     second study against the same scheduler): the second sends no FMU, and a worker that
