@@ -231,6 +231,18 @@ def report(out: Path, replay: bool = True) -> list[str]:
     if replay and ok:
         worst = max(ok, key=lambda r: r["rmse"])
         start = start_values(study, worst)
+        if study.get("ssp"):
+            needed = [out / "fmus" / f"{worst['ssp']}.{c}.fmu" for c in study["sections"]]
+        else:
+            needed = [out / "fmus" / f"{study['robot']}_{model}.fmu" for model in ("trajectory", worst["law"], "plant")]
+        missing = [str(path) for path in needed if not path.is_file()]
+        if missing:
+            # The rest of the report is written by now; the replay needs the study's own
+            # FMUs (DIR/fmus, copied by `run`), not whatever a build put in fmus/ since.
+            raise StudyError(
+                f"{out}: worst_run.png needs the study's FMUs, missing {', '.join(missing)}; "
+                "the summary and the other plots are written (`report --no-replay` skips the replay)"
+            )
         if study.get("ssp"):  # an SSP study: the package's components from DIR/fmus
             label = worst["ssp"]
             spec = {"stop_time": study["stop_time"], "step": study["step"], "start": start, "joints": study["n_joints"], "signals": study["signals"][label]}

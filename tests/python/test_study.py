@@ -11,6 +11,7 @@ dominate).
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import socket
 import subprocess
@@ -614,6 +615,13 @@ def test_report(issue_study, tmp_path):
     assert float(first["rmse_ci95_high"]) == pytest.approx(np.mean(kp60) + half, rel=1e-9)
     assert int(first["worst_seed"]) == 100 + int(np.argmax(kp60))
     assert "| fbl | 60 |" in (out / "summary.md").read_text()
+    # Without the study's FMUs in DIR/fmus the replay is a clear error, the rest written.
+    shutil.rmtree(out / "fmus")
+    for name in ("summary.md", "worst_run.png"):
+        (out / name).unlink()
+    proc = subprocess.run([sys.executable, "-m", "robofmu.study", "report", str(out)], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 2 and "worst_run.png needs the study's FMUs, missing" in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
+    assert (out / "summary.md").is_file() and not (out / "worst_run.png").exists()
 
 
 @pytest.mark.parametrize("table", ["table_5_3", "table_5_6", "table_5_9", "table_5_10"])
