@@ -77,6 +77,12 @@ import socket
 import sys
 import time
 import tomllib
+
+try:
+    import fcntl
+except ImportError:  # Windows: no advisory file locks in the standard library's POSIX sense
+    fcntl = None
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -933,6 +939,32 @@ def progress(total: int, initial: int, enabled: bool):
     return tqdm(total=total, initial=initial, unit="run", disable=not enabled, dynamic_ncols=True, file=sys.stderr)
 
 
+LOCK = ".lock"
+
+
+@contextmanager
+def folder_lock(out: Path):
+    """One ``run`` at a time in ``out``: two at once would each rewrite results.parquet with
+    its own rows, the other's lost, and make runs twice. An advisory lock (flock) on
+    ``out/.lock``, which names its holder; the system drops it when the process ends, even
+    by SIGKILL, so a killed study restarts at once. Where there is no fcntl (Windows), no
+    lock."""
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / LOCK, "a+") as handle:
+        if fcntl is not None:
+            try:
+                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                handle.seek(0)
+                holder = handle.read().strip() or "another process"
+                raise StudyError(f"{out} is in use by another run of robofmu.study ({holder}): wait for it to end, or use another --out") from None
+            handle.seek(0)
+            handle.truncate()
+            handle.write(f"pid {os.getpid()} on {socket.gethostname()}\n")
+            handle.flush()
+        yield
+
+
 def run_study(
     study: Study,
     out: Path,
@@ -948,6 +980,11 @@ def run_study(
     if batch is not None and batch < 1:
         raise StudyError("--batch must be ≥ 1")
     out = Path(out)
+    with folder_lock(out):
+        return _run_study_locked(study, out, scheduler, workers, show_progress, client, batch)
+
+
+def _run_study_locked(study: Study, out: Path, scheduler, workers, show_progress, client, batch) -> dict:
     prepare_out(study, out)
     runs = study.runs()
     results = ResultsFile(out, result_columns(study.joints, study.swept_keys))

@@ -470,6 +470,28 @@ def test_client_stopped_mid_study_and_restarted(long_study, tmp_path):
     assert_rows_equal(results(out), serial)
 
 
+def test_one_run_at_a_time_in_an_output_folder(long_study, tmp_path):
+    """A second `run` into a DIR whose study is running is exit 2 naming the holder, and
+    the first goes on undisturbed; a SIGKILLed run leaves no lock behind."""
+    path, _, serial = long_study
+    out = tmp_path / "out"
+    first = study_cli(path, out, "--workers", "2")
+    deadline = time.monotonic() + 60
+    while not (out / ".lock").is_file() or not (out / ".lock").read_text().startswith("pid"):
+        assert first.poll() is None and time.monotonic() < deadline, first.communicate()
+        time.sleep(0.05)
+    second = study_cli(path, out, "--workers", "0")
+    _, err = second.communicate(timeout=120)
+    assert second.returncode == 2 and f"is in use by another run of robofmu.study (pid {first.pid} on" in err, err
+    wait_for_rows(out, 4, first)
+    first.send_signal(signal.SIGKILL)
+    first.wait(timeout=30)
+    again = study_cli(path, out, "--workers", "2")
+    _, err = again.communicate(timeout=300)
+    assert again.returncode == 0, err
+    assert_rows_equal(results(out), serial)
+
+
 def test_dask_scheduler_two_workers_one_killed_client_killed(long_study, tmp_path):
     """A real `dask scheduler` and two `dask worker` processes on 127.0.0.1, each in its
     own working folder (the FMUs reach them through the study's worker plugin). One
