@@ -337,6 +337,10 @@ def load_study(path: Path | str, fmu_dir: Path | None = None) -> Study:
         raise StudyError(f"{path}: no such study file") from None
     except tomllib.TOMLDecodeError as e:
         raise StudyError(f"{path}: not valid TOML: {e}") from None
+    except UnicodeDecodeError as e:
+        raise StudyError(f"{path}: not a UTF-8 text file ({e.reason} at byte {e.start})") from None
+    except OSError as e:  # a folder, no permission, ...
+        raise StudyError(f"{path}: cannot read the study file: {e.strerror or e}") from None
     return study_from_dict(raw, path, fmu_dir)
 
 
@@ -949,7 +953,10 @@ def folder_lock(out: Path):
     ``out/.lock``, which names its holder; the system drops it when the process ends, even
     by SIGKILL, so a killed study restarts at once. Where there is no fcntl (Windows), no
     lock."""
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:  # a file of that name, no permission, ...
+        raise StudyError(f"--out {out}: cannot make the output folder: {e.strerror or e}") from None
     with open(out / LOCK, "a+") as handle:
         if fcntl is not None:
             try:

@@ -426,6 +426,21 @@ def test_bad_study_file_on_the_command_line(tmp_path, index):
     assert not (tmp_path / "out").exists()
 
 
+def test_unusable_paths_are_study_errors(tmp_path):
+    """A folder or a binary file given as the study, an --out that cannot be a folder: a
+    StudyError naming the path (exit 2 on the command line), not an OSError's traceback."""
+    binary = tmp_path / "binary.toml"
+    binary.write_bytes(b'robot = "rr"\xff\n')
+    for path, culprit in ((tmp_path, "cannot read the study file"), (binary, "not a UTF-8 text file")):
+        with pytest.raises(StudyError, match=culprit):
+            load_study(path)
+    study = load_study(write_study(tmp_path, ISSUE_STUDY))
+    (tmp_path / "a_file").write_text("")
+    for out in (tmp_path / "a_file", tmp_path / "a_file" / "below"):
+        with pytest.raises(StudyError, match="cannot make the output folder"):
+            run_study(study, out, workers=0, show_progress=False)
+
+
 def wait_for_rows(out: Path, count: int, proc: subprocess.Popen, timeout: float = 120, workers: int = 1) -> int:
     """Wait until results.parquet holds ``count`` rows, made by ``workers`` distinct workers."""
     deadline = time.monotonic() + timeout
