@@ -23,7 +23,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
-from robofmu.master import ARMS, LAWS, plant_params, run_closed_loop  # noqa: E402
+from robofmu.master import ARMS, LAWS, plant_params, run_closed_loop, step_count  # noqa: E402
 
 
 def main() -> int:
@@ -34,6 +34,10 @@ def main() -> int:
     parser.add_argument("--uncertain", action="store_true", help="the tables' uncertain plant (src/scenarios.rs), sinusoidal disturbance")
     parser.add_argument("--out", type=Path, default=None, help="PNG path (default docs/img/<arm>_<law>.png)")
     args = parser.parse_args()
+    try:
+        step_count(args.duration, 1e-3)  # the loop's step
+    except ValueError as wrong:
+        parser.error(f"--duration: {wrong}")
 
     plant = plant_params(args.arm, 2) if args.uncertain else None
     try:

@@ -184,6 +184,18 @@ def extract_root() -> Path:
     return _EXTRACT_ROOT
 
 
+def step_count(duration: float, step: float) -> int:
+    """The number of communication steps of ``step`` in ``duration``, or a ValueError saying
+    which of the two is wrong (both finite and > 0, ``duration`` a whole number of steps)."""
+    for name, value in (("step", step), ("duration", duration)):
+        if not (math.isfinite(value) and value > 0):
+            raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+    steps = round(duration / step)
+    if steps < 1 or abs(steps * step - duration) > 1e-9 * duration:
+        raise ValueError(f"duration {duration!r} must be a positive whole number of steps of {step!r}")
+    return steps
+
+
 def fmu_path(model_identifier: str, fmu_dir: Path = FMU_DIR) -> Path:
     """The .fmu of ``model_identifier``; a missing FMU is a failure with the build hint."""
     path = Path(fmu_dir) / f"{model_identifier}.fmu"
@@ -488,9 +500,7 @@ class ClosedLoop:
         trajectory_params: dict | None = None,
         schedule: str = "spec",
     ) -> ClosedLoopResult:
-        steps = round(duration / step)
-        if abs(steps * step - duration) > 1e-9 * duration:
-            raise ValueError("duration must be an integer multiple of step")
+        steps = step_count(duration, step)
         self.plant.instantiate(plant_params, stop_time=None)
         self.trajectory.instantiate(trajectory_params, stop_time=None)
         self.controller.instantiate(controller_params, stop_time=None)
@@ -755,9 +765,7 @@ class System:
 
     def run(self, duration: float, step: float = 1e-3, start_values: dict[str, dict] | None = None) -> dict:
         """``{"time": t, instance: {output: array over t}}`` for every Real output."""
-        steps = round(duration / step)
-        if steps < 1 or abs(steps * step - duration) > 1e-9 * duration:
-            raise ValueError("duration must be a positive integer multiple of step")
+        steps = step_count(duration, step)
         start_values = start_values or {}
         unknown = set(start_values) - set(self.units)
         if unknown:

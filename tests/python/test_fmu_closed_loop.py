@@ -220,6 +220,16 @@ def test_a_failed_initialization_is_the_error_the_caller_sees():
     assert "terminate" not in str(failed.value).lower()
 
 
+@pytest.mark.parametrize(
+    "duration, step, culprit",
+    [(0.1, 0.0, "step must be"), (0.1, float("nan"), "step must be"), (-1.0, 1e-3, "duration must be"), (float("inf"), 1e-3, "duration must be"), (0.1005, 1e-3, "whole number of steps")],
+)
+def test_a_bad_duration_or_step_is_a_value_error_naming_it(duration, step, culprit):
+    """Not a ZeroDivisionError or a NaN-to-integer error from inside the master."""
+    with pytest.raises(ValueError, match=culprit):
+        run_closed_loop("rr", "fbl", duration, step)
+
+
 # Run in a fresh interpreter: fmpy's native logger proxy keeps one process-wide pointer to
 # the Python logger of the latest proxied callbacks, so after `simulate_fmu(logger=f)` has
 # returned it names a freed ctypes thunk. An FMU instantiated with fmpy's default callbacks
