@@ -96,6 +96,8 @@ def interval95(values: np.ndarray) -> tuple[float, float, float, float]:
 
 
 def _fmt(v) -> str:
+    if v is None:  # e.g. the worst seed of a sweep point without an ok run
+        return "–"
     if isinstance(v, float):
         return "–" if math.isnan(v) else f"{v:.5g}"
     return str(v)
@@ -174,7 +176,8 @@ def report(out: Path, replay: bool = True) -> list[str]:
     if failed:
         md += ["", "Failed runs:", ""]
         for r in failed[:20]:
-            md.append(f"- `{r['run']}` ({', '.join(f'{k}={r[k]}' for k in keys)}, seed {r['seed']}): {r['message'][:300]}")
+            seed = "" if r["seed"] is None else f", seed {r['seed']}"
+            md.append(f"- `{r['run']}` ({', '.join(f'{k}={r[k]}' for k in keys)}{seed}): {r['message'][:300]}")
         if len(failed) > 20:
             md.append(f"- … and {len(failed) - 20} more (summary.csv, {RESULTS})")
     text = head + md
@@ -191,6 +194,8 @@ def report(out: Path, replay: bool = True) -> list[str]:
     ax.boxplot(data, showfliers=False)
     ax.set_xticks(range(1, len(labels) + 1), labels, fontsize=7)
     for i, values in enumerate(data, start=1):
+        if not values:  # every run of the point failed: an empty box, no dots
+            continue
         jitter = np.linspace(-0.15, 0.15, len(values)) if len(values) > 1 else [0.0]
         ax.plot(i + np.asarray(jitter), values, ".", color="tab:blue", alpha=0.5, ms=4)
     ax.set_ylabel("aggregate RMSE [rad | m]")
@@ -208,9 +213,12 @@ def report(out: Path, replay: bool = True) -> list[str]:
             xs = sorted({line[kx] for line in summary if line["law"] == law})
             ys = sorted({line[ky] for line in summary if line["law"] == law})
             grid = np.full((len(ys), len(xs)), np.nan)
+            all_failed = np.zeros(grid.shape, dtype=bool)
             for line in summary:
                 if line["law"] == law:
-                    grid[ys.index(line[ky]), xs.index(line[kx])] = line["rmse_mean"]
+                    cell = ys.index(line[ky]), xs.index(line[kx])
+                    grid[cell] = line["rmse_mean"]
+                    all_failed[cell] = line["failed"] == line["runs"]
             fig, ax = plt.subplots(figsize=(1.1 * len(xs) + 3, 0.8 * len(ys) + 2))
             image = ax.imshow(grid, origin="lower", cmap="viridis", aspect="auto")
             ax.set_xticks(range(len(xs)), [_fmt(x) for x in xs])
@@ -218,7 +226,10 @@ def report(out: Path, replay: bool = True) -> list[str]:
             ax.set_xlabel(kx)
             ax.set_ylabel(ky)
             for (j, i), v in np.ndenumerate(grid):
-                ax.text(i, j, _fmt(float(v)), ha="center", va="center", color="w", fontsize=8)
+                if all_failed[j, i]:
+                    ax.text(i, j, "all failed", ha="center", va="center", color="tab:red", fontsize=8)
+                else:
+                    ax.text(i, j, _fmt(float(v)), ha="center", va="center", color="w", fontsize=8)
             fig.colorbar(image, label="mean RMSE")
             ax.set_title(f"{study['robot']} {law}: mean RMSE")
             fig.tight_layout()

@@ -349,6 +349,14 @@ disturbance_kind = 1
     assert diverged["status"] == "failed" and diverged["message"].startswith("diverged"), diverged["message"]
     run_study(study, tmp_path / "out", workers=0, show_progress=False)
     assert_rows_equal(results(tmp_path / "out"), serial)
+    # The report of sweep points whose every run failed: no box, "all failed" cells, "–".
+    from robofmu.report import report
+
+    report(tmp_path / "out", replay=False)
+    for name in ("rmse_box.png", "rmse_heatmap.png"):
+        assert (tmp_path / "out" / name).stat().st_size > 0, name
+    summary = (tmp_path / "out" / "summary.md").read_text()
+    assert "| fbl | 0 | 1e-12 | 1 | 1 | – |" in summary and "None" not in summary, summary
 
 
 def test_imperfection_parameters_sweep_through_a_study(tmp_path):
