@@ -790,6 +790,25 @@ def _scheduler_has_plugin(client, name: str) -> bool:
         return False
 
 
+def _workers_without_robofmu(client) -> dict[str, str]:
+    """The workers that cannot import robofmu.study and fmpy, with the error of each. A
+    worker without them cannot unpickle the study's tasks, and Dask then ends that worker
+    (its stream handler fails), so a study would wait for workers forever; asked first.
+    The probe is a closure, sent by value: its imports run on the worker."""
+
+    def probe() -> str:
+        import importlib
+
+        try:
+            for module in ("fmpy", "robofmu.study"):
+                importlib.import_module(module)
+        except Exception as e:  # noqa: BLE001 - whatever the worker's environment raises
+            return f"{type(e).__name__}: {e}"
+        return ""
+
+    return {worker: error for worker, error in client.run(probe).items() if error}
+
+
 class Batch:
     """The specs of one Dask task: an opaque object, so that Dask does not walk the nested
     start values of every spec looking for keys when the task is submitted."""
@@ -1119,11 +1138,24 @@ def _run_dask(study: Study, todo: list[Run], record, scheduler, workers, client,
             if not client.nthreads():
                 print(f"robofmu.study: the scheduler at {scheduler} has no workers yet; the runs start when one joins", file=sys.stderr)
     try:
+        unable = _workers_without_robofmu(client)
+        if unable:
+            worker, error = next(iter(unable.items()))
+            raise StudyError(
+                f"{len(unable)} of the cluster's workers cannot run the study ({worker}: {error}); each worker needs "
+                "robofmu and fmpy installed, as in this environment. The results so far are kept"
+            )
         digests = sorted(set(study.digests.values()))
         plugin_name = f"robofmu-fmus-{hashlib.sha256(''.join(digests).encode()).hexdigest()[:12]}"
         if not _scheduler_has_plugin(client, plugin_name):
             files = {study.digests[m]: study.fmu_file(m).read_bytes() for m in study.digests}
-            client.register_plugin(FmuPlugin(files), name=plugin_name)
+            try:
+                client.register_plugin(FmuPlugin(files), name=plugin_name)
+            except Exception as e:  # noqa: BLE001 - raised on a worker, re-raised here as Dask got it
+                raise StudyError(
+                    f"the cluster's workers could not take the FMUs: {e} (each worker needs robofmu and fmpy installed, "
+                    "as in this environment); the results so far are kept"
+                ) from None
         specs = [run.spec(study) for run in todo]
         threads = max(1, sum(client.nthreads().values()))
         sizes = batch_sizes(len(specs), batch or batch_size(specs, threads), threads)

@@ -558,8 +558,9 @@ def test_dask_scheduler_two_workers_one_killed_client_killed(long_study, tmp_pat
 
 def test_scheduler_out_of_reach_and_workers_that_join_late(tmp_path):
     """--scheduler: an address where nothing answers is exit 2 naming it, no traceback, and
-    harms nothing (the same folder then runs); a scheduler without workers yet makes the
-    study wait, say so, and run on the worker that joins later."""
+    harms nothing (the same folder then runs); a worker without robofmu is exit 2 naming
+    it, and that worker lives on; a scheduler without workers yet makes the study wait,
+    say so, and run on the worker that joins later."""
     path = write_study(tmp_path, ISSUE_STUDY)
     serial = run_serial(load_study(path))
     with socket.socket() as probe:
@@ -576,9 +577,29 @@ def test_scheduler_out_of_reach_and_workers_that_join_late(tmp_path):
     procs = []
     try:
         address = start_dask_scheduler(tmp_path, procs)
-        late = study_cli(path, out, "--scheduler", address)
         from distributed import Client
 
+        # A worker whose environment has no robofmu (a stand-in package that fails to
+        # import first on its path): the study is refused before any task reaches it.
+        stand_in = tmp_path / "no_robofmu" / "robofmu"
+        stand_in.mkdir(parents=True)
+        (stand_in / "__init__.py").write_text('raise ModuleNotFoundError("No module named robofmu here", name="robofmu")\n')
+        lacking = start_dask_worker(address, tmp_path / "lacking", "lacking", procs, env={**os.environ, "PYTHONPATH": str(stand_in.parent)})
+        with Client(address, timeout="30s") as client:
+            client.wait_for_workers(1, timeout=60)
+        refused = study_cli(path, out, "--scheduler", address)
+        _, err = refused.communicate(timeout=120)
+        assert refused.returncode == 2 and "1 of the cluster's workers cannot run the study" in err and "No module named robofmu here" in err, err
+        assert lacking.poll() is None, "the worker without robofmu was ended"
+        lacking.terminate()
+        lacking.wait(timeout=30)
+
+        with Client(address, timeout="30s") as client:
+            deadline = time.monotonic() + 60
+            while client.nthreads():
+                assert time.monotonic() < deadline, "the scheduler still counts the ended worker"
+                time.sleep(0.1)
+        late = study_cli(path, out, "--scheduler", address)
         with Client(address, timeout="30s") as client:
             deadline = time.monotonic() + 60
             while not client.run_on_scheduler(lambda dask_scheduler: len(dask_scheduler.tasks)):
@@ -613,7 +634,7 @@ def start_dask_scheduler(folder: Path, procs: list) -> str:
     return json.loads(scheduler_file.read_text())["address"]
 
 
-def start_dask_worker(address: str, home: Path, name: str, procs: list) -> subprocess.Popen:
+def start_dask_worker(address: str, home: Path, name: str, procs: list, env: dict | None = None) -> subprocess.Popen:
     """A single-threaded `dask worker` process without nanny, working in its own ``home``
     (no file shared with the client), added to ``procs``."""
     home.mkdir()
@@ -623,6 +644,7 @@ def start_dask_worker(address: str, home: Path, name: str, procs: list) -> subpr
             "--no-dashboard", "--local-directory", str(home / "scratch"), "--name", name,
         ],
         cwd=home,
+        env=env,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
