@@ -141,9 +141,10 @@ class Run:
     def spec(self, study: "Study") -> dict:
         ssp = {}
         if study.systems:
-            ssp = {"ssp": self.law, "joints": study.joints, "signals": study.signals[self.law]}
+            ssp = {"ssp": self.law, "signals": study.signals[self.law]}
         return {
             **ssp,
+            "joints": study.joints,
             "run": self.run,
             "robot": study.robot,
             "law": study.law_of.get(self.law, self.law),
@@ -393,8 +394,8 @@ def study_from_dict(raw: dict, path: Path, fmu_dir: Path | None = None) -> Study
 
     else:
         robot = raw["robot"]
-        if robot not in ARMS:
-            raise StudyError(f"{where}: robot = {robot!r} is not one of {sorted(ARMS)}")
+        if not isinstance(robot, str) or not robot:
+            raise StudyError(f"{where}: robot must be an arm's name, got {robot!r}")
         laws = raw["law"] if isinstance(raw["law"], list) else [raw["law"]]
         if not laws or not all(isinstance(law, str) for law in laws):
             raise StudyError(f"{where}: law must be a law name or a non-empty list of names, got {raw['law']!r}")
@@ -407,6 +408,11 @@ def study_from_dict(raw: dict, path: Path, fmu_dir: Path | None = None) -> Study
                 raise StudyError(f"{where}: fmus must be a folder name, got {fmus!r}")
             fmu_dir = (path.parent / fmus).resolve()
         fmu_dir = Path(fmu_dir)
+        if robot not in ARMS and not (fmu_dir / f"{robot}_plant.fmu").is_file():
+            raise StudyError(
+                f"{where}: robot = {robot!r} is not one of the catalogue's {sorted(ARMS)}, and {fmu_dir} has no "
+                f"{robot}_plant.fmu of an arm of yours (`robofmu build --arm FILE --name {robot} --out DIR`, then fmus = \"DIR\")"
+            )
 
         # The FMUs: every law's controller, the trajectory and the plant.
         descriptions, digests = {}, {}
@@ -417,6 +423,11 @@ def study_from_dict(raw: dict, path: Path, fmu_dir: Path | None = None) -> Study
                 raise StudyError(f"{where}: {file} does not exist (robot {robot!r}, laws {laws}); {BUILD_HINT}")
             descriptions[model] = _settable(read_model_description(str(file)))
             digests[model] = _digest(file)
+
+        if robot not in ARMS:
+            # An arm of `robofmu build --arm`: its joint count is its plant's (one tau[i] each).
+            plant = read_model_description(str(fmu_dir / f"{robot}_plant.fmu"))
+            ssp_fields = {"n_joints": sum(v.causality == "input" and v.name.startswith("tau[") for v in plant.modelVariables)}
 
         def variables(section: str, law: str) -> dict:
             model = {"plant": f"{robot}_plant", "trajectory": f"{robot}_trajectory", "controller": f"{robot}_{law}"}[section]

@@ -248,3 +248,40 @@ def test_bad_urdf_writes_nothing(tmp_path):
     assert "robofmu:" in proc.stderr
     assert sorted(p.name for p in out.iterdir()) == ["keep.txt"]
     shutil.rmtree(out)
+
+
+def test_a_study_of_an_arm_of_yours(tmp_root, tmp_path):
+    """A study file naming an arm of `build --arm` (not of the catalogue) with fmus = its
+    folder: its joint count from its plant, a Monte Carlo over two laws on a local cluster
+    of 2 workers equal to the serial runs bit for bit, and the report's replay from DIR;
+    a name that is neither the catalogue's nor in the folder is refused naming both."""
+    from robofmu.report import report
+    from robofmu.study import StudyError, load_study, run_serial, run_study
+    from test_study import assert_rows_equal, results
+
+    text = f"""\
+robot = "ur5"
+law = ["fbl", "smc"]
+fmus = "{built('ur5', tmp_root)}"
+stop_time = 0.5
+step = 0.001
+[plant]
+uncertainty = 0.2
+[monte_carlo]
+samples = 2
+seed0 = 11
+"""
+    path = tmp_path / "ur5.toml"
+    path.write_text(text)
+    study = load_study(path)
+    assert study.joints == 6
+    serial = run_serial(study)
+    assert [r["status"] for r in serial] == ["ok"] * 4, [r["message"] for r in serial]
+    assert all(np.isfinite(r[f"rmse_{i}"]) for r in serial for i in range(1, 7))
+    out = tmp_path / "out"
+    assert run_study(study, out, workers=2, show_progress=False)["ok"] == 4
+    assert_rows_equal(results(out), serial)
+    assert str(out / "worst_run.png") in report(out)
+    path.write_text(text.replace('robot = "ur5"', 'robot = "ur6"'))
+    with pytest.raises(StudyError, match=r"robot = 'ur6' is not one of the catalogue's .* has no ur6_plant.fmu"):
+        load_study(path)
