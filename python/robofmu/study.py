@@ -970,7 +970,9 @@ def prepare_out(study: Study, out: Path):
 def progress(total: int, initial: int, enabled: bool):
     from tqdm import tqdm
 
-    return tqdm(total=total, initial=initial, unit="run", disable=not enabled, dynamic_ncols=True, file=sys.stderr)
+    # Into a log file (a batch job's, a CI's) a line every 30 s, not ten a second.
+    interval = 0.1 if sys.stderr.isatty() else 30.0
+    return tqdm(total=total, initial=initial, unit="run", disable=not enabled, dynamic_ncols=True, file=sys.stderr, mininterval=interval)
 
 
 LOCK = ".lock"

@@ -434,6 +434,19 @@ def test_bad_study_file_on_the_command_line(tmp_path, index):
     assert not (tmp_path / "out").exists()
 
 
+def test_progress_into_a_log_file_is_sparse(tmp_path):
+    """With stderr not a terminal (a batch job's log) the bar is drawn at the start, at most
+    every 30 s and at the end, not ten times a second: 15 runs, at most three bars."""
+    path = write_study(tmp_path, ISSUE_STUDY)
+    proc = subprocess.run(
+        [sys.executable, "-m", "robofmu.study", "run", str(path), "--out", str(tmp_path / "out"), "--workers", "0"],
+        capture_output=True, text=True, timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr
+    bars = [line for line in proc.stderr.replace("\r", "\n").splitlines() if "run/s" in line]
+    assert 1 <= len(bars) <= 3 and "15/15" in bars[-1], bars
+
+
 def test_unusable_paths_are_study_errors(tmp_path):
     """A folder or a binary file given as the study, an --out that cannot be a folder: a
     StudyError naming the path (exit 2 on the command line), not an OSError's traceback."""
