@@ -50,11 +50,17 @@ schedule, every start value). A run that fails (FMI error, discarded step, diver
 a worker that died under it ``allowed-failures`` times) is a row with status "failed" and
 its message. Started again with the same ``--out``, a study runs only the runs whose id is
 not in the file yet. ``DIR`` also holds ``study.json`` (the resolved study) and
-``fmus/`` (copies of the FMUs used, what ``report`` reruns the worst run with); a DIR made
-with other FMUs is refused.
+``fmus/`` (copies of the FMUs used, what ``report`` reruns the worst run with); a study
+may grow into its DIR (more samples, more sweep values), and a DIR made of another study
+(``FOLDER_IDENTITY``: other FMUs, start values, swept keys, …) is refused. One ``run`` at a
+time in a DIR (``folder_lock``).
+
+``robot`` may also name an arm of ``robofmu build --arm FILE --name NAME``, with ``fmus``
+its folder: its joint count is its plant FMU's.
 
 On Dask, the FMUs travel to the workers through a worker plugin (no shared file
-system); every worker needs this package and fmpy installed. A run on a worker executes
+system); every worker needs this package and fmpy installed (asked before the first
+task: ``_workers_without_robofmu``). A run on a worker executes
 ``execute_run`` exactly as the serial path does, so rows are bit-identical whatever the
 number of workers. A Dask task carries a batch of runs (``--batch``, the largest; default
 ``batch_size``: about 40 000 closed-loop steps, at most 8 runs, at least 4 tasks per
@@ -77,14 +83,14 @@ import socket
 import sys
 import time
 import tomllib
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
 
 try:
     import fcntl
 except ImportError:  # Windows: no advisory file locks in the standard library's POSIX sense
     fcntl = None
-from contextlib import contextmanager
-from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 from distributed import WorkerPlugin
