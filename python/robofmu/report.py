@@ -242,11 +242,14 @@ def report(out: Path, replay: bool = True) -> list[str]:
     if replay and ok:
         worst = max(ok, key=lambda r: r["rmse"])
         start = start_values(study, worst)
+        # The FMUs of the worst run in DIR/fmus, by role: the package's components for an
+        # SSP study, <robot>_trajectory / _<law> / _plant otherwise.
         if study.get("ssp"):
-            needed = [out / "fmus" / f"{worst['ssp']}.{c}.fmu" for c in study["sections"]]
+            paths = {c: out / "fmus" / f"{worst['ssp']}.{c}.fmu" for c in study["sections"]}
         else:
-            needed = [out / "fmus" / f"{study['robot']}_{model}.fmu" for model in ("trajectory", worst["law"], "plant")]
-        missing = [str(path) for path in needed if not path.is_file()]
+            models = {"trajectory": "trajectory", "controller": worst["law"], "plant": "plant"}
+            paths = {role: out / "fmus" / f"{study['robot']}_{model}.fmu" for role, model in models.items()}
+        missing = [str(path) for path in paths.values() if not path.is_file()]
         if missing:
             # The rest of the report is written by now; the replay needs the study's own
             # FMUs (DIR/fmus, copied by `run`), not whatever a build put in fmus/ since.
@@ -257,11 +260,11 @@ def report(out: Path, replay: bool = True) -> list[str]:
         if study.get("ssp"):  # an SSP study: the package's components from DIR/fmus
             label = worst["ssp"]
             spec = {"stop_time": study["stop_time"], "step": study["step"], "start": start, "joints": study["n_joints"], "signals": study["signals"][label]}
-            q_ref, q, tau = run_system(spec, {c: out / "fmus" / f"{label}.{c}.fmu" for c in study["sections"]})
+            q_ref, q, tau = run_system(spec, paths)
             steps = round(study["stop_time"] / study["step"])
             res = SimpleNamespace(time=np.arange(steps + 1) * study["step"], q_ref=q_ref, q=q, tau=tau, metrics=metrics(q_ref, q, tau))
         else:
-            loop = ClosedLoop(study["robot"], worst["law"], fmu_dir=out / "fmus")
+            loop = ClosedLoop(study["robot"], worst["law"], paths=paths)
             try:
                 res = loop.run(study["stop_time"], study["step"], start["plant"], start["controller"], start["trajectory"], study["schedule"])
             finally:

@@ -427,13 +427,12 @@ def study_from_dict(raw: dict, path: Path, fmu_dir: Path | None = None) -> Study
             file = fmu_dir / f"{model}.fmu"
             if not file.is_file():
                 raise StudyError(f"{where}: {file} does not exist (robot {robot!r}, laws {laws}); {BUILD_HINT}")
-            descriptions[model] = _settable(read_model_description(str(file)))
+            md = read_model_description(str(file))
+            descriptions[model] = _settable(md)
             digests[model] = _digest(file)
-
-        if robot not in ARMS:
-            # An arm of `robofmu build --arm`: its joint count is its plant's (one tau[i] each).
-            plant = read_model_description(str(fmu_dir / f"{robot}_plant.fmu"))
-            ssp_fields = {"n_joints": sum(v.causality == "input" and v.name.startswith("tau[") for v in plant.modelVariables)}
+            if model == f"{robot}_plant" and robot not in ARMS:
+                # An arm of `robofmu build --arm`: its joint count is its plant's (one tau[i] each).
+                ssp_fields = {"n_joints": sum(v.causality == "input" and v.name.startswith("tau[") for v in md.modelVariables)}
 
         def variables(section: str, law: str) -> dict:
             model = {"plant": f"{robot}_plant", "trajectory": f"{robot}_trajectory", "controller": f"{robot}_{law}"}[section]

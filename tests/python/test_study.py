@@ -478,12 +478,13 @@ def wait_for_rows(out: Path, count: int, proc: subprocess.Popen, timeout: float 
     raise AssertionError(f"no {count} rows in {timeout} s")
 
 
-def study_cli(path: Path, out: Path, *extra: str) -> subprocess.Popen:
+def study_cli(path: Path, out: Path, *extra: str, env: dict | None = None) -> subprocess.Popen:
     return subprocess.Popen(
         [sys.executable, "-m", "robofmu.study", "run", str(path), "--out", str(out), "--no-progress", *extra],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        env=env,
     )
 
 
@@ -580,13 +581,10 @@ def test_scheduler_out_of_reach_and_workers_that_join_late(tmp_path):
         probe.bind(("127.0.0.1", 0))
         silent = f"tcp://127.0.0.1:{probe.getsockname()[1]}"
     out = tmp_path / "out"
-    env = {**os.environ, "DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT": "2s"}
-    proc = subprocess.run(
-        [sys.executable, "-m", "robofmu.study", "run", str(path), "--out", str(out), "--no-progress", "--scheduler", silent],
-        capture_output=True, text=True, timeout=120, env=env,
-    )
-    assert proc.returncode == 2, proc.stderr
-    assert f"--scheduler {silent}: no Dask scheduler to connect to" in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
+    proc = study_cli(path, out, "--scheduler", silent, env={**os.environ, "DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT": "2s"})
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 2, err
+    assert f"--scheduler {silent}: no Dask scheduler to connect to" in err and "Traceback" not in err, err
     procs = []
     try:
         address = start_dask_scheduler(tmp_path, procs)
