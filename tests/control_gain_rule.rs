@@ -3,7 +3,7 @@
 //! ceiling.
 
 use robofmu::control::gain_rule::{ArmScales, DesignSpec, GainRule, LAYER_STEP_GAIN, inverse_inertia};
-use robofmu::control::{Asmc, AsmcGains, ControlInput, Controller, Gains, Law, Rfbl, RfblGains};
+use robofmu::control::{Asmc, AsmcGains, ControlInput, Controller, Gains, Law, Rfbl, RfblGains, SampledLoop};
 use robofmu::dynamics::{ArmState, Workspace, rr, scara, ur10};
 use robofmu::trajectory::thesis_ur10;
 
@@ -95,6 +95,42 @@ fn an_unseen_arm_gets_a_stable_loop() {
     }
     let scales = ArmScales::of(&arm);
     assert!(scales.inertia_min.iter().all(|d| *d > 0.0));
+}
+
+#[test]
+fn jurys_test_is_exact_at_tiny_steps() {
+    // 1 - trace + det = K_P h^2: evaluated from trace and det it is lost to rounding at
+    // h = 1e-13 s, and a stable loop was called unstable (OMSimulator's remainder steps).
+    for h in [1e-13, 1e-11, 1e-9, 1e-6, 1e-3] {
+        assert!(SampledLoop::is_stable(2.5e5, 1000.0, h), "h = {h:e}");
+        assert!(SampledLoop::is_stable(1.0, 1e-3, h), "h = {h:e}");
+    }
+    // The boundaries themselves: K_D h < 2, K_P h/2 < K_D, K_P > 0.
+    assert!(!SampledLoop::is_stable(100.0, 2000.0, 1e-3));
+    assert!(SampledLoop::is_stable(100.0, 1999.0, 1e-3));
+    assert!(!SampledLoop::is_stable(4.0e6, 1999.0, 1e-3));
+    assert!(!SampledLoop::is_stable(0.0, 10.0, 1e-13));
+    // Against the eigenvalues of A - B K where they are well conditioned.
+    for (kp, kd, h) in [
+        (400.0, 40.0, 1e-3),
+        (1e6, 1500.0, 1e-3),
+        (1e6, 300.0, 2e-3),
+        (5e5, 900.0, 2.5e-3),
+    ] {
+        let trace = 2.0 - kd * h - kp * h * h / 2.0;
+        let det = 1.0 - kd * h + kp * h * h / 2.0;
+        let discriminant: f64 = trace * trace - 4.0 * det;
+        let radius = if discriminant < 0.0 {
+            det.sqrt()
+        } else {
+            (trace.abs() + discriminant.sqrt()) / 2.0
+        };
+        assert_eq!(
+            SampledLoop::is_stable(kp, kd, h),
+            radius < 1.0,
+            "K_P {kp}, K_D {kd}, h {h}"
+        );
+    }
 }
 
 #[test]

@@ -386,35 +386,48 @@ fn a_serialized_state_holding_a_non_finite_number_is_refused() {
 }
 
 #[test]
-fn a_gain_that_makes_the_sampled_loop_unstable_gives_a_warning_naming_it() {
+fn a_gain_that_makes_the_sampled_loop_unstable_is_logged_once_and_the_step_is_ok() {
     // K_D h = 3 at h = 1 ms: Jury's test fails (docs/control.md §3).
+    let warnings = |fmu: &Instance| {
+        fmu.messages()
+            .into_iter()
+            .filter(|m| m.status == WARNING)
+            .collect::<Vec<_>>()
+    };
     let fmu = Instance::new("rr_fbl");
     assert_eq!(fmu.set("kd[2]", 3000.0), OK);
     fmu.initialize(0.0, None);
     fmu.clear_log();
-    assert_eq!(fmu.step(0.0, 1e-3), WARNING, "{:?}", fmu.messages());
-    let warning = fmu
-        .messages()
-        .into_iter()
-        .find(|m| m.status == WARNING)
-        .expect("a warning message");
+    // The step is carried out as asked: fmi2OK, the warning through the logger.
+    assert_eq!(fmu.step(0.0, 1e-3), OK, "{:?}", fmu.messages());
+    let logged = warnings(&fmu);
+    assert_eq!(logged.len(), 1, "{logged:?}");
     assert!(
-        warning.text.contains("kd[2]") && warning.text.contains("unstable"),
+        logged[0].text.contains("kd[2]") && logged[0].text.contains("unstable"),
         "{}",
-        warning.text
+        logged[0].text
     );
-    // Once per step size: the next step of the same size is quiet, a new size is checked.
-    assert_eq!(fmu.step(1e-3, 1e-3), OK);
-    // The defaults are stable at 1 ms on every arm and law.
-    for model in ["rr_rfbl", "scara_smc_merl", "ur10_asmc", "ur10_marfbl"] {
+    // Once per instance: neither the same step nor a longer one logs it again.
+    for (t, h) in [(1e-3, 1e-3), (2e-3, 5e-3), (7e-3, 1e-13)] {
+        assert_eq!(fmu.step(t, h), OK);
+    }
+    assert_eq!(warnings(&fmu).len(), 1, "{:?}", fmu.messages());
+    // The defaults are stable at 1 ms on every arm and law, and at a 1e-13 s remainder
+    // (where 1 - trace + det = K_P h^2 was lost to rounding and called unstable).
+    for model in ["rr_fbl", "rr_rfbl", "scara_smc_merl", "ur10_asmc", "ur10_marfbl"] {
         let fmu = Instance::new(model);
         fmu.initialize(0.0, None);
-        assert_eq!(fmu.step(0.0, 1e-3), OK, "{model}: {:?}", fmu.messages());
+        fmu.clear_log();
+        assert_eq!(fmu.step(0.0, 1e-13), OK, "{model}: {:?}", fmu.messages());
+        assert_eq!(fmu.step(1e-13, 1e-3), OK, "{model}: {:?}", fmu.messages());
+        assert!(warnings(&fmu).is_empty(), "{model}: {:?}", fmu.messages());
     }
-    // ... and the FBL defaults are not at h = 0.1 s (K_D h = 4).
+    // ... and the FBL defaults are not at h = 0.1 s (K_D h = 4): logged, still OK.
     let fmu = Instance::new("ur10_fbl");
     fmu.initialize(0.0, None);
-    assert_eq!(fmu.step(0.0, 0.1), WARNING);
+    fmu.clear_log();
+    assert_eq!(fmu.step(0.0, 0.1), OK);
+    assert_eq!(warnings(&fmu).len(), 1, "{:?}", fmu.messages());
 }
 
 #[test]

@@ -208,7 +208,9 @@ impl<const N: usize> Controller<N> for Asmc<N> {
                 self.rho[i] = self.rho[i].min(ceiling).max(0.0);
             }
         }
-        self.previous_sliding = Some((input.time, s));
+        if super::common::is_new_anchor(self.previous_sliding.map(|(t0, _)| t0), input.time) {
+            self.previous_sliding = Some((input.time, s));
+        }
         self.monitor.record(input.time, sliding_lyapunov(&s), 0.0);
         self.monitor.show_gain(self.rho);
     }

@@ -65,6 +65,19 @@ pub(crate) fn sat_vector<const N: usize>(s: &JointVector<N>, epsilon: f64) -> Jo
     s.map(|x| sat(x, epsilon))
 }
 
+/// The shortest interval a backward difference is taken over. A master may hand out a
+/// communication step of 1e-13 s (a remainder of its time arithmetic); a difference over it
+/// divides the rounding of V by 1e-13. Over shorter steps the previous anchor is kept, so
+/// the estimate spans at least this long; at the steps of any ordinary master (≥ 1 µs) it
+/// changes nothing.
+pub(crate) const MIN_RATE_INTERVAL: f64 = 1e-6;
+
+/// Whether a point at `time` replaces the anchor recorded at `anchor`: yes when there is
+/// none, when it is at least [`MIN_RATE_INTERVAL`] old, or when it lies ahead of `time`.
+pub(crate) fn is_new_anchor(anchor: Option<f64>, time: f64) -> bool {
+    anchor.is_none_or(|t0| !(0.0..MIN_RATE_INTERVAL).contains(&(time - t0)))
+}
+
 /// The V̇ estimate of every law: the backward difference of V between successive
 /// communication points, `V̇(t_k) ≈ (V(t_k) − V(t_{k−1})) / (t_k − t_{k−1})`.
 ///
@@ -106,9 +119,13 @@ impl BackwardDifference {
         }
     }
 
+    /// Records the point `(time, value)`; the point stays the anchor of later differences
+    /// unless the anchor is younger than [`MIN_RATE_INTERVAL`] (see there).
     pub fn record(&mut self, time: f64, value: f64, companion: f64) {
         self.last_rate = self.rate(time, value).0;
-        self.last = Some((time, value, companion));
+        if is_new_anchor(self.last.map(|(t0, ..)| t0), time) {
+            self.last = Some((time, value, companion));
+        }
     }
 }
 

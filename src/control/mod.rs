@@ -113,7 +113,7 @@ pub trait Controller<const N: usize>: Send {
     fn restore(&mut self, _snapshot: &ControllerSnapshot<N>) {}
     /// The gain that makes the sampled loop unstable at communication step `step` (with
     /// τ held over it, on the nominal model linearised at `input`), if any: what an FMU
-    /// reports with `fmi2Warning` (docs/control.md, "Sampled-loop check").
+    /// reports once through its logger (docs/control.md §3, "Warning at run time").
     fn sampled_loop(&mut self, _input: &ControlInput<N>, _step: f64) -> Option<SampledLoop> {
         None
     }
@@ -136,11 +136,15 @@ impl SampledLoop {
     /// Jury's test for ë = −k_d ė − k_p e sampled at h with a zero-order hold: with
     /// x = (e, ė), x_{k+1} = (A − B K) x_k, A = [[1, h], [0, 1]], B = [h²/2, h]; its
     /// characteristic z² − (2 − k_d h − k_p h²/2) z + (1 − k_d h + k_p h²/2) is Schur
-    /// stable iff k_p > 0, k_d h < 2 and k_p h/2 < k_d < 2/h + k_p h/2.
+    /// stable iff k_p > 0, k_d h < 2 and k_p h/2 < k_d (the bound k_d < 2/h + k_p h/2
+    /// follows from k_d h < 2).
+    ///
+    /// Written as those three inequalities, not as `1 − trace + det > 0` with trace and
+    /// det evaluated: that sum is exactly k_p h², which the subtraction loses to rounding
+    /// once h is small (at h = 1e-13 s, k_p h² ~ 1e-22 against 2), and a stable loop was
+    /// called unstable.
     pub fn is_stable(kp: f64, kd: f64, step: f64) -> bool {
-        let trace = 2.0 - kd * step - kp * step * step / 2.0;
-        let det = 1.0 - kd * step + kp * step * step / 2.0;
-        det.abs() < 1.0 && 1.0 - trace + det > 0.0 && 1.0 + trace + det > 0.0
+        kp > 0.0 && kd * step < 2.0 && kp * step / 2.0 < kd
     }
 
     /// A PD loop with gains named `kp`/`kd` on joint `joint`: `None` when stable.

@@ -913,16 +913,18 @@ pub unsafe extern "C" fn fmi2DoStep(
             .instance
             .do_step(current_communication_point, communication_step_size)
         {
-            Ok(()) => match component.instance.step_warning() {
-                Some(warning) => {
+            // A legal step that was carried out is fmi2OK, whatever it warns about: the
+            // warning goes to the logger (once, see Model::step_warning), since masters
+            // such as OMSimulator stop on fmi2Warning.
+            Ok(()) => {
+                if let Some(warning) = component.instance.step_warning() {
                     component
                         .logger
                         .log(Fmi2Status::Warning, Category::Warning, format_args!("{F}: {warning}"));
                     component.instance.clear_step_warning();
-                    Fmi2Status::Warning
                 }
-                None => Fmi2Status::Ok,
-            },
+                Fmi2Status::Ok
+            }
             Err(rejection @ StepRejection::Model(StepFailure::Discard { .. })) => {
                 component.mode = Mode::StepFailed;
                 component.log(Fmi2Status::Discard, Category::Discard, format_args!("{F}: {rejection}"));

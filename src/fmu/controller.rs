@@ -196,9 +196,13 @@ struct ControllerModel<const N: usize> {
     delay_line: DelayLine<Measurement<N>>,
     /// τ and diagnostics of the law at the held inputs; `None` once an input changes.
     evaluated: Option<(JointVector<N>, Diagnostics<N>)>,
-    /// The communication step the sampled loop was last checked at.
+    /// The longest communication step the sampled loop was checked at: a loop stable at
+    /// h is stable at every shorter step (the conditions of `SampledLoop::is_stable` are
+    /// monotone in h), so only a longer step is checked again.
     checked_step: Option<f64>,
-    /// The gain that makes the loop unstable at that step, until reported.
+    /// Whether an unstable loop has been reported since instantiation or reset: once.
+    reported_unstable: bool,
+    /// The gain that makes the loop unstable, until the logger has it.
     warning: Option<SampledLoop>,
 }
 
@@ -252,6 +256,7 @@ impl<const N: usize> ControllerModel<N> {
             delay_line: DelayLine::new(0, (JointVector::zeros(), JointVector::zeros())),
             evaluated: None,
             checked_step: None,
+            reported_unstable: false,
             warning: None,
         };
         model.reset();
@@ -460,10 +465,11 @@ impl<const N: usize> Model for ControllerModel<N> {
         };
         // The inputs held over [t, t + h] are those `tau` was evaluated at, time included
         // (the FMU's own time, which the ABI checked against t).
-        if self.checked_step != Some(h) {
-            // Once per step size: is the loop, sampled at this h, stable with these gains?
+        if !self.reported_unstable && self.checked_step.is_none_or(|longest| h > longest) {
+            // Is the loop, sampled at this h, stable with these gains? Reported once.
             self.checked_step = Some(h);
             self.warning = controller.sampled_loop(&input, h);
+            self.reported_unstable = self.warning.is_some();
         }
         let before = controller.snapshot();
         controller.advance(&input, h);
@@ -493,6 +499,7 @@ impl<const N: usize> Model for ControllerModel<N> {
         self.gains.clone_from(&self.defaults);
         self.set.fill(false);
         self.checked_step = None;
+        self.reported_unstable = false;
         self.warning = None;
         self.controller = None;
         self.evaluated = None;

@@ -105,8 +105,10 @@ pub trait Model: Send {
     fn exit_initialization(&mut self) -> Result<(), VariableError>;
     /// Advance from `t` to `t + h` (`h > 0`, inputs held constant).
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepFailure>;
-    /// What the last successful `do_step` warns about (reported with `fmi2Warning`), if
-    /// anything; [`Model::clear_step_warning`] drops it once reported.
+    /// What the last successful `do_step` warns about, if anything: logged with status
+    /// `fmi2Warning` while the step itself returns `fmi2OK` (the step was carried out as
+    /// asked; some masters stop on any status but OK). [`Model::clear_step_warning`] drops
+    /// it once logged.
     fn step_warning(&self) -> Option<&dyn fmt::Display> {
         None
     }

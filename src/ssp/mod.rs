@@ -51,7 +51,8 @@ use crate::simulate::SimulationConfig;
 use crate::trajectory::Trajectory;
 use crate::uncertainty::{Disturbance, DisturbanceKind, Uncertainty};
 
-/// Namespace of robofmu's own annotation (`robofmu:Fmu modelIdentifier= guid=`).
+/// Namespace of robofmu's own annotation on the system (`robofmu:Components`, one
+/// `robofmu:Fmu component= modelIdentifier= guid=` per component).
 pub const NS_ROBOFMU: &str = "urn:robofmu:ssp-annotation:1";
 
 /// The folder of `fmus/` (or `--out`) the packages go to.

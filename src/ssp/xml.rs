@@ -78,8 +78,9 @@ pub struct Component {
     /// The FMU inside the archive, relative to the SSD ("resources/rr_plant.fmu").
     pub source: String,
     pub description: String,
-    /// The FMU's modelIdentifier and GUID, kept in a `org.robofmu` annotation so that a
-    /// reader can tell which catalogue entry the component was built from.
+    /// The FMU's modelIdentifier and GUID, kept in the system's `org.robofmu` annotation
+    /// (`robofmu:Fmu component= modelIdentifier= guid=`) so that a reader can tell which
+    /// catalogue entry the component was built from.
     pub model_identifier: String,
     pub guid: String,
     pub connectors: Vec<Connector>,
@@ -261,15 +262,40 @@ impl SystemStructure {
                     }
                     Ok(())
                 })?;
-                // OMSimulator builds a system from an SSD only with its own annotation:
-                // a weakly coupled system stepped by its fixed-step master "oms-ma".
                 let step = double(self.step_size);
-                write_tool_annotation(
-                    w,
-                    "org.openmodelica",
-                    &["oms:Annotations", "oms:SimulationInformation", "oms:FixedStepMaster"],
-                    &[("description", "oms-ma"), ("stepSize", step.as_str())],
-                )
+                w.create_element("ssd:Annotations").write_inner_content(|w| {
+                    // OMSimulator builds a system from an SSD only with its own annotation
+                    // (a weakly coupled system stepped by its fixed-step master "oms-ma"),
+                    // and it reads only the first `ssc:Annotation` here: this one first.
+                    write_annotation(
+                        w,
+                        "org.openmodelica",
+                        &["oms:Annotations", "oms:SimulationInformation", "oms:FixedStepMaster"],
+                        &[("description", "oms-ma"), ("stepSize", step.as_str())],
+                    )?;
+                    // Each component's FMU by modelIdentifier and GUID. On the system, not on
+                    // each component: OMSimulator refuses `ssd:Annotations` inside
+                    // `ssd:Component` (valid SSP) and then aborts.
+                    w.create_element("ssc:Annotation")
+                        .with_attribute(("type", "org.robofmu"))
+                        .write_inner_content(|w| {
+                            w.create_element("robofmu:Components").write_inner_content(|w| {
+                                for component in &self.components {
+                                    w.create_element("robofmu:Fmu")
+                                        .with_attributes([
+                                            ("component", component.name.as_str()),
+                                            ("modelIdentifier", component.model_identifier.as_str()),
+                                            ("guid", component.guid.as_str()),
+                                        ])
+                                        .write_empty()?;
+                                }
+                                Ok(())
+                            })?;
+                            Ok(())
+                        })?;
+                    Ok(())
+                })?;
+                Ok(())
             })?;
         Ok(())
     }
@@ -300,12 +326,23 @@ fn write_tool_annotation(
     elements: &[&str],
     attributes: &[(&str, &str)],
 ) -> io::Result<()> {
-    writer.create_element("ssd:Annotations").write_inner_content(|w| {
-        w.create_element("ssc:Annotation")
-            .with_attribute(("type", tool))
-            .write_inner_content(|w| write_nested(w, elements, attributes))?;
-        Ok(())
-    })?;
+    writer
+        .create_element("ssd:Annotations")
+        .write_inner_content(|w| write_annotation(w, tool, elements, attributes))?;
+    Ok(())
+}
+
+/// `<ssc:Annotation type="TOOL">` around the nested `elements` (see [`write_tool_annotation`]).
+fn write_annotation(
+    writer: &mut Writer<Vec<u8>>,
+    tool: &str,
+    elements: &[&str],
+    attributes: &[(&str, &str)],
+) -> io::Result<()> {
+    writer
+        .create_element("ssc:Annotation")
+        .with_attribute(("type", tool))
+        .write_inner_content(|w| write_nested(w, elements, attributes))?;
     Ok(())
 }
 
@@ -356,20 +393,6 @@ fn write_component(writer: &mut Writer<Vec<u8>>, component: &Component) -> io::R
                     Ok(())
                 })?;
             }
-            w.create_element("ssd:Annotations").write_inner_content(|w| {
-                w.create_element("ssc:Annotation")
-                    .with_attribute(("type", "org.robofmu"))
-                    .write_inner_content(|w| {
-                        w.create_element("robofmu:Fmu")
-                            .with_attributes([
-                                ("modelIdentifier", component.model_identifier.as_str()),
-                                ("guid", component.guid.as_str()),
-                            ])
-                            .write_empty()?;
-                        Ok(())
-                    })?;
-                Ok(())
-            })?;
             Ok(())
         })?;
     Ok(())
@@ -437,7 +460,8 @@ mod tests {
         let text = ssd.to_xml().unwrap();
         let flat: String = text.lines().map(str::trim).collect();
         for annotation in [
-            r#"<ssd:Annotations><ssc:Annotation type="org.openmodelica"><oms:Annotations><oms:SimulationInformation><oms:FixedStepMaster description="oms-ma" stepSize="0.001"/></oms:SimulationInformation></oms:Annotations></ssc:Annotation></ssd:Annotations></ssd:System>"#,
+            // OMSimulator's first: it reads only the first annotation of a system.
+            r#"</ssd:Connections><ssd:Annotations><ssc:Annotation type="org.openmodelica"><oms:Annotations><oms:SimulationInformation><oms:FixedStepMaster description="oms-ma" stepSize="0.001"/></oms:SimulationInformation></oms:Annotations></ssc:Annotation><ssc:Annotation type="org.robofmu">"#,
             r#"<ssd:DefaultExperiment startTime="0.0" stopTime="2.0"><ssd:Annotations><ssc:Annotation type="com.opensimulationplatform"><osp:Algorithm><osp:FixedStepAlgorithm baseStepSize="0.001"/></osp:Algorithm></ssc:Annotation></ssd:Annotations></ssd:DefaultExperiment>"#,
         ] {
             assert!(flat.contains(annotation), "{annotation} not in\n{text}");

@@ -107,8 +107,8 @@ def test_documents_validate_against_the_ssp_schemas(arm, law):
 
 @pytest.mark.parametrize("arm,law", LOOPS)
 def test_fmus_inside_are_the_ones_in_fmus(arm, law):
-    """Byte-identical, and each component's source and robofmu:Fmu annotation name that
-    FMU's modelIdentifier and GUID."""
+    """Byte-identical, and each component's source and the system's robofmu:Fmu annotation
+    for it name that FMU's modelIdentifier and GUID."""
     ns = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription", "robofmu": "urn:robofmu:ssp-annotation:1"}
     with zipfile.ZipFile(ssp_path(arm, law)) as archive:
         ssd = etree.fromstring(archive.read("SystemStructure.ssd"))
@@ -117,7 +117,9 @@ def test_fmus_inside_are_the_ones_in_fmus(arm, law):
             assert inside == (FMU_DIR / f"{model}.fmu").read_bytes(), f"{model}.fmu differs"
             component = ssd.find(f"ssd:System/ssd:Elements/ssd:Component[@name='{role}']", ns)
             assert component.get("source") == f"resources/{model}.fmu"
-            tag = component.find("ssd:Annotations/*/robofmu:Fmu", ns)
+            # On the system, not on the component: OMSimulator refuses component annotations.
+            assert component.find("ssd:Annotations", ns) is None
+            tag = ssd.find(f"ssd:System/ssd:Annotations/*/robofmu:Components/robofmu:Fmu[@component='{role}']", ns)
             guid = fmpy.read_model_description(str(FMU_DIR / f"{model}.fmu")).guid
             assert (tag.get("modelIdentifier"), tag.get("guid")) == (model, guid)
 
