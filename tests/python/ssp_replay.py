@@ -158,3 +158,48 @@ def replay_fmpy_ssp(arm: str, law: str, ssp: Path, parameter_set: str, stop_time
         }
     finally:
         loop.close()
+
+
+def replay_points(arm: str, law: str, ssp: Path, parameter_set: str, steps: list[tuple[float, float]]) -> dict:
+    """Our master over the package's FMUs with the Gauss–Seidel exchange of docs/interface.md
+    (read plant and trajectory, set the controller, read τ, set the plant's τ, step every
+    FMU) at exactly the communication steps `steps` [(t, h), …] that an importer made.
+
+    OMSimulator's fixed-step master ("oms-ma") exchanges this way: every component steps to
+    t + h with its inputs held, then its dependency-sorted `updateInputs` sets the
+    controller's inputs from the plant and trajectory at t + h and the plant's τ from the
+    controller. Returns, per point (t_0 = start, then each t + h), time, q, qd, q_ref, τ."""
+    params = component_parameters(ssp, parameter_set)
+    loop = ClosedLoop(arm, law, extract_fmus(ssp))
+    n = loop.n
+    try:
+        for role in ("plant", "trajectory", "controller"):
+            getattr(loop, role).instantiate(params[role], stop_time=None)
+        for unit in loop.units:
+            unit.enter_initialization()
+        for unit in loop.units:
+            unit.exit_initialization()
+        units = (loop.plant.slave, loop.trajectory.slave, loop.controller.slave)
+        rows: dict[str, list] = {"time": [], "q": [], "qd": [], "q_ref": [], "tau": []}
+        ctrl_inputs = np.empty(5 * n)
+
+        def exchange(t: float) -> None:
+            # Copies: a port's get() returns its own buffer, refilled at the next call.
+            y = loop.plant_out.get().copy()
+            r = loop.traj_out.get().copy()
+            ctrl_inputs[: 2 * n] = y
+            ctrl_inputs[2 * n :] = r
+            loop.ctrl_in.set(ctrl_inputs)
+            u = loop.ctrl_out.get().copy()
+            loop.plant_in.set(u[:n])
+            for key, value in (("time", t), ("q", y[:n]), ("qd", y[n:]), ("q_ref", r[:n]), ("tau", u[:n])):
+                rows[key].append(value)
+
+        exchange(steps[0][0] if steps else 0.0)
+        for t, h in steps:
+            for unit in units:
+                unit.doStep(t, h)
+            exchange(t + h)
+        return {key: np.array(value) for key, value in rows.items()}
+    finally:
+        loop.close()

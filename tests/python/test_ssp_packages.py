@@ -9,17 +9,14 @@
   equals our master replaying that importer's exchange (ssp_replay.py, robofmu.master) to
   ≤ 1e-9 relative per signal. One 10 s loop per arm prints the RMSE of each importer
   against the Gauss–Seidel schedule of docs/interface.md.
-* OMSimulator, when an `OMSimulator` binary is on PATH: runs a package from its SSD alone
-  and reproduces the Gauss–Seidel run; skipped otherwise.
+* OMSimulator: every package, in tests/python/test_omsimulator.py.
 * Open to other FMUs: a plant built here with pythonfmu replaces ours inside an `.ssp`.
 * Bad input: `robofmu check-ssp` accepts the packages and refuses broken ones by name.
 """
 
 from __future__ import annotations
 
-import csv
 import io
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -278,53 +275,6 @@ def test_importer_rmse_against_the_spec_schedule(arm, law):
     # A one-step delay at 1 ms moves the RMSE, but not by much: both still track.
     assert r_fmpy != r_spec and r_lc != r_spec
     assert abs(r_fmpy - r_spec) < 0.1 * r_spec and abs(r_lc - r_spec) < 0.1 * r_spec
-
-
-# --- OMSimulator -----------------------------------------------------------------------------
-
-
-def test_omsimulator_reproduces_the_spec_run(tmp_path):
-    """OMSimulator's dependency-sorted fixed-step master ("oms-ma", from the SSD's
-    org.openmodelica annotation) follows the Gauss–Seidel order: controller after plant and
-    trajectory, τ handed over in the same step. Runs only where OMSimulator is installed."""
-    binary = shutil.which("OMSimulator")
-    if binary is None:
-        pytest.skip("skipped: no OMSimulator binary on PATH (it is on no package registry)")
-    arm, law, stop = "rr", "fbl", 2.0
-    ssp = ssp_path(arm, law)
-    result = tmp_path / "result.csv"
-    proc = subprocess.run(
-        [binary, f"--stopTime={stop}", f"--resultFile={result}", str(ssp)],
-        capture_output=True, text=True, timeout=600, cwd=tmp_path,
-    )
-    assert proc.returncode == 0, f"OMSimulator failed:\n{proc.stdout}\n{proc.stderr}"
-    with open(result, newline="") as f:
-        rows = list(csv.reader(f))
-    header, data = rows[0], np.array([[float(x) for x in row] for row in rows[1:]])
-
-    def column(suffix):
-        matches = [i for i, name in enumerate(header) if name.endswith(suffix)]
-        assert len(matches) == 1, f"{suffix}: columns {[header[i] for i in matches]}"
-        return data[:, matches[0]]
-
-    time = column("time") if "time" in header else data[:, 0]
-    params = component_parameters(ssp, "nominal")
-    spec = run_closed_loop(arm, law, stop, plant_params=params["plant"], controller_params=params["controller"], trajectory_params=params["trajectory"], fmu_dir=extract_fmus(ssp))
-    k = np.rint(time / 1e-3).astype(int)
-    keep = (np.abs(time - k * 1e-3) < 1e-9) & (k <= round(stop / 1e-3))
-    k = k[keep]
-    q = np.column_stack([column(f"plant.q[{i}]")[keep] for i in (1, 2)])
-    q_ref = np.column_stack([column(f"trajectory.q_ref[{i}]")[keep] for i in (1, 2)])
-    # Equal to 1e-9, or to the precision the CSV was written with if that is coarser.
-    digits = max(len(cell.lower().split("e")[0].replace("-", "").replace(".", "").lstrip("0")) for row in rows[1:] for cell in row)
-    tol = max(TOL, 10.0 ** (1 - digits))
-    for name, got, want in (("q", q, spec.q[k]), ("q_ref", q_ref, spec.q_ref[k])):
-        worst = float(np.max(np.abs(got - want))) / float(np.max(np.abs(want)))
-        assert worst <= tol, f"OMSimulator {name}: worst relative difference {worst:.2e} > {tol:.0e} (CSV digits {digits})"
-    if len(np.unique(k)) == len(spec.time):
-        r = rmse(q_ref, q)
-        assert abs(r - spec.metrics["rmse"]) <= tol * spec.metrics["rmse"], f"RMSE {r!r} vs Gauss–Seidel {spec.metrics['rmse']!r}"
-        SUMMARIES.setdefault("OMSimulator vs Gauss–Seidel schedule, RMSE over 2 s", {})[(arm, law)] = f"{r:.9g} vs {spec.metrics['rmse']:.9g}"
 
 
 # --- another exporter's plant ------------------------------------------------------------------
