@@ -1,6 +1,6 @@
 //! One 10 s closed loop at 1 kHz (10 000 communication steps, RK4 with one sub-step each)
 //! per arm and per law, natively, metrics only (no history). Goal: ≤ 50 ms for the UR10
-//! with FBL (issue 3). The plant is the scenarios' perturbed arm without disturbance.
+//! with FBL. The plant is the scenarios' perturbed arm without disturbance.
 
 use std::hint::black_box;
 

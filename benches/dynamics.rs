@@ -1,5 +1,5 @@
 //! Time per call of the dynamics algorithms, per arm:
-//! `taskset -c 1 cargo bench --bench dynamics` (README.md quotes the medians).
+//! `taskset -c 1 cargo bench --bench dynamics` (docs/benchmarks.md quotes the medians).
 
 use std::hint::black_box;
 

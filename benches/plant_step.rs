@@ -36,7 +36,7 @@ fn plant_step(c: &mut Criterion) {
     let urdf_arm = load_arm(&path, None)
         .and_then(|description| description.to_arm::<6>())
         .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    // Interleaved: the VM's speed drifts between minutes (README § Benchmarks).
+    // Interleaved: the VM's speed drifts between minutes (docs/benchmarks.md).
     for pass in 1..=2 {
         bench_plant_step(c, &format!("ur10_builtin_{pass}"), ur10());
         bench_plant_step(c, &format!("ur10_urdf_{pass}"), urdf_arm.clone());

@@ -1,4 +1,4 @@
-//! The bar of issue 11 over plant seeds: every feedback law on every arm, the tables'
+//! The robustness bar over plant seeds: every feedback law on every arm, the tables'
 //! uncertainty at ±20 % and ±30 %, every disturbance row, on the seeds given (default
 //! 101..=104), through the native simulator (all cores). Prints one line per case: mean
 //! and worst RMSE, worst chattering averaged over joints (`chat`) and on the worst joint

@@ -1,4 +1,4 @@
-"""The figures of the README's "Plots" section, written into docs/img/.
+"""The figures of docs/controllers.md, "Plots", written into docs/img/.
 
     source scripts/venv.sh && python examples/plots.py
 

@@ -6,11 +6,12 @@
 //! ```
 //!
 //! The first line describes the loaded chain: `{"name", "joints": [names], "kinds",
-//! "friction", "lower", "upper"}` (an infinite limit is printed as null). Then one line per
+//! "friction", "coulomb_friction", "coulomb_smoothing_speed", "lower", "upper"}` (an
+//! infinite limit is printed as null). Then one line per
 //! state: `{"q", "qd", "qdd", "tau", "mass_matrix", "nonlinear_effects", "gravity",
 //! "qdd_forward"}`, where `tau` is the inverse dynamics at (q, qd, qdd) and `qdd_forward`
-//! the forward dynamics of `tau`; both, and `nonlinear_effects`, include the viscous
-//! friction F q̇. q is uniform within finite position limits, else in [−π, π]; q̇ in
+//! the forward dynamics of `tau`; both, and `nonlinear_effects`, include the friction
+//! F q̇ + F_c tanh(q̇ / v_s). q is uniform within finite position limits, else in [−π, π]; q̇ in
 //! [−2, 2], q̈ in [−5, 5].
 
 use std::path::PathBuf;
@@ -52,11 +53,13 @@ fn dump<const N: usize>(description: &ArmDescription, count: usize, seed: u64) -
         })
         .collect();
     println!(
-        "{{\"name\": {:?}, \"joints\": [{}], \"kinds\": [{}], \"friction\": {}, \"lower\": {}, \"upper\": {}}}",
+        "{{\"name\": {:?}, \"joints\": [{}], \"kinds\": [{}], \"friction\": {}, \"coulomb_friction\": {}, \"coulomb_smoothing_speed\": {}, \"lower\": {}, \"upper\": {}}}",
         description.name,
         names.join(", "),
         kinds.join(", "),
         list(joints.iter().map(|j| j.friction), false)?,
+        list(joints.iter().map(|j| j.coulomb_friction), false)?,
+        robofmu::dynamics::COULOMB_SMOOTHING_SPEED,
         list(joints.iter().map(|j| j.limits.lower), true)?,
         list(joints.iter().map(|j| j.limits.upper), true)?,
     );

@@ -1,6 +1,6 @@
 """Time the UR10 closed loop (10 s at 1 kHz, 10 001 communication points) under the fmpy
 master of robofmu.master (python/robofmu/master.py), over our FMUs and over no-op FMUs with the same
-modelDescriptions: the importer's own floor (issue 4 item 8, goal ours ≤ 1.3× floor).
+modelDescriptions: the importer's own floor (goal: ours ≤ 1.3× the floor).
 
     .venv/bin/python scripts/bench_fmpy_master.py [--law smc_erl] [--runs 5] \
         [--fmus fmus] [--noop fmus/noop]

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Forward dynamics, Pinocchio's C++ core against ours, timed on the same machine in the
-# same minutes (issues 2 and 15): `bash scripts/bench_pinocchio.sh`. Not a test.
+# same minutes: `bash scripts/bench_pinocchio.sh`. Not a test.
 #
 #  1. .venv (scripts/venv.sh) plus Eigen's headers (benches/pinocchio/requirements.txt).
 #  2. Builds examples/fd_timing.rs (the `fmu` profile) and benches/pinocchio/forward_dynamics.cpp

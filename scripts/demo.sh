@@ -1,22 +1,39 @@
 #!/usr/bin/env bash
-# The project's main job (README "Quick start", first line): build every FMU into fmus/,
-# then run one closed loop of them (trajectory -> controller -> plant) through fmpy.
+# The project's main job (README "Quick start", first line): build what the demo needs and
+# run one closed loop through fmpy (RR trajectory -> ARFBL -> the plant of table 5.3,
+# sinusoidal disturbance).
+#
+# What the demo needs, and nothing more: the host's library, the `robofmu` tool and the
+# scenario_params example, in one `cargo build` of cargo's release profile (the FMUs that
+# `robofmu build` ships for every platform use the `fmu` profile: fat LTO, minutes per
+# library); the FMUs packaged for this machine only into fmus/demo/ with that library;
+# .venv with fmpy, numpy and matplotlib (requirements-demo.txt). The FMUs for linux64 and
+# win64: `cargo run --release --bin robofmu -- build` (README, "What you do with it").
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
-# The FMUs ship a win64 library too: it needs the Rust target and mingw-w64 as its linker.
-if ! dpkg -s gcc-mingw-w64-x86-64 >/dev/null 2>&1; then
-    printf '\n==> apt-get install gcc-mingw-w64-x86-64 (the win64 library'"'"'s linker)\n'
-    sudo=""
-    if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
-    $sudo apt-get update -q
-    $sudo env DEBIAN_FRONTEND=noninteractive apt-get install -y -q gcc-mingw-w64-x86-64
+started=$SECONDS
+step() { printf '\n==> %s  [%dm%02ds]\n' "$*" $(((SECONDS - started) / 60)) $(((SECONDS - started) % 60)); }
+
+step ".venv from requirements-demo.txt (beside the build)"
+mkdir -p target
+REQUIREMENTS=requirements-demo.txt bash scripts/venv.sh > target/demo-venv.log 2>&1 &
+venv_pid=$!
+step "cargo build --release --lib --bin robofmu --example scenario_params"
+cargo build --release --lib --bin robofmu --example scenario_params
+if ! wait "$venv_pid"; then
+    cat target/demo-venv.log
+    echo "making .venv failed" >&2
+    exit 1
 fi
-if command -v rustup >/dev/null 2>&1; then
-    rustup target list --installed | grep -qx x86_64-pc-windows-gnu || rustup target add x86_64-pc-windows-gnu
-fi
-source scripts/venv.sh
-printf '\n==> building every FMU into fmus/\n'
-cargo run --release --bin robofmu -- build
-cargo build --release --example scenario_params
-printf "\n==> closed loop through fmpy: RR trajectory -> ARFBL -> the plant of table 5.3, sinusoidal disturbance\n"
-.venv/bin/python examples/fmpy_closed_loop.py --arm rr --law arfbl --uncertain --out fmus/demo_rr_arfbl.png
+cat target/demo-venv.log && rm -f target/demo-venv.log
+library="target/release/librobofmu.so"
+case "$(uname -s)" in
+    Darwin) library="target/release/librobofmu.dylib" ;;
+    MINGW* | MSYS* | CYGWIN*) library="target/release/robofmu.dll" ;;
+esac
+step "the FMUs for this machine into fmus/demo/ (robofmu build --library $library)"
+target/release/robofmu build --library "$library" --out fmus/demo
+step "closed loop through fmpy: RR trajectory -> ARFBL -> the plant of table 5.3, sinusoidal disturbance"
+ROBOFMU_FMU_DIR=fmus/demo .venv/bin/python examples/fmpy_closed_loop.py --arm rr --law arfbl --uncertain \
+    --out fmus/demo/demo_rr_arfbl.png
+step "done"

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The shipped libraries on their platforms (README "Platforms"), after the FMU build:
+# The shipped libraries on their platforms (docs/fmus.md "Platforms"), after the FMU build:
 #
 #  linux64 (binaries/linux64/<id>.so, built by cargo-zigbuild for glibc 2.17):
 #   - its version needs (objdump -p, "Version References") name no glibc newer than 2.17

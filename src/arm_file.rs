@@ -14,6 +14,7 @@
 //! # axis = [0, 0, 1]                                       # `axis` (default z)
 //! limits = { lower = -3.14, upper = 3.14, velocity = 2.0, effort = 100.0 }  # each optional
 //! friction = 0.0               # viscous, optional
+//! coulomb_friction = 0.0       # Coulomb (smoothed, see Arm::friction_effort), optional
 //! link = { mass = 2.0, center_of_mass = [-0.25, 0, 0], cylinder = { radius = 0.05, length = 0.5 } }
 //! # or inertia = { ixx = .., iyy = .., izz = .., ixy = 0, ixz = 0, iyz = 0 } (about the
 //! # centre of mass, axes of the link frame)
@@ -61,6 +62,7 @@ struct JointEntry {
     axis: Option<[f64; 3]>,
     limits: Option<LimitsEntry>,
     friction: Option<f64>,
+    coulomb_friction: Option<f64>,
     link: LinkEntry,
 }
 
@@ -281,12 +283,17 @@ fn joint_from_entry(index: usize, entry: &JointEntry) -> Result<JointDescription
     if !(friction.is_finite() && friction >= 0.0) {
         return Err(invalid("friction must be finite and >= 0"));
     }
+    let coulomb_friction = entry.coulomb_friction.unwrap_or(0.0);
+    if !(coulomb_friction.is_finite() && coulomb_friction >= 0.0) {
+        return Err(invalid("coulomb_friction must be finite and >= 0"));
+    }
     Ok(JointDescription {
         name,
         joint,
         link: inertia,
         limits,
         friction,
+        coulomb_friction,
     })
 }
 
@@ -372,6 +379,10 @@ pub fn arm_to_json(arm: &ArmDescription) -> String {
                 entry.insert("limits".into(), Value::Object(limits));
             }
             entry.insert("friction".into(), json!(joint.friction));
+            // Written only where there is some, so that an arm without stays as it was.
+            if joint.coulomb_friction != 0.0 {
+                entry.insert("coulomb_friction".into(), json!(joint.coulomb_friction));
+            }
             let link = &joint.link;
             let c = &link.center_of_mass;
             let i = &link.inertia;

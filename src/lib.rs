@@ -1,6 +1,7 @@
 //! robofmu: robot-manipulator plants and robust controllers of the thesis
 //! "Robotic Manipulator Control in the Presence of Uncertainty", packaged as FMI 2.0
-//! co-simulation FMUs.
+//! co-simulation FMUs. "eq. x.y", "table 5.x" and "fig. 5.x" in the comments refer to that
+//! thesis (docs/conventions.md, "The thesis").
 //!
 //! Dependencies point one way, from the C boundary inward to the physics:
 //! `fmi2` (C ABI) → `fmu` (FMU declarations and adapters) → `control`, `trajectory`,
@@ -32,3 +33,8 @@ pub mod urdf;
 #[cfg(doctest)]
 #[doc = include_str!("../README.md")]
 pub struct ReadmeDoctests;
+
+/// The same for the Rust examples of docs/dynamics.md.
+#[cfg(doctest)]
+#[doc = include_str!("../docs/dynamics.md")]
+pub struct DynamicsDocDoctests;

@@ -13,13 +13,15 @@
 //!   links) is locked at q = 0 and lumped into the chain body it hangs from; what hangs from
 //!   the fixed base does not move and is left out.
 //! - An all-zero `<inertial>` (mass 0, inertia 0: a massless frame such as UR's `tool0`)
-//!   counts as none; any other mass ≤ 0, or an inertia that is not positive definite, is
-//!   refused.
+//!   counts as none; a mass > 0 with a positive semi-definite inertia (a point mass, a thin
+//!   rod) is a body, as in Pinocchio; any other mass ≤ 0, or an inertia with a negative
+//!   principal moment, is refused.
 //! - Refused, naming the element: mimic, floating, planar and spherical joints on the chain,
 //!   a link that is the child of two joints (a closed loop), more than one root, more
 //!   moving joints than [`MAX_JOINTS`].
 //! - Gravity is 9.81 m/s² along −z of the root link; `<dynamics damping>` is the joint's
-//!   viscous friction; `<limit>` gives the joint limits (a continuous joint has no position
+//!   viscous friction, `<dynamics friction>` its Coulomb friction (smoothed,
+//!   [`crate::dynamics::Arm::friction_effort`]); `<limit>` gives the joint limits (a continuous joint has no position
 //!   limits; a limit of 0 for velocity or effort means "not given", as in urdfdom).
 
 use std::collections::HashMap;
@@ -306,7 +308,10 @@ pub fn arm_from_urdf(xml: &str, tip: Option<&str>) -> Result<ArmDescription, Arm
         if inertial.mass.value == 0.0 && inertia == Matrix3::zeros() {
             return Ok(None);
         }
-        check_inertia(inertial.mass.value, &center, &inertia, true)
+        // Positive semi-definite suffices, as for Pinocchio: a point mass (a force-torque
+        // sensor's 0.1 kg with zero inertia) or a thin rod is a body; whether the arm's
+        // mass matrix is invertible is checked on the whole arm.
+        check_inertia(inertial.mass.value, &center, &inertia, false)
             .map_err(|(kind, problem)| link_error(kind, name, format!("<inertial>: {problem}")))?;
         // The inertia is given in the frame of <inertial><origin>: turn it into the link's axes.
         let rotation = Placement::from_xyz_rpy([0.0; 3], inertial.origin.rpy.0).rotation;
@@ -407,12 +412,15 @@ pub fn arm_from_urdf(xml: &str, tip: Option<&str>) -> Result<ArmDescription, Arm
             },
         };
         let friction = joint.dynamics.as_ref().map_or(0.0, |d| d.damping);
-        if !(friction.is_finite() && friction >= 0.0) {
-            return Err(joint_error(
-                ArmErrorKind::Invalid,
-                &joint.name,
-                format!("damping {friction} must be >= 0"),
-            ));
+        let coulomb_friction = joint.dynamics.as_ref().map_or(0.0, |d| d.friction);
+        for (attribute, value) in [("damping", friction), ("friction", coulomb_friction)] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(joint_error(
+                    ArmErrorKind::Invalid,
+                    &joint.name,
+                    format!("<dynamics {attribute}> {value} must be >= 0"),
+                ));
+            }
         }
         joints.push(JointDescription {
             name: joint.name.clone(),
@@ -420,6 +428,7 @@ pub fn arm_from_urdf(xml: &str, tip: Option<&str>) -> Result<ArmDescription, Arm
             link: LinkInertia::new(0.0, Vector3::zeros(), Matrix3::zeros()),
             limits,
             friction,
+            coulomb_friction,
         });
         offset = Placement::identity();
         let mut lump = Lump::default();

@@ -221,7 +221,7 @@ fn the_written_arm_file_reads_back_to_the_same_arm() {
     // Placed joints, limits and friction (a URDF-like arm): the second writing is final.
     let placed = r#"{"name": "p", "gravity": [0, 0, -9.81], "joints": [
         {"type": "revolute", "placement": {"xyz": [0.1, 0.2, 0.3], "rpy": [0.3, -0.2, 1.1]}, "axis": [0.3, 0.4, 1.2],
-         "limits": {"lower": -1.5, "upper": 2.5, "velocity": 3}, "friction": 0.25,
+         "limits": {"lower": -1.5, "upper": 2.5, "velocity": 3}, "friction": 0.25, "coulomb_friction": 0.75,
          "link": {"mass": 1.5, "center_of_mass": [0.1, 0, 0.05], "inertia": {"ixx": 0.02, "iyy": 0.03, "izz": 0.04, "ixy": 0.001}}},
         {"type": "prismatic", "placement": {"xyz": [0, 0, 0.5]}, "axis": [1, 0, 0],
          "link": {"mass": 0.5, "center_of_mass": [0, 0, 0], "inertia": {"ixx": 0.01, "iyy": 0.01, "izz": 0.01}}}]}"#;
@@ -232,6 +232,14 @@ fn the_written_arm_file_reads_back_to_the_same_arm() {
     assert_eq!(once.joints[0].limits.lower, -1.5);
     assert!(once.joints[0].limits.effort.is_infinite());
     assert_eq!(once.joints[0].friction, 0.25);
+    assert_eq!(
+        (once.joints[0].coulomb_friction, once.joints[1].coulomb_friction),
+        (0.75, 0.0)
+    );
+    // Written only where there is some: arms without it keep their text (and GUIDs).
+    assert_eq!(text.matches("coulomb_friction").count(), 1, "{text}");
+    let bad = placed.replace("\"coulomb_friction\": 0.75", "\"coulomb_friction\": -1");
+    assert!(arm_from_text(&bad, ArmFormat::Json).is_err());
 }
 
 #[test]

@@ -142,7 +142,7 @@ fn every_refusal_names_the_element_and_writes_nothing() {
     let xml = two_link(&inertial("1.0", indefinite), "revolute", "0 1 0");
     let message = sandbox.refuse("indefinite.urdf", &xml, &[]);
     assert!(
-        message.contains("link \"link2\"") && message.contains("positive definite"),
+        message.contains("link \"link2\"") && message.contains("positive semi-definite"),
         "{message}"
     );
 

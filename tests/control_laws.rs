@@ -165,7 +165,7 @@ fn print_rmse_table() {
 }
 
 /// Measured aggregate RMSE (rad/m, 10 s, nominal arm, q(0) = 0, defaults: the gain rule
-/// of docs/control.md since issue 11, which replaced the thesis-gain defaults these bounds
+/// of docs/control.md, which replaced the thesis-gain defaults these bounds
 /// were first measured with), rounded up by about 1.5×: rr, scara, ur10.
 const RMSE_BOUNDS: [(Law, [f64; 3]); 8] = [
     (Law::Fbl, [0.030, 0.030, 0.044]),     // measured 0.0199, 0.0199, 0.0293

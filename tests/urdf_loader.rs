@@ -153,16 +153,61 @@ fn an_all_zero_inertial_is_a_massless_frame() {
 }
 
 #[test]
-fn an_inertia_that_is_not_positive_definite_is_refused() {
+fn an_inertia_with_a_negative_principal_moment_is_refused() {
     let bad = link("link2", 1.0, "0.25 0 0").replace("ixy=\"0\"", "ixy=\"0.5\"");
     let xml = two_link().replace(&link("link2", 1.0, "0.25 0 0"), &bad);
     let error = refused(&xml, None);
     assert_eq!(error.kind, ArmErrorKind::InertiaNotPositiveDefinite);
     assert_eq!(error.element, "link \"link2\"");
-    // A zero principal moment is not positive definite either.
-    let flat = link("link1", 2.0, "0.5 0 0").replace("ixx=\"0.01\"", "ixx=\"0\"");
-    let xml = two_link().replace(&link("link1", 2.0, "0.5 0 0"), &flat);
-    assert_eq!(refused(&xml, None).kind, ArmErrorKind::InertiaNotPositiveDefinite);
+}
+
+#[test]
+fn a_point_mass_or_a_thin_rod_is_a_body() {
+    // As Pinocchio: mass > 0 with a positive semi-definite inertia. A thin rod (a zero
+    // principal moment) ...
+    let rod = link("link1", 2.0, "0.5 0 0").replace("ixx=\"0.01\"", "ixx=\"0\"");
+    let xml = two_link().replace(&link("link1", 2.0, "0.5 0 0"), &rod);
+    assert_eq!(arm_from_urdf(&xml, None).unwrap().joints[0].link.mass, 2.0);
+    // ... and a point mass (talos_left_arm.urdf's force-torque sensor: 0.1 kg, inertia 0).
+    let point = link("link2", 1.0, "0.25 0 0")
+        .replace("ixx=\"0.01\"", "ixx=\"0\"")
+        .replace("iyy=\"0.02\"", "iyy=\"0\"")
+        .replace("izz=\"0.03\"", "izz=\"0\"");
+    assert_ne!(point, link("link2", 1.0, "0.25 0 0"), "{point}");
+    let xml = two_link().replace(&link("link2", 1.0, "0.25 0 0"), &point);
+    let arm = arm_from_urdf(&xml, None).unwrap();
+    assert_eq!(arm.joints[1].link.mass, 1.5, "with the 0.5 kg tool fixed to it");
+    // Its dynamics are defined: the point sits 0.25 m off the elbow's axis.
+    let arm = arm.to_arm::<2>().unwrap();
+    let mut ws = robofmu::dynamics::Workspace::<2>::new();
+    let zero = robofmu::dynamics::JointVector::<2>::zeros();
+    assert!(arm.forward_dynamics(&zero, &zero, &zero, &mut ws).is_ok());
+}
+
+#[test]
+fn damping_is_viscous_and_friction_coulomb_friction() {
+    let dynamics = "    <dynamics damping=\"0.7\" friction=\"1.5\"/>\n  </joint>\n";
+    let elbow = joint("elbow", "revolute", "link1", "link2", "1 0 0", "0 1 0");
+    let xml = two_link().replace(&elbow, &elbow.replace("  </joint>\n", dynamics));
+    assert_ne!(xml, two_link());
+    let arm = arm_from_urdf(&xml, None).unwrap();
+    assert_eq!((arm.joints[1].friction, arm.joints[1].coulomb_friction), (0.7, 1.5));
+    assert_eq!((arm.joints[0].friction, arm.joints[0].coulomb_friction), (0.0, 0.0));
+    // Applied as F q' + F_c tanh(q' / v_s): odd in q', F_c in the limit, F_c / v_s + F at rest.
+    let arm = arm.to_arm::<2>().unwrap();
+    let speed = robofmu::dynamics::COULOMB_SMOOTHING_SPEED;
+    for qd in [-2.0, -0.05, 0.0, 1e-3, 0.3, 4.0] {
+        let effort = arm.friction_effort(&robofmu::dynamics::JointVector::<2>::new(0.0, qd))[1];
+        let expected = 0.7 * qd + 1.5 * (qd / speed).tanh();
+        assert!(
+            (effort - expected).abs() <= 1e-15 * (1.0 + expected.abs()),
+            "q' = {qd}: {effort} vs {expected}"
+        );
+    }
+    assert_eq!(arm.friction_stiffness()[1], 0.7 + 1.5 / speed);
+    // A negative value is refused, naming the attribute.
+    let error = refused(&xml.replace("friction=\"1.5\"", "friction=\"-1\""), None);
+    assert!(error.problem.contains("<dynamics friction>"), "{error}");
 }
 
 #[test]

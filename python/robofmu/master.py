@@ -7,7 +7,7 @@ and records every communication point t_k = k·h, k = 0 … n, t = 0 and t = T i
 
 Two schedules:
 
-``"spec"`` (the master of README § "The FMUs", what the native simulator does), at each t_k:
+``"spec"`` (the master of docs/interface.md, what the native simulator does), at each t_k:
     read plant q, qd and trajectory q_ref, qd_ref, qdd_ref → set the controller inputs →
     read the controller's tau (direct feedthrough) and diagnostics → record → set plant
     tau → fmi2DoStep(t_k, h) on every FMU (for k < n).

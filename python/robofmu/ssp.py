@@ -1,7 +1,7 @@
 """Reading an SSP 1.0 package (``.ssp``) for the study runner: its system (components,
 their FMU sources, connections) and a parameter set's values, checked against the FMUs'
-modelDescriptions. ``robofmu build`` writes such packages to ``fmus/ssp/`` (README
-§ "SSP packages"); other people's packages work when their system couples by name.
+modelDescriptions. ``robofmu build`` writes such packages to ``fmus/ssp/``
+(docs/ssp.md); other people's packages work when their system couples by name.
 
 A parameter set is chosen by name: ``<set>.ssd`` in the package (a variant of the system
 with that set bound) if there is one, else the whole-system ``resources/<set>.ssv``

@@ -30,7 +30,7 @@
 //! - `win64`: `cargo build --lib --target x86_64-pc-windows-gnu --target-dir target/win64`
 //!   (`rustup target add x86_64-pc-windows-gnu`; Debian's `gcc-mingw-w64-x86-64` links it).
 //! - `darwin64` is known to the packaging ([`Platform::Darwin64`]) but needs a macOS SDK;
-//!   pass a built `.dylib` with `--library` (README, "Platforms").
+//!   pass a built `.dylib` with `--library` (docs/fmus.md, "Platforms").
 //!
 //! The platforms' builds run at the same time (win64 in its own target folder: cargo locks
 //! a target folder for a whole build).
@@ -294,7 +294,7 @@ fn start_library_build(platform: Platform, profile: Option<&str>) -> Result<Libr
         Platform::Darwin64 => {
             return Err(
                 "darwin64 cannot be built here (no macOS SDK): build the .dylib on a Mac \
-                        and pass it with --library (README, \"Platforms\")"
+                        and pass it with --library (docs/fmus.md, \"Platforms\")"
                     .to_owned(),
             );
         }

@@ -34,6 +34,7 @@ pub fn rr() -> Arm<2> {
         links: [planar_link(m1, l1, lc1, i1), planar_link(m2, l2, lc2, i2)],
         gravity: Vector3::new(0.0, -STANDARD_GRAVITY, 0.0),
         friction: JointVector::zeros(),
+        coulomb_friction: JointVector::zeros(),
     }
 }
 
@@ -61,6 +62,7 @@ pub fn scara() -> Arm<4> {
         ],
         gravity: Vector3::new(0.0, 0.0, -STANDARD_GRAVITY),
         friction: JointVector::zeros(),
+        coulomb_friction: JointVector::zeros(),
     }
 }
 
@@ -92,5 +94,6 @@ pub fn ur10() -> Arm<6> {
         ],
         gravity: Vector3::new(0.0, 0.0, -STANDARD_GRAVITY),
         friction: JointVector::zeros(),
+        coulomb_friction: JointVector::zeros(),
     }
 }

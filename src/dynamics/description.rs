@@ -55,6 +55,8 @@ pub struct JointDescription {
     pub limits: JointLimits,
     /// Viscous friction coefficient (URDF `<dynamics damping>`), N·m·s/rad or N·s/m.
     pub friction: f64,
+    /// Coulomb friction (URDF `<dynamics friction>`), N·m or N; see [`Arm::friction_effort`].
+    pub coulomb_friction: f64,
 }
 
 /// A serial arm whose joint count is known at run time only.
@@ -88,6 +90,7 @@ impl ArmDescription {
             links: std::array::from_fn(|i| self.joints[i].link),
             gravity: self.gravity,
             friction: JointVector::<N>::from_fn(|i, _| self.joints[i].friction),
+            coulomb_friction: JointVector::<N>::from_fn(|i, _| self.joints[i].coulomb_friction),
         };
         arm.check()
             .map_err(|problem| ArmError::new(ArmErrorKind::Invalid, format!("arm {:?}", self.name), problem))?;
@@ -106,6 +109,7 @@ impl ArmDescription {
                     link: arm.links[i],
                     limits: JointLimits::UNLIMITED,
                     friction: arm.friction[i],
+                    coulomb_friction: arm.coulomb_friction[i],
                 })
                 .collect(),
         }

@@ -113,13 +113,15 @@ pub const RK4_REAL_STABILITY_LIMIT: f64 = 2.785_293_563_405_282;
 /// The largest step at which RK4 integrates the viscous damping of `arm` stably at every
 /// configuration of `configurations`: 2.785 / max λ(D⁻¹(q) F), F = diag(friction) (the
 /// damping term of eq. 4.1 alone; the velocity-squared Coriolis terms are not stiff at the
-/// speeds of a manipulator). λ(D⁻¹F) are those of the symmetric L⁻¹ F L⁻ᵀ, D = L Lᵀ.
+/// speeds of a manipulator), with the smoothed Coulomb friction's slope at rest added
+/// (`Arm::friction_stiffness`). λ(D⁻¹F) are those of the symmetric L⁻¹ F L⁻ᵀ, D = L Lᵀ.
 /// Infinite for an undamped arm. Allocates: call it when an arm is loaded, not per step.
 pub fn damping_stable_step<const N: usize>(
     arm: &Arm<N>,
     configurations: impl IntoIterator<Item = JointVector<N>>,
 ) -> Result<f64, DynamicsError> {
-    if arm.friction.iter().all(|&f| f == 0.0) {
+    let stiffness = arm.friction_stiffness();
+    if stiffness.iter().all(|&f| f == 0.0) {
         return Ok(f64::INFINITY);
     }
     let mut ws = Workspace::new();
@@ -129,7 +131,7 @@ pub fn damping_stable_step<const N: usize>(
         let cholesky = nalgebra::Cholesky::new(nalgebra::DMatrix::from_fn(N, N, |r, c| mass[(r, c)]))
             .ok_or(DynamicsError::SingularMassMatrix)?;
         let lower = cholesky.l();
-        let damping = nalgebra::DMatrix::from_fn(N, N, |r, c| if r == c { arm.friction[r] } else { 0.0 });
+        let damping = nalgebra::DMatrix::from_fn(N, N, |r, c| if r == c { stiffness[r] } else { 0.0 });
         // L⁻¹ F L⁻ᵀ: two triangular solves.
         let left = lower
             .solve_lower_triangular(&damping)

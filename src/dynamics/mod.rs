@@ -59,7 +59,9 @@ pub use arms::{rr, scara, ur10};
 pub use forward::DynamicsError;
 pub use integrator::{ArmState, RK4_REAL_STABILITY_LIMIT, damping_stable_step, substep_count};
 pub use joint::{Joint, PlacedJoint, Placement};
-pub use model::{Arm, DhRow, JointKind, JointMatrix, JointVector, LinkInertia, STANDARD_GRAVITY};
+pub use model::{
+    Arm, COULOMB_SMOOTHING_SPEED, DhRow, JointKind, JointMatrix, JointVector, LinkInertia, STANDARD_GRAVITY,
+};
 pub use workspace::Workspace;
 
 /// Which build of the hot calls this process runs: `"avx2"` on a CPU with AVX and AVX2

@@ -129,7 +129,8 @@ impl LinkInertia {
 ///
 /// Frame 0 is the base; link i is rigidly attached to frame i, the frame that joint i
 /// moves (DH frame i for a DH row); the end effector is frame N. The equations of motion are `D(q) q̈ + C(q, q̇) q̇ + F q̇ + g(q) = τ`
-/// (eq. 4.1), with `F = diag(friction)`.
+/// (eq. 4.1), with `F = diag(friction)`; an arm with Coulomb friction adds
+/// `F_c tanh(q̇ / COULOMB_SMOOTHING_SPEED)` to the friction effort `F q̇`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Arm<const N: usize> {
     /// A short name ("rr", "scara", "ur10", or a loaded arm's name).
@@ -140,11 +141,39 @@ pub struct Arm<const N: usize> {
     pub gravity: Vector3<f64>,
     /// Viscous friction coefficient per joint (N·m·s/rad or N·s/m).
     pub friction: JointVector<N>,
+    /// Coulomb friction per joint (N·m or N; a URDF's `<dynamics friction>`), zero for the
+    /// thesis arms.
+    pub coulomb_friction: JointVector<N>,
 }
+
+/// The speed (rad/s or m/s) over which Coulomb friction is smoothed: its effort is
+/// `F_c tanh(q̇ / v_s)`, 76 % of F_c at v_s and 99.9 % at 4 v_s. A sign function would make
+/// the dynamics discontinuous at q̇ = 0, which no fixed-step (or implicit) integrator
+/// handles; near rest the law acts as a viscous friction F_c / v_s, and that stiffness is
+/// what the integration step must resolve (`damping_stable_step`).
+pub const COULOMB_SMOOTHING_SPEED: f64 = 0.1;
 
 impl<const N: usize> Arm<N> {
     /// Number of joints.
     pub const DOF: usize = N;
+
+    /// The friction effort at the joint velocities `qd`: F q̇, plus the smoothed Coulomb
+    /// friction where the arm has any (without it, exactly F q̇).
+    #[inline(always)]
+    pub fn friction_effort(&self, qd: &JointVector<N>) -> JointVector<N> {
+        let viscous = self.friction.component_mul(qd);
+        if self.coulomb_friction.iter().all(|&c| c == 0.0) {
+            return viscous;
+        }
+        viscous
+            + JointVector::<N>::from_fn(|i, _| self.coulomb_friction[i] * libm::tanh(qd[i] / COULOMB_SMOOTHING_SPEED))
+    }
+
+    /// The largest slope of the friction effort per unit joint velocity: F + F_c / v_s
+    /// (the viscous friction that the integration step must resolve near rest).
+    pub fn friction_stiffness(&self) -> JointVector<N> {
+        self.friction + self.coulomb_friction / COULOMB_SMOOTHING_SPEED
+    }
 
     /// True when every parameter is finite and every mass and inertia is physically
     /// meaningful (mass ≥ 0, inertia symmetric with non-negative principal moments).
@@ -172,7 +201,13 @@ impl<const N: usize> Arm<N> {
                 return Err(format!("link {} inertia is not positive semi-definite", i + 1));
             }
         }
-        if !self.gravity.iter().all(|v| v.is_finite()) || !self.friction.iter().all(|v| v.is_finite()) {
+        if !self.gravity.iter().all(|v| v.is_finite())
+            || !self
+                .friction
+                .iter()
+                .chain(self.coulomb_friction.iter())
+                .all(|v| v.is_finite())
+        {
             return Err("gravity and friction must be finite".into());
         }
         Ok(())

@@ -94,7 +94,7 @@ impl<const N: usize> Arm<N> {
     /// n(q, q̇) on kinematics already in `ws`: the bias RNEA pass plus friction.
     #[inline(always)]
     pub(crate) fn nonlinear_effects_pass(&self, qd: &JointVector<N>, ws: &mut Workspace<N>) -> JointVector<N> {
-        self.rnea_pass(qd, None, true, ws) + self.friction.component_mul(qd)
+        self.rnea_pass(qd, None, true, ws) + self.friction_effort(qd)
     }
 
     /// n(q, q̇) = C(q, q̇) q̇ + F q̇ + g(q) of eq. 4.1.
@@ -129,7 +129,7 @@ compiled_for_each_cpu! {
         ws: &mut Workspace<N>,
     ) -> JointVector<N> {
         arm.update_kinematics::<false>(q, ws);
-        arm.rnea_pass(qd, Some(qdd), true, ws) + arm.friction.component_mul(qd)
+        arm.rnea_pass(qd, Some(qdd), true, ws) + arm.friction_effort(qd)
     }
 }
 

@@ -17,7 +17,7 @@
 //! what a fair floor needs; and a cargo feature would be unified across the workspace and
 //! rebuild (or replace) the real library. The price: anyone can turn a real FMU into a
 //! no-op by adding `resources/noop` to it (or the reverse by deleting it). That is
-//! documented in the marker file itself and in the README, and it takes unzipping and
+//! documented in the marker file itself and in docs/fmus.md, and it takes unzipping and
 //! rezipping the FMU on purpose, so no user meets it by accident. An importer that passes
 //! no `fmuResourceLocation` always gets the real model.
 

@@ -141,13 +141,28 @@ impl FmuDefinition for PlantFmu {
                     .description("Point mass rigidly attached at the end-effector origin"),
             )
             .variables((0..n).map(|j| {
-                VariableDecl::parameter(per_joint("friction", j), 0.0)
+                // The arm's own viscous friction (a URDF's <dynamics damping>) is the start
+                // value: what is shown is what acts, and zero means zero.
+                VariableDecl::parameter(per_joint("friction", j), self.robot.description().joints[j].friction)
                     .min(0.0)
                     .description(format!(
-                        "Viscous friction coefficient of joint {} ({} per unit velocity)",
+                        "Viscous friction coefficient of joint {} ({} per unit velocity); the start value is the arm's own",
                         j + 1,
                         if self.robot.is_prismatic(j) { "N" } else { "N.m" }
                     ))
+            }))
+            .variables((0..n).map(|j| {
+                VariableDecl::parameter(
+                    per_joint("coulomb_friction", j),
+                    self.robot.description().joints[j].coulomb_friction,
+                )
+                .declared_type(types[j][2])
+                .min(0.0)
+                .description(format!(
+                    "Coulomb friction of joint {}: the effort coulomb_friction*tanh(qd/{}) opposes the motion; the start value is the arm's own (a URDF's <dynamics friction>)",
+                    j + 1,
+                    crate::dynamics::COULOMB_SMOOTHING_SPEED
+                ))
             }))
             .variable(
                 VariableDecl::parameter("disturbance_kind", 0.0)
@@ -246,6 +261,7 @@ struct Layout {
     seed: ValueReference,
     payload_mass: ValueReference,
     friction: VrBlock,
+    coulomb_friction: VrBlock,
     disturbance_kind: ValueReference,
     disturbance_amplitude: VrBlock,
     disturbance_omega: VrBlock,
@@ -267,6 +283,7 @@ struct PlantParameters<const N: usize> {
     seed: i32,
     payload_mass: f64,
     friction: JointVector<N>,
+    coulomb_friction: JointVector<N>,
     disturbance_kind: i32,
     disturbance_amplitude: JointVector<N>,
     disturbance_omega: JointVector<N>,
@@ -279,8 +296,9 @@ struct PlantParameters<const N: usize> {
 }
 
 impl<const N: usize> PlantParameters<N> {
-    /// The declared start values; `internal_step` is the arm's (read from the description).
-    fn defaults(internal_step: f64) -> Self {
+    /// The declared start values; `internal_step` and the frictions are the arm's (read
+    /// from the description and the nominal arm).
+    fn defaults(internal_step: f64, (friction, coulomb_friction): (JointVector<N>, JointVector<N>)) -> Self {
         Self {
             q0: JointVector::zeros(),
             qd0: JointVector::zeros(),
@@ -288,7 +306,8 @@ impl<const N: usize> PlantParameters<N> {
             uncertainty: 0.0,
             seed: 0,
             payload_mass: 0.0,
-            friction: JointVector::zeros(),
+            friction,
+            coulomb_friction,
             disturbance_kind: 0,
             disturbance_amplitude: JointVector::zeros(),
             disturbance_omega: JointVector::zeros(),
@@ -305,10 +324,14 @@ impl<const N: usize> PlantParameters<N> {
 /// A running plant: its parameters, the arm they make, the held effort and the state.
 struct PlantFmuModel<const N: usize> {
     layout: Layout,
+    /// The nominal arm without its friction: `friction[i]` and `coulomb_friction[i]` are
+    /// the whole of it.
     nominal: Arm<N>,
     parameters: PlantParameters<N>,
     /// The declared start of `internal_step` (1 ms, or a loaded arm's stable step).
     default_internal_step: f64,
+    /// The declared starts of `friction[i]` and `coulomb_friction[i]`: the nominal arm's.
+    default_friction: (JointVector<N>, JointVector<N>),
     /// The arm with the uncertainty applied; built when initialization ends.
     plant: Option<PlantModel<N>>,
     tau: JointVector<N>,
@@ -328,7 +351,15 @@ struct PlantFmuModel<const N: usize> {
 }
 
 impl<const N: usize> PlantFmuModel<N> {
-    fn new(description: &FmiModelDescription, nominal: Arm<N>, rated_effort: RatedEffort<N>) -> Result<Self, String> {
+    fn new(
+        description: &FmiModelDescription,
+        mut nominal: Arm<N>,
+        rated_effort: RatedEffort<N>,
+    ) -> Result<Self, String> {
+        let default_friction = (
+            std::mem::replace(&mut nominal.friction, JointVector::zeros()),
+            std::mem::replace(&mut nominal.coulomb_friction, JointVector::zeros()),
+        );
         let block = |name, n| VrBlock::find(description, name, n);
         let scalar = |name: &str| {
             description
@@ -355,6 +386,7 @@ impl<const N: usize> PlantFmuModel<N> {
                 seed: scalar("seed")?,
                 payload_mass: scalar("payload_mass")?,
                 friction: block("friction", N)?,
+                coulomb_friction: block("coulomb_friction", N)?,
                 disturbance_kind: scalar("disturbance_kind")?,
                 disturbance_amplitude: block("disturbance_amplitude", N)?,
                 disturbance_omega: block("disturbance_omega", N)?,
@@ -366,8 +398,9 @@ impl<const N: usize> PlantFmuModel<N> {
                 noise_seed: scalar("noise_seed")?,
             },
             nominal,
-            parameters: PlantParameters::defaults(default_internal_step),
+            parameters: PlantParameters::defaults(default_internal_step, default_friction),
             default_internal_step,
+            default_friction,
             plant: None,
             tau: JointVector::zeros(),
             state: ArmState::zeros(),
@@ -390,6 +423,7 @@ impl<const N: usize> PlantFmuModel<N> {
             (l.q0, &mut p.q0),
             (l.qd0, &mut p.qd0),
             (l.friction, &mut p.friction),
+            (l.coulomb_friction, &mut p.coulomb_friction),
             (l.disturbance_amplitude, &mut p.disturbance_amplitude),
             (l.disturbance_omega, &mut p.disturbance_omega),
             (l.disturbance_phase, &mut p.disturbance_phase),
@@ -532,14 +566,19 @@ impl<const N: usize> PlantFmuModel<N> {
                 return Err(VariableError::new(block.get(i), "must be finite"));
             }
         }
-        if let Some(i) = p.friction.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
-            return Err(VariableError::new(l.friction.get(i), "must be finite and >= 0"));
+        for (block, values) in [(l.friction, &p.friction), (l.coulomb_friction, &p.coulomb_friction)] {
+            if let Some(i) = values.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
+                return Err(VariableError::new(block.get(i), "must be finite and >= 0"));
+            }
         }
-        self.uncertainty()?.apply(&self.nominal).map_err(|error| match error {
+        let mut plant = self.uncertainty()?.apply(&self.nominal).map_err(|error| match error {
             UncertaintyError::PerturbationSize(_) => VariableError::new(l.uncertainty, "must be in [0, 1)"),
             UncertaintyError::PayloadMass(_) => VariableError::new(l.payload_mass, "must be finite and >= 0"),
             other => VariableError::new(l.uncertainty, format!("makes an invalid arm: {other}")),
-        })
+        })?;
+        // Checked finite and >= 0 above; the nominal arm carries none.
+        plant.arm.coulomb_friction = p.coulomb_friction;
+        Ok(plant)
     }
 }
 
@@ -662,7 +701,7 @@ impl<const N: usize> Model for PlantFmuModel<N> {
     }
 
     fn reset(&mut self) {
-        self.parameters = PlantParameters::defaults(self.default_internal_step);
+        self.parameters = PlantParameters::defaults(self.default_internal_step, self.default_friction);
         self.plant = None;
         self.tau = JointVector::zeros();
         self.state = ArmState::new(self.parameters.q0, self.parameters.qd0);
@@ -706,10 +745,11 @@ impl<const N: usize> Model for PlantFmuModel<N> {
             .unwrap_or((JointVector::zeros(), JointVector::zeros()));
         out.vector(&noise_q);
         out.vector(&noise_qd);
+        out.vector(&p.coulomb_friction);
     }
 
     fn restore_state(&mut self, input: &mut StateReader<'_>) -> Result<(), StateError> {
-        let mut parameters = PlantParameters::<N>::defaults(self.default_internal_step);
+        let mut parameters = PlantParameters::<N>::defaults(self.default_internal_step, self.default_friction);
         parameters.q0 = input.vector()?;
         parameters.qd0 = input.vector()?;
         parameters.friction = input.vector()?;
@@ -732,6 +772,7 @@ impl<const N: usize> Model for PlantFmuModel<N> {
         let draws = input.u64()?;
         let has_output_noise = input.bool()?;
         let output_noise = (input.vector()?, input.vector()?);
+        parameters.coulomb_friction = input.vector()?;
         // Everything read: commit. The perturbed arm, the limits and the noise generator
         // are pure functions of the parameters (and the number of draws).
         let previous = std::mem::replace(&mut self.parameters, parameters);

@@ -389,7 +389,7 @@ impl LoopSpec {
         format!("{}_{}", self.arm, self.law)
     }
 
-    /// Run `steps` communication steps of h = 1 ms with the master of the README (read
+    /// Run `steps` communication steps of h = 1 ms with the master of docs/interface.md (read
     /// plant and trajectory outputs → set controller inputs → read `tau` → set plant `tau`
     /// → `fmi2DoStep` on every FMU) and return, per step, the bits of `tau` and then `q`.
     pub fn history(&self, steps: usize) -> Vec<u64> {

@@ -177,13 +177,20 @@ def test_every_feedback_law_tracks_on_its_defaults(label, tmp_root):
     assert not failures, failures
 
 
-def rk4_pinocchio(model: pin.Model, q0: np.ndarray, seconds: float, step: float) -> np.ndarray:
-    """q(seconds) of the unforced arm (viscous damping of the URDF only) by RK4 on aba."""
+# Coulomb friction's smoothing speed (docs/interface.md: F_c tanh(q̇ / 0.1)).
+COULOMB_SMOOTHING_SPEED = 0.1
+
+
+def rk4_pinocchio(model: pin.Model, q0: np.ndarray, seconds: float, step: float, with_friction: bool = True) -> np.ndarray:
+    """q(seconds) of the unforced arm by RK4 on aba, with the URDF's damping and Coulomb
+    friction (Pinocchio's model.damping and model.friction) as our plant applies them."""
     data = model.createData()
-    damping = np.array(model.damping)
+    damping = np.array(model.damping) if with_friction else np.zeros(model.nv)
+    coulomb = np.array(model.friction) if with_friction else np.zeros(model.nv)
 
     def acceleration(q, v):
-        return pin.aba(model, data, pin_configuration(model, q), v, -damping * v)
+        effort = -damping * v - coulomb * np.tanh(v / COULOMB_SMOOTHING_SPEED)
+        return pin.aba(model, data, pin_configuration(model, q), v, effort)
 
     q, v = q0.copy(), np.zeros(model.nv)
     for _ in range(round(seconds / step)):
@@ -217,24 +224,36 @@ def test_one_second_plant_run_matches_pinocchio(label, relative, tip, tmp_root):
         return sign * 0.6
 
     q0 = np.array([pose(k, j) for k, j in enumerate(arm["joints"])])
-    start = {f"q0[{i + 1}]": float(q0[i]) for i in range(n)}
-    start["internal_step"] = RUN_STEP
-    result = simulate_fmu(
-        str(plant),
-        stop_time=1.0,
-        step_size=0.01,
-        output_interval=0.01,
-        start_values=start,
-        output=[f"q[{i + 1}]" for i in range(n)],
-    )
-    ours = np.array([result[f"q[{i + 1}]"][-1] for i in range(n)])
-    reference = rk4_pinocchio(model, q0, 1.0, RUN_STEP)
-    error = float(np.max(np.abs(ours - reference)))
-    moved = float(np.max(np.abs(reference - q0)))
-    RUN_TABLE[(label, "max |dq| (rad)")] = f"{error:.1e}"
-    RUN_TABLE[(label, "motion (rad)")] = f"{moved:.2f}"
-    assert moved > 1e-2, f"{label}: the arm hardly moved ({moved} rad): no test"
-    assert error <= RUN_TOL, f"{label}: q(1 s) differs from Pinocchio by {error} rad"
+    # The plant's friction parameters start at the URDF's damping and friction.
+    description = read_model_description(str(plant))
+    starts = {v.name: float(v.start) for v in description.modelVariables if v.start is not None}
+    for i, joint in enumerate(arm["joints"]):
+        assert starts[f"friction[{i + 1}]"] == joint.get("friction", 0.0), label
+        assert starts[f"coulomb_friction[{i + 1}]"] == joint.get("coulomb_friction", 0.0), label
+    has_friction = any(starts[f"{kind}[{i + 1}]"] > 0.0 for kind in ("friction", "coulomb_friction") for i in range(n))
+    # As the URDF has it, and (where it has any) with every friction set to 0: zero is zero.
+    for with_friction in (True, False) if has_friction else (True,):
+        start = {f"q0[{i + 1}]": float(q0[i]) for i in range(n)}
+        start["internal_step"] = RUN_STEP
+        if not with_friction:
+            start.update({f"{kind}[{i + 1}]": 0.0 for kind in ("friction", "coulomb_friction") for i in range(n)})
+        result = simulate_fmu(
+            str(plant),
+            stop_time=1.0,
+            step_size=0.01,
+            output_interval=0.01,
+            start_values=start,
+            output=[f"q[{i + 1}]" for i in range(n)],
+        )
+        ours = np.array([result[f"q[{i + 1}]"][-1] for i in range(n)])
+        reference = rk4_pinocchio(model, q0, 1.0, RUN_STEP, with_friction)
+        error = float(np.max(np.abs(ours - reference)))
+        moved = float(np.max(np.abs(reference - q0)))
+        case = "" if with_friction else ", no friction"
+        RUN_TABLE[(label, f"max |dq| (rad){case}")] = f"{error:.1e}"
+        RUN_TABLE[(label, f"motion (rad){case}")] = f"{moved:.2f}"
+        assert moved > 1e-2, f"{label}{case}: the arm hardly moved ({moved} rad): no test"
+        assert error <= RUN_TOL, f"{label}{case}: q(1 s) differs from Pinocchio by {error} rad"
 
 
 def test_bad_urdf_writes_nothing(tmp_path):

@@ -6,7 +6,7 @@ same law, gains, uncertainty and disturbance. Both receive the same parameter di
 as start values on the FMUs, as `--param plant.NAME=VALUE` / `--param controller.NAME=VALUE`
 on the dump.
 
-Agreement (issue 4): τ and q histories and the RMSE equal to ≤ 1e-9 relative. "Relative"
+Agreement: τ and q histories and the RMSE equal to ≤ 1e-9 relative. "Relative"
 is per signal and run: max_k,i |fmu − native| ≤ 1e-9 · max_k,i |native| (element-wise
 relative error is meaningless at zero crossings); the aggregate RMSE compares directly.
 

@@ -1,9 +1,9 @@
-"""Every .fmu in fmus/ against FMI 2.0 and docs/interface.md (issue 4, items 3 and 6).
+"""Every .fmu in fmus/ against FMI 2.0 and docs/interface.md.
 
 For each FMU: `fmpy.validate_fmu` finds no problem; `fmpy.simulate_fmu` runs it standalone
 on its DefaultExperiment (0–10 s, step 1e-3: the full default, each FMU takes well under a
 second at 1 kHz) with finite outputs; the modelDescription has structured names, the
-capability flags of issue 4 declared explicitly, units on every physical variable, and a
+capability flags declared explicitly, units on every physical variable, and a
 ModelStructure whose dependencies are true (plant and trajectory outputs
 `dependencies=""`, a controller's tau on its inputs).
 
@@ -127,14 +127,14 @@ def test_model_description_follows_spec(name):
     assert f"binaries/linux64/{name}.so" in files
     assert f"binaries/win64/{name}.dll" in files
     assert "documentation/index.html" in files
-    # As tools show the package (issue 14 item 7): an icon, a real date, who made it.
+    # As tools show the package: an icon, a real date, who made it.
     with zipfile.ZipFile(path) as z:
         assert z.read("model.png").startswith(b"\x89PNG\r\n\x1a\n")
     assert md.generationDateAndTime and not md.generationDateAndTime.startswith("1970")
     assert md.version and md.author and md.license == "MIT"
     assert md.copyright and md.copyright.startswith("Copyright")
 
-    # Every capability flag declared explicitly and truthfully (issue 4 item 3, issue 5 item 6).
+    # Every capability flag declared explicitly and truthfully.
     cs = root.find("CoSimulation")
     for flag, value in CAPABILITIES.items():
         assert cs.get(flag) == value, f"CoSimulation {flag}={cs.get(flag)!r}, expected {value!r}"

@@ -1,4 +1,4 @@
-"""The closed loops under a second importer: OSP libcosim through libcosimpy 0.0.6 (issue 5 item 7).
+"""The closed loops under a second importer: OSP libcosim through libcosimpy 0.0.6.
 
 How libcosim exchanges values (libcosim's `fixed_step_algorithm` and `slave_simulator`):
 

@@ -1,4 +1,4 @@
-"""SSP 1.0 packages of every closed loop (issue 13): `fmus/ssp/<arm>_<law>.ssp`, written by
+"""SSP 1.0 packages of every closed loop: `fmus/ssp/<arm>_<law>.ssp`, written by
 `robofmu build` (src/ssp).
 
 * Structure and validity: 27 packages; every `.ssd` and `.ssv` validates against the SSP 1.0

@@ -62,7 +62,12 @@ def test_urdf_dynamics_match_pinocchio(label, relative, tip):
     data = model.createData()
     assert model.nv == len(joints)
     np.testing.assert_array_equal(model.gravity.linear, [0.0, 0.0, -9.81])
-    friction = np.array(header["friction"])
+    viscous, coulomb = np.array(header["friction"]), np.array(header["coulomb_friction"])
+
+    def friction(qd: np.ndarray) -> np.ndarray:
+        """F q̇ + F_c tanh(q̇ / v_s): the URDF's damping and friction, as src/dynamics applies them."""
+        return viscous * qd + coulomb * np.tanh(qd / header["coulomb_smoothing_speed"])
+
     worst = dict.fromkeys(("mass_matrix", "nonlinear_effects", "gravity", "tau", "qdd_forward"), 0.0)
     for s in samples:
         q, qd, qdd = (np.array(s[k]) for k in ("q", "qd", "qdd"))
@@ -71,10 +76,10 @@ def test_urdf_dynamics_match_pinocchio(label, relative, tip):
         mass = np.triu(mass) + np.triu(mass, 1).T
         expected = {
             "mass_matrix": mass,
-            "nonlinear_effects": pin.nonLinearEffects(model, data, config, qd) + friction * qd,
+            "nonlinear_effects": pin.nonLinearEffects(model, data, config, qd) + friction(qd),
             "gravity": pin.computeGeneralizedGravity(model, data, config),
-            "tau": pin.rnea(model, data, config, qd, qdd) + friction * qd,
-            "qdd_forward": pin.aba(model, data, config, qd, np.array(s["tau"]) - friction * qd),
+            "tau": pin.rnea(model, data, config, qd, qdd) + friction(qd),
+            "qdd_forward": pin.aba(model, data, config, qd, np.array(s["tau"]) - friction(qd)),
         }
         for quantity, reference in expected.items():
             worst[quantity] = max(worst[quantity], relative_error(s[quantity], reference))

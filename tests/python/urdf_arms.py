@@ -27,6 +27,9 @@ ARMS = (
     # Continuous joints (Pinocchio: cos/sin coordinates); fingers locked.
     ("kinova", "kinova_description/robots/kinova.urdf", "j2s6s200_end_effector"),
     ("z1", "z1_description/urdf/z1.urdf", None),
+    # Damping and Coulomb friction on every joint; a force-torque sensor link of 0.1 kg with
+    # zero inertia (a point mass) fixed beyond the wrist; the whole chain, to the gripper.
+    ("talos_left_arm", "talos_data/robots/talos_left_arm.urdf", None),
 )
 
 

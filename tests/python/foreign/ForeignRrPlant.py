@@ -7,8 +7,9 @@ independently of robofmu's: the closed-form two-link equations of docs/conventio
 (thesis eq. 3.23-3.25, corrected) with viscous friction and the constant or sinusoidal
 disturbance, integrated with classical RK4 over ceil(h / internal_step) equal sub-steps,
 the input held over the step, clamped to `torque_limit[i]` where that is > 0. It models the
-nominal arm only: a perturbation (`uncertainty` > 0), a payload, the rated-torque preset or
-measurement noise is refused at initialization (fmi2Error), never silently ignored.
+nominal arm only: a perturbation (`uncertainty` > 0), a payload, Coulomb friction, the
+rated-torque preset or measurement noise is refused at initialization (fmi2Error), never
+silently ignored.
 """
 
 import math
@@ -50,6 +51,7 @@ class ForeignRrPlant(Fmi2Slave):
         self.q0 = [0.0, 0.0]
         self.qd0 = [0.0, 0.0]
         self.friction = [0.0, 0.0]
+        self.coulomb_friction = [0.0, 0.0]
         self.d_amplitude = [0.0, 0.0]
         self.d_omega = [0.0, 0.0]
         self.d_phase = [0.0, 0.0]
@@ -91,6 +93,7 @@ class ForeignRrPlant(Fmi2Slave):
             self.register_variable(Real(name, causality=parameter, variability=fixed))
         self.register_variable(Integer("seed", causality=parameter, variability=fixed))
         vector("friction", self.friction, parameter, fixed)
+        vector("coulomb_friction", self.coulomb_friction, parameter, fixed)
         self.register_variable(Integer("disturbance_kind", causality=parameter, variability=fixed))
         vector("disturbance_amplitude", self.d_amplitude, parameter, fixed)
         vector("disturbance_omega", self.d_omega, parameter, fixed)
@@ -112,6 +115,8 @@ class ForeignRrPlant(Fmi2Slave):
             raise ValueError("disturbance_kind must be 0, 1 or 2")
         if self.torque_limit_preset != 0 or any(s != 0.0 for s in self.noise_q_std + self.noise_qd_std):
             raise ValueError("ForeignRrPlant has no rated-torque preset and no measurement noise")
+        if any(c != 0.0 for c in self.coulomb_friction):
+            raise ValueError("ForeignRrPlant has no Coulomb friction: coulomb_friction must be 0")
         if not all(limit >= 0.0 for limit in self.torque_limit):
             raise ValueError("torque_limit must be >= 0")
         if not self.internal_step > 0.0:
