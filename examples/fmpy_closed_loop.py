@@ -23,7 +23,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
-from robofmu.master import ARMS, LAWS, plant_params, run_closed_loop, step_count  # noqa: E402
+from robofmu.master import ARMS, LAWS, run_closed_loop, step_count  # noqa: E402
+from thesis_scenarios import plant_params  # noqa: E402
 
 
 def main() -> int:

@@ -31,9 +31,8 @@ sys.path.insert(0, str(REPO / "scripts"))
 
 def main():
     import psutil
-    from distributed import Client
-
     from bench_study import bare_runs, study_dict
+    from distributed import Client
     from robofmu import study as study_module
     from robofmu.master import FMU_DIR
 

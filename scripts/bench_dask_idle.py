@@ -20,7 +20,6 @@ def idle_cpu(workers: int, seconds: float, quiet: bool) -> tuple[float, list[flo
     import dask
     import psutil
     from distributed import Client, LocalCluster
-
     from robofmu.study import QUIET_DASK, local_cluster
 
     # The runner's cluster, or the same LocalCluster with the configuration as it is.

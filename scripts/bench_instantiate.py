@@ -20,7 +20,6 @@ import time
 from pathlib import Path
 
 from fmpy.fmi2 import FMU2Slave
-
 from robofmu import master
 
 REPO = Path(__file__).resolve().parents[1]

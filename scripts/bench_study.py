@@ -145,7 +145,6 @@ def local_client(workers: int):
     """A Dask client of a fresh local cluster of ``workers`` single-threaded processes, the
     one ``python -m robofmu.study run`` starts (robofmu.study.local_cluster)."""
     from distributed import Client
-
     from robofmu.study import local_cluster
 
     cluster = local_cluster(workers)

@@ -131,6 +131,10 @@ cargo clippy --workspace --all-targets -- -D warnings
 # --- 3. The FMUs -------------------------------------------------------------------------
 # cargo-zigbuild and zig (the linux64 library) come from .venv; mingw-w64 links win64.
 await_background "scripts/venv.sh"
+# The Python side's static checks, now that .venv has ruff and mypy.
+step "ruff check (ruff.toml); mypy python/robofmu (python/pyproject.toml)"
+"$VENV/bin/ruff" check python tests/python examples scripts
+(cd python && "../$VENV/bin/mypy" robofmu)
 if [ -n "${background_pids["apt-get install"]:-}" ]; then
     await_background "apt-get install"
 fi

@@ -27,7 +27,7 @@ else
 fi
 # The repository's Python package (python/: robofmu.master, robofmu.study), editable so
 # that the checkout's sources are what runs; its dependencies are the pins above.
-if ! "$VENV/bin/python" -c 'import robofmu' >/dev/null 2>&1 \
+if ! "$VENV/bin/python" -c 'import robofmu' >/dev/null 2>&1 || [ ! -x "$VENV/bin/robofmu-study" ] \
     || [ "$("$VENV/bin/python" -c 'import robofmu, pathlib; print(pathlib.Path(robofmu.__file__).resolve().parents[1])')" != "$(pwd)/python" ]; then
     printf '\n==> installing python/ (robofmu) into %s\n' "$VENV"
     "$VENV/bin/python" -m pip install --disable-pip-version-check --no-input -q --no-deps --no-build-isolation -e python

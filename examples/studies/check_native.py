@@ -26,9 +26,10 @@ from functools import cache
 from pathlib import Path
 
 from fmpy import read_model_description
-
-from robofmu.master import example_executable
 from robofmu.study import read_results, start_values
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # examples/: thesis_scenarios
+from thesis_scenarios import example_executable  # noqa: E402
 
 TOL = 1e-9
 

@@ -25,25 +25,25 @@ the step size (t_k+1 − t_k) in double, as its ``to_double_duration`` computes 
 Speed: each FMU gets one fmi2GetReal and at most one fmi2SetReal per step on preallocated
 ctypes arrays (fmpy's checked function pointers, so any status above warning raises).
 
-Where the FMUs are: ``fmu_dir`` arguments, else ``$ROBOFMU_FMU_DIR``, else ``fmus/`` of
-the repository this package sits in (what ``cargo run --release --bin robofmu -- build``
-writes).
+Where the FMUs are: ``fmu_dir`` arguments, else ``$ROBOFMU_FMU_DIR``, else ``fmus/`` of the
+current directory (what ``robofmu build`` writes). Which arms and laws there are is read
+from the FMUs (``catalogue``); nothing here runs cargo or any other program.
 """
 
 from __future__ import annotations
 
 import atexit
 import ctypes
+import functools
 import hashlib
 import json
 import math
 import os
 import shutil
 import socket
-import subprocess
 import tempfile
-import tomllib
 import warnings
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -57,84 +57,67 @@ from fmpy.fmi2 import (
     fmi2CallbackFunctions,
     fmi2CallbackLoggerTYPE,
 )
+from fmpy.model_description import ModelDescription
 
-REPO_ROOT = Path(__file__).resolve().parents[2]
-FMU_DIR = Path(os.environ.get("ROBOFMU_FMU_DIR", REPO_ROOT / "fmus"))
-# The catalogue's arms and laws when no robofmu executable can print them: the arms read
-# from the arm files of arms/ as build.rs lists them (sorted by file name), the laws the one
-# copy of the registry of src/control/mod.rs in Python (tests/python/test_catalogue.py checks
-# both against `robofmu list --json`).
-FALLBACK_ARMS = {
-    path.stem: len(tomllib.loads(path.read_text(encoding="utf-8"))["joints"])
-    for path in sorted((REPO_ROOT / "arms").glob("*.toml"), key=lambda path: path.name.encode())
-}
-FALLBACK_LAWS = (
-    "inverse_dynamics",
-    "fbl",
-    "rfbl",
-    "arfbl",
-    "marfbl",
-    "smc",
-    "smc_erl",
-    "smc_merl",
-    "asmc",
-)
+# Where the FMUs are when no ``fmu_dir`` is given: ``$ROBOFMU_FMU_DIR``, else ``fmus`` in
+# the current directory (what ``robofmu build`` writes in a checkout of the repository).
+FMU_DIR = Path(os.environ.get("ROBOFMU_FMU_DIR", "fmus"))
+# What each FMU of robofmu carries in resources/ about itself (src/fmu/package.rs).
+CATALOGUE_RESOURCE = "resources/robofmu.json"
 
 
-def built_executable(relative: str) -> Path | None:
-    """``target/<profile>/RELATIVE`` of this repository's cargo builds, the release or the dev
-    one, whichever was built last (the test command builds only the dev one); None if neither."""
-    built = [path for path in (REPO_ROOT / "target" / p / relative for p in ("release", "debug")) if path.is_file()]
-    return max(built, key=lambda path: path.stat().st_mtime, default=None)
+@dataclass(frozen=True)
+class Catalogue:
+    """The arms (name → joint count) and laws (in the registry's order) of the FMUs in a
+    folder, read from the FMUs themselves (their ``resources/robofmu.json``)."""
+
+    arms: dict[str, int]
+    laws: tuple[str, ...]
 
 
-def robofmu_executable() -> Path | None:
-    """The robofmu executable of this repository's cargo build (``built_executable``), if built."""
-    return built_executable("robofmu")
-
-
-def example_executable(name: str) -> Path:
-    """``examples/NAME`` of this repository's cargo build (``built_executable``); when neither
-    build has it, ``cargo build --release --example NAME`` makes it first."""
-    path = built_executable(f"examples/{name}")
-    if path is None:
-        subprocess.run(
-            [os.environ.get("CARGO", "cargo"), "build", "--quiet", "--release", "--example", name],
-            cwd=REPO_ROOT,
-            check=True,
-        )
-        path = REPO_ROOT / "target/release/examples" / name
-    return path
-
-
-def cli_catalogue() -> dict | None:
-    """What `robofmu list --json` prints (arms, laws, FMUs), or None without an executable
-    that prints it."""
-    executable = robofmu_executable()
-    if executable is None:
-        return None
+def fmu_entry(path: Path) -> dict | None:
+    """What a robofmu FMU says about itself (kind, arm, joints, law, the laws), or None for
+    an FMU that is not one of ours."""
     try:
-        out = subprocess.run(
-            [str(executable), "list", "--json"], capture_output=True, text=True, timeout=120, check=True
-        )
-        return json.loads(out.stdout)
-    except (OSError, subprocess.SubprocessError, ValueError):
+        with zipfile.ZipFile(path) as archive:
+            return json.loads(archive.read(CATALOGUE_RESOURCE))
+    except (KeyError, OSError, ValueError, zipfile.BadZipFile):
         return None
 
 
-def _catalogue_lists() -> tuple[dict[str, int], tuple[str, ...]]:
-    catalogue = cli_catalogue()
-    if catalogue is None:
-        return dict(FALLBACK_ARMS), FALLBACK_LAWS
-    arms = {arm["name"]: int(arm["joints"]) for arm in catalogue["arms"]}
-    return arms, tuple(law["name"] for law in catalogue["laws"])
+@functools.cache
+def _catalogue(folder: Path) -> Catalogue:
+    arms: dict[str, int] = {}
+    laws: tuple[str, ...] = ()
+    for path in sorted(folder.glob("*_plant.fmu")):
+        entry = fmu_entry(path)
+        if entry is None or entry.get("kind") != "plant":
+            continue
+        arms[entry["arm"]] = int(entry["joints"])
+        laws = laws or tuple(entry["laws"])
+    # In the order of the file names: the built-in arms' is the registry's (rr, scara, ur10).
+    return Catalogue(arms, laws)
 
 
-# The built-in arms (name → joint count) and the laws, in catalogue order.
-ARMS, LAWS = _catalogue_lists()
+def catalogue(fmu_dir: Path | None = None) -> Catalogue:
+    """The arms and laws of the FMUs in ``fmu_dir`` (default ``FMU_DIR``); empty when the
+    folder holds none of ours. Read once per folder and process."""
+    return _catalogue(Path(fmu_dir or FMU_DIR).resolve())
+
+
+def __getattr__(name: str):
+    """``ARMS`` (arm → joint count) and ``LAWS`` of the FMUs in ``FMU_DIR``, read from them
+    when first asked for (importing this module reads nothing)."""
+    if name == "ARMS":
+        return catalogue().arms
+    if name == "LAWS":
+        return catalogue().laws
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 BUILD_HINT = "run `cargo run --release --bin robofmu -- build` to build the FMUs into fmus/"
 
-_EXTRACTED: dict[tuple[str, str], tuple[Path, object]] = {}
+_EXTRACTED: dict[tuple[str, str], tuple[Path, ModelDescription]] = {}
 _EXTRACT_ROOT: Path | None = None
 
 
@@ -224,7 +207,7 @@ def _this_platform_only(member: str) -> bool:
     return not member.startswith("binaries/") or member.startswith(f"binaries/{fmpy_platform}/")
 
 
-def unpacked(path: Path) -> tuple[Path, object]:
+def unpacked(path: Path) -> tuple[Path, ModelDescription]:
     """(unzip directory, model description) of ``path``, extracted once per content hash."""
     digest = content_digest(path)
     key = (str(path), digest)
@@ -354,30 +337,6 @@ class Unit:
             self.initialized = False
 
 
-# The disturbance table of each arm (src/scenarios.rs) and its rows by disturbance_kind.
-TABLES = {"rr": "5_3", "scara": "5_6", "ur10": "5_10"}
-# A law of each table (any: every cell of a row has the same plant).
-TABLE_LAW = {"rr": "fbl", "scara": "fbl", "ur10": "rfbl"}
-ROWS = {0: "none", 1: "constant", 2: "sinusoidal"}
-
-
-def scenario(name: str, seed: int | None = None) -> dict:
-    """A scenario of src/scenarios.rs by its stable name (`rr.5_3.constant.fbl`), as
-    `{"plant": start values, "controller": overrides}`, from `examples/scenario_params.rs`
-    (built on first use): the one source of the scenario definitions."""
-    args = [str(example_executable("scenario_params")), name] + ([str(seed)] if seed is not None else [])
-    out = subprocess.run(args, capture_output=True, text=True, check=True)
-    return json.loads(out.stdout)
-
-
-def plant_params(arm: str, disturbance_kind: int, seed: int | None = None) -> dict:
-    """The plant start values of the tables' uncertain plant of `arm` (src/scenarios.rs:
-    seeded perturbation, payload, friction, per-joint scaled disturbance) with the
-    disturbance of `disturbance_kind` (0 none, 1 constant, 2 sinusoidal)."""
-    name = f"{arm}.{TABLES[arm]}.{ROWS[disturbance_kind]}.{TABLE_LAW[arm]}"
-    return scenario(name, seed)["plant"]
-
-
 class RealPort:
     """A fixed block of Real value references with a preallocated value buffer."""
 
@@ -468,8 +427,8 @@ class ClosedLoop:
         self.trajectory = Unit(paths["trajectory"], f"trajectory{suffix}", log)
         self.controller = Unit(paths["controller"], f"controller{suffix}", log)
         self.plant = Unit(paths["plant"], f"plant{suffix}", log)
-        # A built-in arm's joint count, or (an arm of `robofmu build --arm`) the plant's.
-        self.n = n = ARMS.get(arm) or sum(name.startswith("tau[") for name in self.plant.variables)
+        # The joint count as the plant declares it: one input tau[i] per joint.
+        self.n = n = sum(name.startswith("tau[") for name in self.plant.variables)
         names = lambda base: [f"{base}[{i}]" for i in range(1, n + 1)]  # noqa: E731
         self.plant_out = RealPort(self.plant, names("q") + names("qd"))
         self.plant_in = RealPort(self.plant, names("tau"))
@@ -643,7 +602,7 @@ def run_closed_loop(
         loop.close()
 
 
-def connections_by_name(descriptions: dict[str, object]) -> set[tuple[str, str, str, str]]:
+def connections_by_name(descriptions: dict[str, ModelDescription]) -> set[tuple[str, str, str, str]]:
     """(producer, output, consumer, input) of every connection ``System`` makes among FMUs
     with these model descriptions (instance name → description), without loading them:
     each Real input to the one other FMU's Real output of the same name."""

@@ -25,7 +25,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from .master import ARMS, ClosedLoop, metrics
+from .master import ClosedLoop, ClosedLoopResult, metrics
 from .study import RESULTS, StudyError, read_results, run_system, start_values
 
 
@@ -262,7 +262,7 @@ def report(out: Path, replay: bool = True) -> list[str]:
             spec = {"stop_time": study["stop_time"], "step": study["step"], "start": start, "joints": study["n_joints"], "signals": study["signals"][label]}
             q_ref, q, tau = run_system(spec, paths)
             steps = round(study["stop_time"] / study["step"])
-            res = SimpleNamespace(time=np.arange(steps + 1) * study["step"], q_ref=q_ref, q=q, tau=tau, metrics=metrics(q_ref, q, tau))
+            res: SimpleNamespace | ClosedLoopResult = SimpleNamespace(time=np.arange(steps + 1) * study["step"], q_ref=q_ref, q=q, tau=tau, metrics=metrics(q_ref, q, tau))
         else:
             loop = ClosedLoop(study["robot"], worst["law"], paths=paths)
             try:
@@ -271,7 +271,7 @@ def report(out: Path, replay: bool = True) -> list[str]:
                 loop.close()
         if res.metrics["rmse"] != worst["rmse"]:
             raise StudyError(f"replay of run {worst['run']} gave RMSE {res.metrics['rmse']!r}, its row says {worst['rmse']!r}")
-        n = study.get("n_joints") or ARMS[study["robot"]]
+        n = res.q.shape[1]
         fig, axes = plt.subplots(3, 1, figsize=(10, 8), sharex=True)
         colors = plt.cm.tab10(np.arange(n))
         for i in range(n):
@@ -286,8 +286,8 @@ def report(out: Path, replay: bool = True) -> list[str]:
         axes[2].set_xlabel("t [s]")
         for ax in axes:
             ax.grid(True, alpha=0.3)
-        point = ", ".join(f"{k}={worst[k]}" for k in keys)
-        fig.suptitle(f"worst run {worst['run']} ({point}, seed {worst['seed']}): RMSE {worst['rmse']:.5g}")
+        where = ", ".join(f"{k}={worst[k]}" for k in keys)
+        fig.suptitle(f"worst run {worst['run']} ({where}, seed {worst['seed']}): RMSE {worst['rmse']:.5g}")
         fig.tight_layout()
         fig.savefig(out / "worst_run.png", dpi=100)
         plt.close(fig)

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 
 from fmpy import read_model_description
+from fmpy.model_description import ModelDescription
 
 from .master import connections_by_name, extract_root
 
@@ -41,7 +42,7 @@ class Component:
     name: str
     source: str  # path inside the package
     digest: str  # sha256 of the FMU's bytes
-    md: object  # fmpy ModelDescription
+    md: ModelDescription
     start: dict = field(default_factory=dict)  # parameter set values, by variable name
 
     @property
@@ -169,7 +170,7 @@ def read_ssp(path: Path | str, parameter_set: str | None = None) -> SspSystem:
             component = Component(name, source, digest, None)
             components[name] = component
             try:
-                component.md = read_model_description(str(_extracted(component, lambda: data)))
+                component.md = read_model_description(str(_extracted(component, lambda data=data: data)))
             except Exception as e:  # noqa: BLE001 — fmpy's reasons vary
                 raise SspError(f"{cwhere}: {source} is not a readable FMU: {e}") from None
             if component.md.coSimulation is None:
@@ -200,9 +201,9 @@ def read_ssp(path: Path | str, parameter_set: str | None = None) -> SspSystem:
             c.start[pname] = _checked(owhere, c, settable(c.md), pname, kind, value)
 
         connections = set()
-        for c in system.findall("ssd:Connections/ssd:Connection", NS):
-            start = (c.get("startElement"), c.get("startConnector"))
-            end = (c.get("endElement"), c.get("endConnector"))
+        for element in system.findall("ssd:Connections/ssd:Connection", NS):
+            start = (element.get("startElement"), element.get("startConnector"))
+            end = (element.get("endElement"), element.get("endConnector"))
             cwhere = f"{here}, connection {start[0]}.{start[1]} → {end[0]}.{end[1]}"
             for (element_name, connector), causality in ((start, "output"), (end, "input")):
                 if element_name is None:
@@ -218,13 +219,13 @@ def read_ssp(path: Path | str, parameter_set: str | None = None) -> SspSystem:
                     raise SspError(f"{cwhere}: {connector} of {source} is {v.causality}, not {causality}")
             connections.add((start[0], start[1], end[0], end[1]))
         by_name = connections_by_name({n: c.md for n, c in components.items()})
-        for c in sorted(connections - by_name):
+        for link in sorted(connections - by_name):
             raise SspError(
-                f"{here}, connection {c[0]}.{c[1]} → {c[2]}.{c[3]}: the study runner's master couples outputs and inputs of the same name"
+                f"{here}, connection {link[0]}.{link[1]} → {link[2]}.{link[3]}: the study runner's master couples outputs and inputs of the same name"
                 " (one producer per name); this connection is not one of those"
             )
-        for c in sorted(by_name - connections):
-            raise SspError(f"{here}: {c[2]}.{c[3]} is not connected, but the master would connect it to {c[0]}.{c[1]} (same name)")
+        for link in sorted(by_name - connections):
+            raise SspError(f"{here}: {link[2]}.{link[3]} is not connected, but the master would connect it to {link[0]}.{link[1]} (same name)")
     return SspSystem(path, ssd, parameter_set, components, connections, hashlib.sha256(path.read_bytes()).hexdigest())
 
 

@@ -170,6 +170,36 @@ pub fn write_fmu_as(
     write_fmu_with(definition, kind, contents, out_dir, variant, &[])
 }
 
+/// The file in `resources/` that says what an FMU is, for tools that read a folder of FMUs
+/// (the Python package's catalogue): `{"kind": "plant" | "trajectory" | "controller",
+/// "arm", "builtin", "joints", "prismatic": [per joint], "law" (controllers, else null),
+/// "feedback", "laws": [every law, in registry order]}`.
+pub const CATALOGUE_RESOURCE: &str = "robofmu.json";
+
+/// The [`CATALOGUE_RESOURCE`] of `kind`.
+pub fn catalogue_entry(kind: FmuKind) -> String {
+    let robot = kind.robot();
+    let law = match kind {
+        FmuKind::Controller(_, law) => Some(law),
+        _ => None,
+    };
+    let entry = serde_json::json!({
+        "kind": match kind {
+            FmuKind::Plant(_) => "plant",
+            FmuKind::Trajectory(_) => "trajectory",
+            FmuKind::Controller(..) => "controller",
+        },
+        "arm": robot.name(),
+        "builtin": matches!(robot, super::Robot::Builtin(_)),
+        "joints": robot.dof(),
+        "prismatic": (0..robot.dof()).map(|j| robot.is_prismatic(j)).collect::<Vec<bool>>(),
+        "law": law.map(|law| law.name()),
+        "feedback": law.map(|law| law.is_feedback()),
+        "laws": super::Law::ALL.iter().map(|law| law.name()).collect::<Vec<&str>>(),
+    });
+    format!("{entry}\n")
+}
+
 /// [`write_fmu_as`] with `kind` for the icon (none without) and extra `resources/` files
 /// (name, contents): a loaded arm's FMUs carry their arm there (see [`super::loaded`]).
 pub fn write_fmu_with(
@@ -217,8 +247,13 @@ pub fn write_fmu_with(
         )?;
         zip.write_all(library)?;
     }
-    if variant == ModelVariant::Noop || !resources.is_empty() {
+    let entry = kind.map(catalogue_entry);
+    if variant == ModelVariant::Noop || !resources.is_empty() || entry.is_some() {
         zip.add_directory("resources/", options)?;
+    }
+    if let Some(entry) = &entry {
+        zip.start_file(format!("resources/{CATALOGUE_RESOURCE}"), options)?;
+        zip.write_all(entry.as_bytes())?;
     }
     if variant == ModelVariant::Noop {
         zip.start_file(format!("resources/{NOOP_MARKER}"), options)?;

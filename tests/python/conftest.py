@@ -16,6 +16,12 @@ from fmpy.logging import addLoggerProxy
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+# examples/thesis_scenarios.py: the thesis' plants from the crate (repository code, not the
+# package's).
+sys.path.insert(1, str(REPO_ROOT / "examples"))
+# The FMUs the tests use, wherever pytest runs from (robofmu.master reads the variable when
+# it is imported, below).
+os.environ.setdefault("ROBOFMU_FMU_DIR", str(REPO_ROOT / "fmus"))
 
 
 # fmpy's native logger proxy forwards every message of an FMU run with fmpy's default

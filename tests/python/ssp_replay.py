@@ -30,7 +30,6 @@ from pathlib import Path
 
 import numpy as np
 from lxml import etree
-
 from robofmu.master import BUILD_HINT, FMU_DIR, ClosedLoop, content_digest, extract_root
 
 SSP_DIR = FMU_DIR / "ssp"

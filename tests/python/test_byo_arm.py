@@ -27,10 +27,9 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+from conftest import SUMMARIES, robofmu_cli
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
-
-from conftest import SUMMARIES, robofmu_cli
 from robofmu.master import LAWS, ClosedLoop
 from test_urdf_pinocchio import ARMS, pin_configuration, reduced_model, urdf_path
 
@@ -133,7 +132,7 @@ def test_edited_arm_resource_is_refused(tmp_root, tmp_path):
     def logger(_component, _instance, _status, _category, message):
         messages.append(message.decode())
 
-    with pytest.raises(Exception):
+    with pytest.raises(Exception, match="Failed to instantiate model"):
         simulate_fmu(str(edited), stop_time=0.01, logger=logger)
     assert any("resources were edited" in m for m in messages), messages
     # The untouched FMU runs.
@@ -273,7 +272,7 @@ def test_a_study_of_an_arm_of_yours(tmp_root, tmp_path):
     """A study file naming an arm of `build --arm` (not of the catalogue) with fmus = its
     folder: its joint count from its plant, a Monte Carlo over two laws on a local cluster
     of 2 workers equal to the serial runs bit for bit, and the report's replay from DIR;
-    a name that is neither the catalogue's nor in the folder is refused naming both."""
+    a name that is not in the folder is refused naming the folder's arms."""
     from robofmu.report import report
     from robofmu.study import StudyError, load_study, run_serial, run_study
     from test_study import assert_rows_equal, results
@@ -302,5 +301,5 @@ seed0 = 11
     assert_rows_equal(results(out), serial)
     assert str(out / "worst_run.png") in report(out)
     path.write_text(text.replace('robot = "ur5"', 'robot = "ur6"'))
-    with pytest.raises(StudyError, match=r"robot = 'ur6' is not one of the catalogue's .* has no ur6_plant.fmu"):
+    with pytest.raises(StudyError, match=r"robot = 'ur6' is not one of the arms of .* has no ur6_plant.fmu"):
         load_study(path)

@@ -9,9 +9,9 @@ new seed."""
 from __future__ import annotations
 
 import pytest
-
 from conftest import SUMMARIES
-from robofmu.master import run_closed_loop, scenario
+from robofmu.master import run_closed_loop
+from thesis_scenarios import scenario
 
 RMSE_BAR = 0.5
 CHATTERING_BAR = 1.0  # N·m per 1 ms step on every joint: the worst joint's mean |Δτ|

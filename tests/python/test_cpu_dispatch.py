@@ -19,7 +19,6 @@ import shutil
 import subprocess
 
 import pytest
-
 from conftest import example
 from robofmu.master import ARMS
 

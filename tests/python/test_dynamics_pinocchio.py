@@ -16,9 +16,8 @@ from functools import cache
 
 import numpy as np
 import pinocchio as pin
-import pytest
-
 import pinocchio_arms as P
+import pytest
 from conftest import SUMMARIES, example, run_checked
 
 ARMS = ("rr", "scara", "ur10")

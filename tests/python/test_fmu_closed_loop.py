@@ -23,9 +23,9 @@ import sys
 
 import numpy as np
 import pytest
-
 from conftest import SUMMARIES, example
-from robofmu.master import ARMS, LAWS, REPO_ROOT, ClosedLoop, Unit, fmu_path, plant_params, run_closed_loop
+from robofmu.master import ARMS, LAWS, ClosedLoop, Unit, fmu_path, run_closed_loop
+from thesis_scenarios import REPO_ROOT, plant_params
 
 TOL = 1e-9
 

@@ -20,11 +20,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import robofmu_cli, run_checked
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
-
-from conftest import robofmu_cli, run_checked
-from robofmu.master import ARMS, BUILD_HINT, FMU_DIR, LAWS, REPO_ROOT
+from robofmu.master import ARMS, BUILD_HINT, FMU_DIR, LAWS
+from thesis_scenarios import REPO_ROOT
 
 CATALOGUE = sorted(
     [f"{a}_plant" for a in ARMS] + [f"{a}_trajectory" for a in ARMS] + [f"{a}_{law}" for a in ARMS for law in LAWS]

@@ -35,9 +35,8 @@ from pathlib import Path
 import fmpy
 import numpy as np
 import pytest
-from fmpy.validation import validate_fmu
-
 from conftest import SUMMARIES
+from fmpy.validation import validate_fmu
 from robofmu.master import ARMS, ClosedLoop, metrics, run_closed_loop
 from ssp_replay import extract_fmus, ssp_path
 

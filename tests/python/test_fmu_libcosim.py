@@ -37,15 +37,15 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import SUMMARIES
 from libcosimpy.CosimEnums import CosimVariableType
 from libcosimpy.CosimExecution import CosimExecution
 from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
 from libcosimpy.CosimObserver import CosimObserver
 from libcosimpy.CosimSlave import CosimLocalSlave
-
-from conftest import SUMMARIES
-from robofmu.master import ARMS, LAWS, ClosedLoop, metrics, plant_params, run_closed_loop
+from robofmu.master import ARMS, LAWS, ClosedLoop, metrics, run_closed_loop
 from test_fmu_closed_loop import assert_close
+from thesis_scenarios import plant_params
 
 TOL = 1e-9
 H_NS = 1_000_000  # 1 ms

@@ -11,7 +11,6 @@ import zipfile
 import numpy as np
 import pytest
 from fmpy import read_model_description, simulate_fmu
-
 from robofmu.master import ARMS, FMU_DIR, LAWS, ClosedLoop
 
 NOOP_DIR = FMU_DIR / "noop"

@@ -30,7 +30,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from conftest import SUMMARIES
 from robofmu.master import ARMS, LAWS, metrics, run_closed_loop
 from ssp_replay import component_parameters, extract_fmus, replay_points, ssd_file, ssp_path

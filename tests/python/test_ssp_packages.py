@@ -27,14 +27,13 @@ from pathlib import Path
 import fmpy
 import numpy as np
 import pytest
+from conftest import SUMMARIES, robofmu_cli
 from fmpy.ssp.simulation import simulate_ssp
 from libcosimpy.CosimEnums import CosimVariableType
 from libcosimpy.CosimExecution import CosimExecution
 from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
 from libcosimpy.CosimObserver import CosimObserver
 from lxml import etree
-
-from conftest import SUMMARIES, robofmu_cli
 from robofmu.master import ARMS, FMU_DIR, LAWS, metrics, run_closed_loop
 from ssp_replay import (
     COMPONENTS,

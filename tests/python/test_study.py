@@ -22,9 +22,9 @@ from pathlib import Path
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
-
-from robofmu.master import FMU_DIR, REPO_ROOT, metrics, run_closed_loop
+from robofmu.master import FMU_DIR, metrics, run_closed_loop
 from robofmu.study import RESULTS, StudyError, load_study, run_serial, run_study
+from thesis_scenarios import REPO_ROOT
 
 VENV_BIN = Path(sys.executable).parent
 # The study of the issue, verbatim but for the FMU folder.
@@ -205,7 +205,6 @@ def test_fmus_travel_to_a_cluster_once(issue_study, tmp_path, monkeypatch):
     second study against the same scheduler): the second sends no FMU, and a worker that
     joined in between gets them from the scheduler (its runs would fail without them)."""
     from distributed import Client
-
     from robofmu.study import local_cluster
 
     study, serial = issue_study
@@ -236,7 +235,6 @@ def test_batches_of_runs_and_a_run_that_kills_its_worker(tmp_path):
     import cloudpickle
     import dask
     from distributed import Client, WorkerPlugin
-
     from robofmu.study import batch_size, batch_sizes, local_cluster
 
     # The issue's study with 20 seeds: 60 runs, 15 batches of 4, more than twice as many as
@@ -253,7 +251,8 @@ def test_batches_of_runs_and_a_run_that_kills_its_worker(tmp_path):
             self.run = run
 
         def setup(self, worker):  # noqa: ARG002
-            import robofmu.study as module
+            # The module whose execute_run a Dask task calls (execute_on_worker's).
+            import robofmu.cluster as module
 
             original, run = module.execute_run, self.run
 
@@ -300,7 +299,6 @@ def test_local_cluster_workers_have_the_quiet_housekeeping():
     the caller's configuration is left as it was."""
     import dask
     from distributed import Client
-
     from robofmu.study import QUIET_DASK, local_cluster
 
     before = {key: dask.config.get(key) for key in QUIET_DASK}
@@ -730,7 +728,8 @@ def test_thesis_table_study_agrees_with_the_native_simulator(tmp_path, table):
 def test_system_of_fmus_connected_by_name_is_the_closed_loop():
     """robofmu.master.System (any FMUs, wired by name, evaluation order from the
     feedthrough declared in <ModelStructure>) gives ClosedLoop's bits on RR ARFBL."""
-    from robofmu.master import System, fmu_path, plant_params
+    from robofmu.master import System, fmu_path
+    from thesis_scenarios import plant_params
 
     plant = plant_params("rr", 2)
     system = System({"plant": fmu_path("rr_plant"), "trajectory": fmu_path("rr_trajectory"), "controller": fmu_path("rr_arfbl")})

@@ -18,10 +18,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from robofmu.master import FMU_DIR, REPO_ROOT
+from robofmu.master import FMU_DIR
 from robofmu.study import StudyError, load_study, run_serial, run_study
 from test_study import assert_rows_equal, results
+from thesis_scenarios import REPO_ROOT
 
 SSP_DIR = FMU_DIR / "ssp"
 METRICS = ("status", "message", "seed", "rmse", "rmse_1", "rmse_2", "max_abs_tau", "chattering", "max_abs_error")

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from fmpy import read_model_description, simulate_fmu
-from fmpy import calloc, free
+from fmpy import calloc, free, read_model_description, simulate_fmu
+from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (
     FMU2Slave,
     fmi2CallbackAllocateMemoryTYPE,
@@ -154,11 +154,11 @@ def test_errors_reach_the_logger_and_raise(tmp_path):
     fmu = slave(unzip(model, tmp_path / "fmu"), messages)
     fmu.setupExperiment(startTime=0.0)
     fmu.enterInitializationMode()
-    with pytest.raises(Exception):
+    with pytest.raises(FMICallException, match="fmi2DoStep failed with status 3"):
         fmu.doStep(0.0, 1e-3)
     assert any("fmi2DoStep is not allowed in initialization mode" in text for _, _, text in messages), messages
     fmu.reset()
-    with pytest.raises(Exception):
+    with pytest.raises(FMICallException, match="fmi2SetReal failed with status 3"):
         fmu.setReal([6], [math.nan])
     assert any("amplitude[1]" in text and "not finite" in text for _, _, text in messages), messages
     fmu.freeInstance()

@@ -19,7 +19,6 @@ from functools import cache
 import numpy as np
 import pinocchio as pin
 import pytest
-
 import urdf_arms
 from conftest import SUMMARIES, example, run_checked
 from urdf_arms import ARMS, ROBOTS_DIR, pin_configuration, urdf_path
