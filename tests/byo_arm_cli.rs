@@ -358,6 +358,8 @@ fn list_json_is_the_catalogue() {
         catalogue["arms"][1]["prismatic"],
         serde_json::json!([false, false, true, false])
     );
-    assert_eq!(catalogue["fmus"].as_array().unwrap().len(), 33);
+    // Every arm of the registry: its plant, its trajectory and one controller per law.
+    let expected = robofmu::fmu::Robot::all().count() * (2 + robofmu::control::Law::COUNT);
+    assert_eq!(catalogue["fmus"].as_array().unwrap().len(), expected);
     assert_eq!(catalogue["fmus"][2]["model_identifier"], "rr_inverse_dynamics");
 }

@@ -102,7 +102,7 @@ fn every_implemented_fmu_packages_with_matching_description_and_binary() {
         assert!(html.contains("rad/s"), "units are listed");
         packaged += 1;
     }
-    assert_eq!(packaged, 33);
+    assert_eq!(packaged, FmuKind::all().len());
     std::fs::remove_dir_all(&out).unwrap();
 }
 
