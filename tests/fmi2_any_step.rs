@@ -23,91 +23,64 @@ struct Run {
     warnings: usize,
 }
 
-fn joints(name: &str, n: usize) -> Vec<String> {
-    (1..=n).map(|i| format!("{name}[{i}]")).collect()
-}
-
-fn names(list: &[String]) -> Vec<&str> {
-    list.iter().map(String::as_str).collect()
-}
-
 /// The Gauss–Seidel master of docs/interface.md with the steps of `schedule`, cycled.
 fn run(robot: Robot, law: Law, schedule: &[f64]) -> Run {
     let n = robot.dof();
     let arm = robot.name();
-    let trajectory = Instance::new(&format!("{arm}_trajectory"));
-    let controller = Instance::new(&format!("{arm}_{}", law.name()));
-    let plant = Instance::new(&format!("{arm}_plant"));
-    for fmu in [&trajectory, &controller, &plant] {
-        fmu.initialize(0.0, None);
+    let fmus = LoopFmus::new(arm, law.name(), n);
+    fmus.initialize();
+    for fmu in fmus.all() {
         fmu.clear_log();
     }
-    let (q, qd, tau) = (joints("q", n), joints("qd", n), joints("tau", n));
-    let references: Vec<String> = ["q_ref", "qd_ref", "qdd_ref"]
-        .iter()
-        .flat_map(|r| joints(r, n))
-        .collect();
-    let plant_outputs: Vec<String> = q.iter().chain(&qd).cloned().collect();
     let diagnostics: Vec<String> = if law.is_feedback() {
         ["rho", "V", "Vdot"]
             .iter()
             .map(|s| s.to_string())
-            .chain(joints("s", n))
+            .chain(joint_names("s", n))
             .collect()
     } else {
         Vec::new()
     };
+    let diagnostic_names: Vec<&str> = diagnostics.iter().map(String::as_str).collect();
     let mut points = Vec::new();
     let (mut t, mut h_before, mut max_error) = (0.0_f64, 0.0, 0.0_f64);
     let mut k = 0;
     loop {
-        let measured = plant.get(&names(&plant_outputs));
-        let reference = trajectory.get(&names(&references));
-        for (name, value) in plant_outputs
+        let point = fmus.exchange();
+        let shown = fmus.controller.get(&diagnostic_names);
+        let context = format!("{arm} {} at t = {t:e} after h = {h_before:e}: ", law.name());
+        for (name, value) in fmus
+            .plant_outputs
             .iter()
-            .chain(&references)
-            .zip(measured.iter().chain(&reference))
-        {
-            assert_eq!(controller.set(name, *value), OK, "{name}");
-        }
-        let effort = controller.get(&names(&tau));
-        let shown = controller.get(&names(&diagnostics));
-        for (name, value) in tau.iter().zip(&effort) {
-            assert_eq!(plant.set(name, *value), OK, "{name}");
-        }
-        let context = || format!("{arm} {} at t = {t:e} after h = {h_before:e}", law.name());
-        for (name, value) in plant_outputs
-            .iter()
-            .chain(&references)
-            .chain(&tau)
+            .chain(&fmus.references)
+            .chain(&fmus.tau)
             .chain(&diagnostics)
-            .zip(measured.iter().chain(&reference).chain(&effort).chain(&shown))
+            .zip(
+                point
+                    .measured
+                    .iter()
+                    .chain(&point.reference)
+                    .chain(&point.effort)
+                    .chain(&shown),
+            )
         {
-            assert!(value.is_finite(), "{}: {name} = {value}", context());
+            assert!(value.is_finite(), "{context}{name} = {value}");
         }
         for i in 0..n {
-            max_error = max_error.max((measured[i] - reference[i]).abs());
+            max_error = max_error.max((point.measured[i] - point.reference[i]).abs());
         }
-        points.push((t, h_before, measured.clone(), effort.clone()));
+        points.push((t, h_before, point.measured, point.effort));
         if t >= DURATION {
             break;
         }
         let h = schedule[k % schedule.len()];
-        for fmu in [&trajectory, &controller, &plant] {
-            assert_eq!(
-                fmu.step(t, h),
-                OK,
-                "{} {}: {:?}",
-                context(),
-                fmu.model,
-                fmu.messages().last()
-            );
-        }
+        fmus.step(t, h, &context);
         t += h;
         h_before = h;
         k += 1;
     }
-    let warnings = [&trajectory, &controller, &plant]
+    let warnings = fmus
+        .all()
         .iter()
         .map(|fmu| fmu.messages().iter().filter(|m| m.status == WARNING).count())
         .sum();

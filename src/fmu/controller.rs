@@ -198,10 +198,9 @@ struct ControllerModel<const N: usize> {
     evaluated: Option<(JointVector<N>, Diagnostics<N>)>,
     /// The longest communication step the sampled loop was checked at: a loop stable at
     /// h is stable at every shorter step (the conditions of `SampledLoop::is_stable` are
-    /// monotone in h), so only a longer step is checked again.
+    /// monotone in h), so only a longer step is checked again. Infinite once an unstable
+    /// loop was found: it is reported once per instantiation or reset.
     checked_step: Option<f64>,
-    /// Whether an unstable loop has been reported since instantiation or reset: once.
-    reported_unstable: bool,
     /// The gain that makes the loop unstable, until the logger has it.
     warning: Option<SampledLoop>,
 }
@@ -256,7 +255,6 @@ impl<const N: usize> ControllerModel<N> {
             delay_line: DelayLine::new(0, (JointVector::zeros(), JointVector::zeros())),
             evaluated: None,
             checked_step: None,
-            reported_unstable: false,
             warning: None,
         };
         model.reset();
@@ -465,11 +463,10 @@ impl<const N: usize> Model for ControllerModel<N> {
         };
         // The inputs held over [t, t + h] are those `tau` was evaluated at, time included
         // (the FMU's own time, which the ABI checked against t).
-        if !self.reported_unstable && self.checked_step.is_none_or(|longest| h > longest) {
+        if self.checked_step.is_none_or(|longest| h > longest) {
             // Is the loop, sampled at this h, stable with these gains? Reported once.
-            self.checked_step = Some(h);
             self.warning = controller.sampled_loop(&input, h);
-            self.reported_unstable = self.warning.is_some();
+            self.checked_step = Some(if self.warning.is_some() { f64::INFINITY } else { h });
         }
         let before = controller.snapshot();
         controller.advance(&input, h);
@@ -499,7 +496,6 @@ impl<const N: usize> Model for ControllerModel<N> {
         self.gains.clone_from(&self.defaults);
         self.set.fill(false);
         self.checked_step = None;
-        self.reported_unstable = false;
         self.warning = None;
         self.controller = None;
         self.evaluated = None;

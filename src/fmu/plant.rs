@@ -296,9 +296,9 @@ struct PlantParameters<const N: usize> {
 }
 
 impl<const N: usize> PlantParameters<N> {
-    /// The declared start values; `internal_step` and the frictions are the arm's (read
-    /// from the description and the nominal arm).
-    fn defaults(internal_step: f64, (friction, coulomb_friction): (JointVector<N>, JointVector<N>)) -> Self {
+    /// The declared start values; `internal_step` is the arm's (read from the
+    /// description), the frictions are the nominal arm's.
+    fn defaults(internal_step: f64, nominal: &Arm<N>) -> Self {
         Self {
             q0: JointVector::zeros(),
             qd0: JointVector::zeros(),
@@ -306,8 +306,8 @@ impl<const N: usize> PlantParameters<N> {
             uncertainty: 0.0,
             seed: 0,
             payload_mass: 0.0,
-            friction,
-            coulomb_friction,
+            friction: nominal.friction,
+            coulomb_friction: nominal.coulomb_friction,
             disturbance_kind: 0,
             disturbance_amplitude: JointVector::zeros(),
             disturbance_omega: JointVector::zeros(),
@@ -324,14 +324,12 @@ impl<const N: usize> PlantParameters<N> {
 /// A running plant: its parameters, the arm they make, the held effort and the state.
 struct PlantFmuModel<const N: usize> {
     layout: Layout,
-    /// The nominal arm without its friction: `friction[i]` and `coulomb_friction[i]` are
-    /// the whole of it.
+    /// The nominal arm; its frictions are the start values of `friction[i]` and
+    /// `coulomb_friction[i]`, which are the whole of the plant's friction.
     nominal: Arm<N>,
     parameters: PlantParameters<N>,
     /// The declared start of `internal_step` (1 ms, or a loaded arm's stable step).
     default_internal_step: f64,
-    /// The declared starts of `friction[i]` and `coulomb_friction[i]`: the nominal arm's.
-    default_friction: (JointVector<N>, JointVector<N>),
     /// The arm with the uncertainty applied; built when initialization ends.
     plant: Option<PlantModel<N>>,
     tau: JointVector<N>,
@@ -351,15 +349,7 @@ struct PlantFmuModel<const N: usize> {
 }
 
 impl<const N: usize> PlantFmuModel<N> {
-    fn new(
-        description: &FmiModelDescription,
-        mut nominal: Arm<N>,
-        rated_effort: RatedEffort<N>,
-    ) -> Result<Self, String> {
-        let default_friction = (
-            std::mem::replace(&mut nominal.friction, JointVector::zeros()),
-            std::mem::replace(&mut nominal.coulomb_friction, JointVector::zeros()),
-        );
+    fn new(description: &FmiModelDescription, nominal: Arm<N>, rated_effort: RatedEffort<N>) -> Result<Self, String> {
         let block = |name, n| VrBlock::find(description, name, n);
         let scalar = |name: &str| {
             description
@@ -397,10 +387,9 @@ impl<const N: usize> PlantFmuModel<N> {
                 noise_qd_std: block("noise_qd_std", N)?,
                 noise_seed: scalar("noise_seed")?,
             },
+            parameters: PlantParameters::defaults(default_internal_step, &nominal),
             nominal,
-            parameters: PlantParameters::defaults(default_internal_step, default_friction),
             default_internal_step,
-            default_friction,
             plant: None,
             tau: JointVector::zeros(),
             state: ArmState::zeros(),
@@ -472,7 +461,8 @@ impl<const N: usize> PlantFmuModel<N> {
         Ok(Uncertainty {
             perturbation: Perturbation::new(p.uncertainty, p.seed as u64),
             payload_mass: p.payload_mass,
-            friction: p.friction,
+            // None added: `friction[i]` replaces the arm's own (check_parameters).
+            friction: JointVector::zeros(),
             disturbance: Disturbance::from_parameters(
                 kind,
                 p.disturbance_amplitude,
@@ -576,7 +566,10 @@ impl<const N: usize> PlantFmuModel<N> {
             UncertaintyError::PayloadMass(_) => VariableError::new(l.payload_mass, "must be finite and >= 0"),
             other => VariableError::new(l.uncertainty, format!("makes an invalid arm: {other}")),
         })?;
-        // Checked finite and >= 0 above; the nominal arm carries none.
+        // The parameters are the whole friction, the nominal arm's only their start values
+        // (the uncertainty adds none: `uncertainty` leaves its friction at zero); checked
+        // finite and >= 0 above.
+        plant.arm.friction = p.friction;
         plant.arm.coulomb_friction = p.coulomb_friction;
         Ok(plant)
     }
@@ -701,7 +694,7 @@ impl<const N: usize> Model for PlantFmuModel<N> {
     }
 
     fn reset(&mut self) {
-        self.parameters = PlantParameters::defaults(self.default_internal_step, self.default_friction);
+        self.parameters = PlantParameters::defaults(self.default_internal_step, &self.nominal);
         self.plant = None;
         self.tau = JointVector::zeros();
         self.state = ArmState::new(self.parameters.q0, self.parameters.qd0);
@@ -749,7 +742,7 @@ impl<const N: usize> Model for PlantFmuModel<N> {
     }
 
     fn restore_state(&mut self, input: &mut StateReader<'_>) -> Result<(), StateError> {
-        let mut parameters = PlantParameters::<N>::defaults(self.default_internal_step, self.default_friction);
+        let mut parameters = PlantParameters::<N>::defaults(self.default_internal_step, &self.nominal);
         parameters.q0 = input.vector()?;
         parameters.qd0 = input.vector()?;
         parameters.friction = input.vector()?;

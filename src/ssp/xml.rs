@@ -249,19 +249,19 @@ impl SystemStructure {
                     }
                     Ok(())
                 })?;
-                w.create_element("ssd:Connections").write_inner_content(|w| {
-                    for c in &self.connections {
-                        w.create_element("ssd:Connection")
-                            .with_attributes([
-                                ("startElement", c.start_element.as_str()),
-                                ("startConnector", c.start_connector.as_str()),
-                                ("endElement", c.end_element.as_str()),
-                                ("endConnector", c.end_connector.as_str()),
-                            ])
-                            .write_empty()?;
-                    }
-                    Ok(())
-                })?;
+                write_empty_children(
+                    w,
+                    "ssd:Connections",
+                    "ssd:Connection",
+                    self.connections.iter().map(|c| {
+                        [
+                            ("startElement", c.start_element.as_str()),
+                            ("startConnector", c.start_connector.as_str()),
+                            ("endElement", c.end_element.as_str()),
+                            ("endConnector", c.end_connector.as_str()),
+                        ]
+                    }),
+                )?;
                 let step = double(self.step_size);
                 w.create_element("ssd:Annotations").write_inner_content(|w| {
                     // OMSimulator builds a system from an SSD only with its own annotation
@@ -279,19 +279,18 @@ impl SystemStructure {
                     w.create_element("ssc:Annotation")
                         .with_attribute(("type", "org.robofmu"))
                         .write_inner_content(|w| {
-                            w.create_element("robofmu:Components").write_inner_content(|w| {
-                                for component in &self.components {
-                                    w.create_element("robofmu:Fmu")
-                                        .with_attributes([
-                                            ("component", component.name.as_str()),
-                                            ("modelIdentifier", component.model_identifier.as_str()),
-                                            ("guid", component.guid.as_str()),
-                                        ])
-                                        .write_empty()?;
-                                }
-                                Ok(())
-                            })?;
-                            Ok(())
+                            write_empty_children(
+                                w,
+                                "robofmu:Components",
+                                "robofmu:Fmu",
+                                self.components.iter().map(|c| {
+                                    [
+                                        ("component", c.name.as_str()),
+                                        ("modelIdentifier", c.model_identifier.as_str()),
+                                        ("guid", c.guid.as_str()),
+                                    ]
+                                }),
+                            )
                         })?;
                     Ok(())
                 })?;
@@ -343,6 +342,22 @@ fn write_annotation(
         .create_element("ssc:Annotation")
         .with_attribute(("type", tool))
         .write_inner_content(|w| write_nested(w, elements, attributes))?;
+    Ok(())
+}
+
+/// `<parent>` holding one empty `<child>` per item of `rows`, with that item's attributes.
+fn write_empty_children<'a, A: IntoIterator<Item = (&'a str, &'a str)>>(
+    writer: &mut Writer<Vec<u8>>,
+    parent: &str,
+    child: &str,
+    rows: impl IntoIterator<Item = A>,
+) -> io::Result<()> {
+    writer.create_element(parent).write_inner_content(|w| {
+        for attributes in rows {
+            w.create_element(child).with_attributes(attributes).write_empty()?;
+        }
+        Ok(())
+    })?;
     Ok(())
 }
 

@@ -394,10 +394,8 @@ impl LoopSpec {
     /// → `fmi2DoStep` on every FMU) and return, per step, the bits of `tau` and then `q`.
     pub fn history(&self, steps: usize) -> Vec<u64> {
         let n = self.dof;
-        let joints = |name: &str| (1..=n).map(|i| format!("{name}[{i}]")).collect::<Vec<_>>();
-        let trajectory = Instance::new(&format!("{}_trajectory", self.arm));
-        let controller = Instance::new(&format!("{}_{}", self.arm, self.law));
-        let plant = Instance::new(&format!("{}_plant", self.arm));
+        let fmus = LoopFmus::new(self.arm, self.law, n);
+        let plant = &fmus.plant;
         for (name, value) in [("uncertainty", 0.3), ("payload_mass", 0.5)] {
             assert_eq!(plant.set(name, value), OK, "{name}");
         }
@@ -414,44 +412,112 @@ impl LoopSpec {
                 assert_eq!(plant.set(&format!("{name}[{i}]"), value), OK, "{name}[{i}]");
             }
         }
-        for fmu in [&trajectory, &controller, &plant] {
-            fmu.initialize(0.0, None);
-        }
-        fn names(list: &[String]) -> Vec<&str> {
-            list.iter().map(String::as_str).collect()
-        }
-        let (q, qd, tau) = (joints("q"), joints("qd"), joints("tau"));
-        let references: Vec<String> = ["q_ref", "qd_ref", "qdd_ref"].iter().flat_map(|r| joints(r)).collect();
-        let plant_outputs: Vec<String> = q.iter().chain(&qd).cloned().collect();
+        fmus.initialize();
         let h = 1e-3;
         let mut history = Vec::with_capacity(steps * 2 * n);
         for k in 0..steps {
-            let measured = plant.get(&names(&plant_outputs));
-            let reference = trajectory.get(&names(&references));
-            for (name, value) in plant_outputs
-                .iter()
-                .chain(&references)
-                .zip(measured.iter().chain(&reference))
-            {
-                assert_eq!(controller.set(name, *value), OK, "{name}");
-            }
-            let effort = controller.get(&names(&tau));
-            for (name, value) in tau.iter().zip(&effort) {
-                assert_eq!(plant.set(name, *value), OK, "{name}");
-            }
-            history.extend(effort.iter().map(|value| value.to_bits()));
-            history.extend(measured[..n].iter().map(|value| value.to_bits()));
-            let t = k as f64 * h;
-            for fmu in [&trajectory, &controller, &plant] {
-                assert_eq!(
-                    fmu.step(t, h),
-                    OK,
-                    "{} at t = {t}: {:?}",
-                    fmu.model,
-                    fmu.messages().last()
-                );
-            }
+            let point = fmus.exchange();
+            history.extend(point.effort.iter().map(|value| value.to_bits()));
+            history.extend(point.measured[..n].iter().map(|value| value.to_bits()));
+            fmus.step(k as f64 * h, h, "");
         }
         history
+    }
+}
+
+/// `name[1]` … `name[n]`.
+pub fn joint_names(name: &str, n: usize) -> Vec<String> {
+    (1..=n).map(|i| format!("{name}[{i}]")).collect()
+}
+
+fn as_strs(list: &[String]) -> Vec<&str> {
+    list.iter().map(String::as_str).collect()
+}
+
+/// The three FMUs of one closed loop, `<arm>_trajectory` → `<arm>_<law>` → `<arm>_plant`,
+/// and the exchange of the docs/interface.md master between them.
+pub struct LoopFmus {
+    pub trajectory: Instance,
+    pub controller: Instance,
+    pub plant: Instance,
+    /// The names read or set by `exchange`: `q[i]`, `qd[i]`; the references; `tau[i]`.
+    pub plant_outputs: Vec<String>,
+    pub references: Vec<String>,
+    pub tau: Vec<String>,
+}
+
+/// What one exchange read: the plant's (q, q̇), the trajectory's (q_ref, q̇_ref, q̈_ref)
+/// and the controller's τ.
+pub struct Exchange {
+    pub measured: Vec<f64>,
+    pub reference: Vec<f64>,
+    pub effort: Vec<f64>,
+}
+
+impl LoopFmus {
+    /// Instantiated, not yet initialized (start values may be set first).
+    pub fn new(arm: &str, law: &str, n: usize) -> Self {
+        let plant_outputs = [joint_names("q", n), joint_names("qd", n)].concat();
+        let references = ["q_ref", "qd_ref", "qdd_ref"]
+            .iter()
+            .flat_map(|r| joint_names(r, n))
+            .collect();
+        Self {
+            trajectory: Instance::new(&format!("{arm}_trajectory")),
+            controller: Instance::new(&format!("{arm}_{law}")),
+            plant: Instance::new(&format!("{arm}_plant")),
+            plant_outputs,
+            references,
+            tau: joint_names("tau", n),
+        }
+    }
+
+    pub fn all(&self) -> [&Instance; 3] {
+        [&self.trajectory, &self.controller, &self.plant]
+    }
+
+    /// Every FMU initialized at t = 0, without a stop time.
+    pub fn initialize(&self) {
+        for fmu in self.all() {
+            fmu.initialize(0.0, None);
+        }
+    }
+
+    /// Read plant and trajectory outputs → set the controller's inputs → read `tau` → set
+    /// the plant's `tau`.
+    pub fn exchange(&self) -> Exchange {
+        let measured = self.plant.get(&as_strs(&self.plant_outputs));
+        let reference = self.trajectory.get(&as_strs(&self.references));
+        for (name, value) in self
+            .plant_outputs
+            .iter()
+            .chain(&self.references)
+            .zip(measured.iter().chain(&reference))
+        {
+            assert_eq!(self.controller.set(name, *value), OK, "{name}");
+        }
+        let effort = self.controller.get(&as_strs(&self.tau));
+        for (name, value) in self.tau.iter().zip(&effort) {
+            assert_eq!(self.plant.set(name, *value), OK, "{name}");
+        }
+        Exchange {
+            measured,
+            reference,
+            effort,
+        }
+    }
+
+    /// `fmi2DoStep(t, h)` on every FMU, each required to return fmi2OK (`context` goes into
+    /// the failure message).
+    pub fn step(&self, t: f64, h: f64, context: &str) {
+        for fmu in self.all() {
+            assert_eq!(
+                fmu.step(t, h),
+                OK,
+                "{context}{} at t = {t} (h = {h:e}): {:?}",
+                fmu.model,
+                fmu.messages().last()
+            );
+        }
     }
 }
