@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import shutil
 import subprocess
 import sys
 from ctypes import byref
@@ -70,6 +71,16 @@ def cargo(*args: str, timeout: float = 1800) -> str:
 # the shipped ones in fmus/. `cargo run` and builds without --workspace would compile the
 # dependencies a second time for another feature set.
 DEV_BUILD = REPO_ROOT / "target/debug"
+
+
+def find_omsimulator() -> str | None:
+    """OpenModelica's OMSimulator (on no package registry, README.md says how to build it):
+    `$OMSIMULATOR`, else `OMSimulator` on PATH, else bin/OMSimulator under the prefix
+    README's recipe installs to (/opt/oms) or /tmp/oms/install; None where there is none."""
+    for candidate in (os.environ.get("OMSIMULATOR"), shutil.which("OMSimulator"), "/opt/oms/bin/OMSimulator", "/tmp/oms/install/bin/OMSimulator"):
+        if candidate and os.access(candidate, os.X_OK):
+            return candidate
+    return None
 
 
 @cache

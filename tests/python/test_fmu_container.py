@@ -25,7 +25,6 @@ those start values).
 from __future__ import annotations
 
 import csv
-import os
 import shutil
 import subprocess
 import sys
@@ -35,7 +34,7 @@ from pathlib import Path
 import fmpy
 import numpy as np
 import pytest
-from conftest import SUMMARIES
+from conftest import SUMMARIES, find_omsimulator
 from fmpy.validation import validate_fmu
 from robofmu.master import ARMS, ClosedLoop, metrics, run_closed_loop
 from ssp_replay import extract_fmus, ssp_path
@@ -45,7 +44,7 @@ STEP = 1e-3
 TOL = 1e-9
 # One loop per arm, from three law families (plain, robust adaptive, sliding mode).
 SAMPLE = [("rr", "fbl"), ("scara", "asmc"), ("ur10", "marfbl")]
-OMSIMULATOR = os.environ.get("OMSIMULATOR") or shutil.which("OMSimulator")
+OMSIMULATOR = find_omsimulator()
 FMUCONTAINER = Path(sys.executable).with_name("fmucontainer")
 
 
@@ -164,7 +163,7 @@ def test_fmpy_runs_the_container_as_our_master_replays_it(arm, law, folder):
 @pytest.mark.parametrize("arm,law", SAMPLE)
 def test_omsimulator_imports_the_container_as_one_fmu(arm, law, folder, tmp_path):
     if OMSIMULATOR is None:
-        pytest.skip("skipped: no OMSimulator (set OMSIMULATOR or put it on PATH; README.md, 'OMSimulator')")
+        pytest.skip("skipped: no OMSimulator (not in OMSIMULATOR, on PATH, /opt/oms or /tmp/oms/install; README.md, 'OMSimulator')")
     fmu = container(arm, law, folder)
     result = tmp_path / "container.csv"
     proc = subprocess.run(

@@ -14,15 +14,13 @@ the result file at every point it holds equals the replay to ≤ 1e-9 relative (
 12 significant digits). The uniform run of `robofmu.master` (t_k = k·h, no remainder) is
 printed beside it.
 
-OMSimulator is on no package registry: the tests run when it is found (`OMSIMULATOR`, else
-`OMSimulator` on PATH) and are skipped otherwise; README.md says how to build it.
+OMSimulator is on no package registry: the tests run when it is found (conftest's
+`find_omsimulator`) and are skipped otherwise; README.md says how to build it.
 """
 
 from __future__ import annotations
 
 import csv
-import os
-import shutil
 import subprocess
 import zipfile
 from functools import cache
@@ -30,14 +28,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import SUMMARIES
+from conftest import SUMMARIES, find_omsimulator
 from robofmu.master import ARMS, LAWS, metrics, run_closed_loop
 from ssp_replay import component_parameters, extract_fmus, replay_points, ssd_file, ssp_path
 
-OMSIMULATOR = os.environ.get("OMSIMULATOR") or shutil.which("OMSimulator")
+OMSIMULATOR = find_omsimulator()
 pytestmark = pytest.mark.skipif(
     OMSIMULATOR is None,
-    reason="skipped: no OMSimulator (set OMSIMULATOR or put it on PATH; README.md, 'OMSimulator')",
+    reason="skipped: no OMSimulator (not in OMSIMULATOR, on PATH, /opt/oms or /tmp/oms/install; README.md, 'OMSimulator')",
 )
 
 STOP = 10.0

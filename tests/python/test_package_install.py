@@ -13,7 +13,6 @@ import os
 import shutil
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -110,41 +109,19 @@ def test_a_study_and_its_report_locally(installed, tmp_path):
 
 
 def test_a_study_on_a_dask_scheduler(installed, tmp_path):
+    from test_study import start_dask_scheduler, start_dask_worker, stop_processes
+
     folder, study = user_folder(tmp_path)
     procs: list[subprocess.Popen] = []
-    env = user_env(installed)
+    env, bin_dir = user_env(installed), installed / "bin"
     try:
-        scheduler_file = tmp_path / "scheduler.json"
-        procs.append(
-            subprocess.Popen(
-                [str(installed / "bin/dask"), "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard", "--scheduler-file", str(scheduler_file)],
-                cwd=tmp_path, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-            )
-        )
-        deadline = time.monotonic() + 60
-        while not scheduler_file.exists() and time.monotonic() < deadline:
-            time.sleep(0.1)
-        address = json.loads(scheduler_file.read_text())["address"]
+        address = start_dask_scheduler(tmp_path, procs, bin_dir=bin_dir, env=env)
         # The worker has only the installed package, in a home of its own.
-        home = tmp_path / "worker"
-        home.mkdir()
-        procs.append(
-            subprocess.Popen(
-                [str(installed / "bin/dask"), "worker", address, "--nthreads", "1", "--no-nanny", "--host", "127.0.0.1", "--no-dashboard", "--local-directory", str(home / "scratch")],
-                cwd=home, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-            )
-        )
+        start_dask_worker(address, tmp_path / "worker", "installed", procs, env=env, bin_dir=bin_dir)
         proc = run(installed, ["robofmu-study", "run", str(study), "--out", "results", "--scheduler", address, "--no-progress"], folder)
         assert proc.returncode == 0, proc.stdout + proc.stderr
         proc = run(installed, ["robofmu-study", "report", "results"], folder)
         assert proc.returncode == 0, proc.stdout + proc.stderr
         assert (folder / "results" / "summary.md").is_file()
     finally:
-        for p in reversed(procs):
-            if p.poll() is None:
-                p.terminate()
-        for p in procs:
-            try:
-                p.wait(timeout=30)
-            except subprocess.TimeoutExpired:
-                p.kill()
+        stop_processes(procs)

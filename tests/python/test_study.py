@@ -623,16 +623,17 @@ def test_scheduler_out_of_reach_and_workers_that_join_late(tmp_path):
         stop_processes(procs)
 
 
-def start_dask_scheduler(folder: Path, procs: list) -> str:
+def start_dask_scheduler(folder: Path, procs: list, bin_dir: Path = VENV_BIN, env: dict | None = None) -> str:
     """A `dask scheduler` process on 127.0.0.1 (a free port, working in ``folder``), added to
-    ``procs``; its address."""
+    ``procs``; its address. ``bin_dir``: where its `dask` is (default this venv's)."""
     import json
 
     scheduler_file = folder / "scheduler.json"
     procs.append(
         subprocess.Popen(
-            [str(VENV_BIN / "dask"), "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard", "--scheduler-file", str(scheduler_file)],
+            [str(bin_dir / "dask"), "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard", "--scheduler-file", str(scheduler_file)],
             cwd=folder,
+            env=env,
             stdout=subprocess.DEVNULL,
             stderr=subprocess.DEVNULL,
         )
@@ -643,13 +644,13 @@ def start_dask_scheduler(folder: Path, procs: list) -> str:
     return json.loads(scheduler_file.read_text())["address"]
 
 
-def start_dask_worker(address: str, home: Path, name: str, procs: list, env: dict | None = None) -> subprocess.Popen:
+def start_dask_worker(address: str, home: Path, name: str, procs: list, env: dict | None = None, bin_dir: Path = VENV_BIN) -> subprocess.Popen:
     """A single-threaded `dask worker` process without nanny, working in its own ``home``
     (no file shared with the client), added to ``procs``."""
     home.mkdir()
     worker = subprocess.Popen(
         [
-            str(VENV_BIN / "dask"), "worker", address, "--nthreads", "1", "--no-nanny", "--host", "127.0.0.1",
+            str(bin_dir / "dask"), "worker", address, "--nthreads", "1", "--no-nanny", "--host", "127.0.0.1",
             "--no-dashboard", "--local-directory", str(home / "scratch"), "--name", name,
         ],
         cwd=home,
