@@ -1,6 +1,9 @@
 """OpenModelica's OMSimulator runs every SSP package (fmus/ssp/<arm>_<law>.ssp) from its SSD
 alone, for the default experiment's 10 s, with the package's default parameter set and with
-a scenario set, and under several `--intervals` (result-file points): 10000, 3333 and 7.
+a scenario set, every 1 ms in the result file (`--intervals=10000`); one package per arm
+also under `--intervals` 3333 and 7 (result-file points). `--intervals` changes what
+OMSimulator writes, not the steps it makes, so more packages under it test OMSimulator's
+writer and not our FMUs: those runs took two thirds of the file's ~3 min.
 
 OMSimulator's fixed-step master ("oms-ma", from the SSD's org.openmodelica annotation;
 SystemWC::doStep of v3.0.0.post114) accumulates its time, t ← t + h, caps the last step at
@@ -44,6 +47,14 @@ TOL = 1e-9
 INTERVALS = (10000, 3333, 7)
 SETS = ("nominal", "time_varying_disturbance")
 LOOPS = [(arm, law) for arm in ARMS for law in LAWS]
+# Every package with every 1 ms written; the first law of each arm with the other intervals.
+RUNS = [(arm, law, parameter_set, INTERVALS[0]) for arm, law in LOOPS for parameter_set in SETS] + [
+    (arm, law, parameter_set, intervals)
+    for arm in ARMS
+    for law in LAWS[:1]
+    for parameter_set in SETS
+    for intervals in INTERVALS[1:]
+]
 
 
 def omsimulator_steps(stop: float, step: float) -> list[tuple[float, float]]:
@@ -92,9 +103,7 @@ def test_the_step_sequence_ends_on_a_remainder():
     assert steps[-1][1] < 1e-12 and steps[-1][0] + steps[-1][1] == STOP
 
 
-@pytest.mark.parametrize("intervals", INTERVALS)
-@pytest.mark.parametrize("parameter_set", SETS)
-@pytest.mark.parametrize("arm,law", LOOPS)
+@pytest.mark.parametrize("arm,law,parameter_set,intervals", RUNS)
 def test_omsimulator_runs_the_package_as_our_master_does(arm, law, parameter_set, intervals, tmp_path):
     ssp = package_for(arm, law, parameter_set, tmp_path)
     result = tmp_path / "result.csv"
