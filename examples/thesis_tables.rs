@@ -3,7 +3,7 @@
 //! of the thesis' qualitative findings.
 //!
 //! `cargo run --release --example thesis_tables` (writes the file; `-- --stdout` prints
-//! it instead). Every scenario is defined in `robofmu::scenarios`. The output is
+//! it instead; `-- --check` tests that the file is current, as the test command does). Every scenario is defined in `robofmu::scenarios`. The output is
 //! deterministic: fixed formatting, no timestamps, runs in a fixed order.
 
 use std::collections::BTreeMap;
@@ -11,9 +11,10 @@ use std::fmt::Write as _;
 
 use robofmu::control::Law;
 use robofmu::dynamics::{JointVector, Workspace, rr, ur10};
+use robofmu::findings::{self, FINDINGS, Verdict};
 use robofmu::scenarios::{
     self, DISTURBANCE_OMEGA, DISTURBANCE_ROWS, PlantUncertainty, STUDY_SEEDS, Scenario, TABLE_5_3_LAWS,
-    TABLE_5_3_THESIS, TABLE_5_6_LAWS, TABLE_5_9_EPSILONS, TABLE_5_9_LAWS, TABLE_5_10_LAWS,
+    TABLE_5_3_THESIS, TABLE_5_6_LAWS, TABLE_5_6_THESIS, TABLE_5_9_EPSILONS, TABLE_5_9_LAWS, TABLE_5_10_LAWS,
 };
 use robofmu::simulate::SimulationResult;
 
@@ -109,17 +110,7 @@ fn sig(x: f64) -> String {
 }
 
 fn law_label(law: Law) -> &'static str {
-    match law {
-        Law::InverseDynamics => "ID",
-        Law::Fbl => "FBL",
-        Law::Rfbl => "RFBL",
-        Law::Arfbl => "ARFBL",
-        Law::Marfbl => "MARFBL",
-        Law::Smc => "SMC",
-        Law::SmcErl => "SMC-ERL",
-        Law::SmcMerl => "SMC-MERL",
-        Law::Asmc => "ASMC",
-    }
+    findings::label(law)
 }
 
 fn find<'a>(outcomes: &'a [Outcome], table: &str, row: &str, law: Law) -> Option<&'a Outcome> {
@@ -324,52 +315,18 @@ fn verdict(holds: bool) -> &'static str {
 }
 
 fn findings(out: &mut String, outcomes: &[Outcome]) {
-    let _ = writeln!(out, "## The thesis' qualitative findings, checked\n");
+    let _ = writeln!(out, "## Further claims, checked on extra runs\n");
     let _ = writeln!(
         out,
-        "Each verdict below is computed from the runs above by the generator.\n"
+        "The comparisons between laws are judged in \"The thesis' findings, judged\" below; these \
+         claims need runs of their own (RR without disturbance, the ρ histories). Each verdict is \
+         computed from the runs by the generator.\n"
     );
-
-    // 1. Robust variants beat FBL on RR under uncertainty (table 5.3).
-    let _ = writeln!(
-        out,
-        "### 1. Robust variants beat plain FBL under uncertainty on RR (table 5.3)\n"
-    );
-    for (_, row) in DISTURBANCE_ROWS {
-        let fbl = summary(outcomes, "5.3", row, Law::Fbl).map(|s| s.rmse);
-        let mut parts = Vec::new();
-        let mut all = fbl.is_some();
-        for law in [Law::Rfbl, Law::Arfbl, Law::Marfbl] {
-            match (summary(outcomes, "5.3", row, law), fbl) {
-                (Some(s), Some(f)) => {
-                    all &= s.rmse < f;
-                    parts.push(format!(
-                        "{} {} ({:+.1} %)",
-                        law_label(law),
-                        sig(s.rmse),
-                        100.0 * (s.rmse / f - 1.0)
-                    ));
-                }
-                _ => {
-                    all = false;
-                    parts.push(format!("{} —", law_label(law)));
-                }
-            }
-        }
-        let fbl_text = fbl.map(sig).unwrap_or_else(|| "—".into());
-        let _ = writeln!(
-            out,
-            "- {row}: FBL {fbl_text}; {}. RFBL, ARFBL and MARFBL all below FBL: {}.",
-            parts.join(", "),
-            verdict(all)
-        );
-    }
-    out.push('\n');
 
     // 2. Sign law chatters; boundary layer removes it at the price of a bounded error.
     let _ = writeln!(
         out,
-        "### 2. The sign law chatters; the boundary layer removes it at the price of a bounded error (RR, no disturbance)\n"
+        "### 1. The sign law chatters; the boundary layer removes it at the price of a bounded error (RR, no disturbance)\n"
     );
     for (sign_row, smooth_row, name) in [
         ("RFBL sign law", "RFBL boundary layer", "RFBL"),
@@ -424,7 +381,7 @@ fn findings(out: &mut String, outcomes: &[Outcome]) {
     // 3. ρ evolution (fig. 5.6).
     let _ = writeln!(
         out,
-        "### 3. ARFBL's ρ grows monotonically; MARFBL's stays near the bound-derived value (RR, fig. 5.6)\n"
+        "### 2. ARFBL's ρ grows monotonically; MARFBL's stays near the bound-derived value (RR, fig. 5.6)\n"
     );
     let arfbl = summary(outcomes, "finding", "ARFBL", Law::Arfbl);
     let marfbl = summary(outcomes, "finding", "MARFBL", Law::Marfbl);
@@ -484,31 +441,6 @@ fn findings(out: &mut String, outcomes: &[Outcome]) {
         }
         _ => {
             let _ = writeln!(out, "- no result (see the failures below).");
-        }
-    }
-    out.push('\n');
-
-    // 4. UR10: SMC-ERL beats ASMC.
-    let _ = writeln!(out, "### 4. On the UR10, SMC-ERL beats ASMC (tables 5.9, 5.10)\n");
-    let mut rows: Vec<(&str, String)> = TABLE_5_9_EPSILONS.iter().map(|e| ("5.9", format!("ε = {e}"))).collect();
-    rows.extend(DISTURBANCE_ROWS.iter().map(|(_, r)| ("5.10", r.to_string())));
-    for (table, row) in rows {
-        match (
-            summary(outcomes, table, &row, Law::SmcErl),
-            summary(outcomes, table, &row, Law::Asmc),
-        ) {
-            (Some(erl), Some(asmc)) => {
-                let _ = writeln!(
-                    out,
-                    "- table {table}, {row}: SMC-ERL {} vs ASMC {}: {}.",
-                    sig(erl.rmse),
-                    sig(asmc.rmse),
-                    verdict(erl.rmse < asmc.rmse)
-                );
-            }
-            _ => {
-                let _ = writeln!(out, "- table {table}, {row}: no result.");
-            }
         }
     }
     out.push('\n');
@@ -649,17 +581,26 @@ fn table_remarks(out: &mut String, outcomes: &[Outcome]) {
         .collect();
     if !spreads.is_empty() && !ratios.is_empty() {
         let worst = spreads.iter().fold(0.0f64, |a, b| a.max(*b));
+        let thesis_spread = TABLE_5_6_THESIS
+            .iter()
+            .map(|row| {
+                let (lo, hi) = row
+                    .iter()
+                    .fold((f64::INFINITY, 0.0f64), |(lo, hi), v| (lo.min(*v), hi.max(*v)));
+                100.0 * (hi - lo) / lo
+            })
+            .fold(0.0f64, f64::max);
         let mean_ratio = ratios.iter().sum::<f64>() / ratios.len() as f64;
         let _ = writeln!(
             out,
-            "- Table 5.6: the thesis' four laws agree to 0.1 %; ours spread by up to {:.1} % within a row. \
-             The thesis ran RFBL with P = I and K_P = 1000, whose z weights e by 1/(2k_p), so its robust \
+            "- Table 5.6: the thesis' four laws agree to {:.1} %; ours spread by up to {:.1} % within a row. \
+             The thesis ran RFBL with P = I and its high K_P, whose z weights e by 1/(2k_p), so its robust \
              term was negligible beside the PD gains (its own explanation, eq. 4.32); the gain rule's \
              P = diag(K_P, I) and sampled-loop ε make the layer raise the PD gains (docs/control.md §5). \
              Our absolute values are on average {:.1}× smaller; nearly all of our error is the first \
              second's transient, so the thesis' larger common value points to a setup difference it does \
-             not print (initial state, the prismatic joint's π/4 m amplitude, or its integrator).",
-            worst, mean_ratio
+             not print (initial state, the prismatic joint's amplitude, or its integrator).",
+            thesis_spread, worst, mean_ratio
         );
     }
     // Table 5.9: trends in ε.
@@ -690,16 +631,20 @@ fn table_remarks(out: &mut String, outcomes: &[Outcome]) {
             ));
         }
     }
+    let rule_epsilon = gain_value::<6>(Law::Rfbl, "ur10", &[], "epsilon").unwrap_or(f64::NAN);
     if !trends.is_empty() {
         let _ = writeln!(
             out,
             "- Table 5.9 (thesis: every law's RMSE rises with ε, RFBL nearly flat): ours {}. RFBL's ε is in \
-             units of z = Gᵀ Q ξ; with the thesis' P = I, z ≈ e/2000 + 0.005 ė on the UR10 gains, so every \
-             ε of the table kept RFBL inside its layer with a negligible robust term: flat. With the rule's \
-             P = diag(K_P, I), z = (ė + ζω e)/k_d, and the table's ε are 5–50× the rule's own ε: the layer \
-             gain ρ/(ε k_d) falls as 1/ε and RFBL's RMSE rises with ε like the sliding laws'. The sliding \
-             laws' ε is in units of s.",
-            trends.join("; ")
+             units of z = Gᵀ Q ξ; with the thesis' P = I, z weights e by 1/(2k_p) and ė by 1/(2k_d) on its \
+             UR10 gains, so every ε of the table kept RFBL inside its layer with a negligible robust term: \
+             flat. With the rule's P = diag(K_P, I), z = (ė + ζω e)/k_d, and the table's ε are {}–{}× the \
+             rule's own ε ({}): the layer gain ρ/(ε k_d) falls as 1/ε and RFBL's RMSE rises with ε like the \
+             sliding laws'. The sliding laws' ε is in units of s.",
+            trends.join("; "),
+            sig(TABLE_5_9_EPSILONS[0] / rule_epsilon),
+            sig(TABLE_5_9_EPSILONS[TABLE_5_9_EPSILONS.len() - 1] / rule_epsilon),
+            sig(rule_epsilon)
         );
     }
     if let (Some(rfbl), Some(erl), Some(asmc), Some(rfbl0), Some(erl0)) = (
@@ -713,11 +658,13 @@ fn table_remarks(out: &mut String, outcomes: &[Outcome]) {
             out,
             "- Table 5.10: with a constant disturbance RFBL {} < SMC-ERL {} < ASMC {}: RFBL most resilient \
              under disturbance, as the thesis reports: {}. Without disturbance the thesis has SMC-ERL best \
-             (0.0336 vs RFBL 0.1057); ours: SMC-ERL {} vs RFBL {} (see finding 5 for the K1 that decides it).",
+             ({} vs RFBL {}); ours: SMC-ERL {} vs RFBL {} (section 3 above shows the K1 that decides it).",
             sig(rfbl),
             sig(erl),
             sig(asmc),
             verdict(rfbl < erl && erl < asmc),
+            findings::thesis_value("5.10", "No Error", Law::SmcErl).map_or("—".into(), sig),
+            findings::thesis_value("5.10", "No Error", Law::Rfbl).map_or("—".into(), sig),
             sig(erl0),
             sig(rfbl0)
         );
@@ -746,7 +693,7 @@ fn gain_value<const N: usize>(law: Law, arm: &str, overrides: &[(&'static str, f
 fn ur10_explanations(out: &mut String, outcomes: &[Outcome]) {
     let _ = writeln!(
         out,
-        "### 5. Why ASMC and SMC-ERL do what they do on our UR10
+        "### 3. Why ASMC and SMC-ERL do what they do on our UR10
 "
     );
     let mut ws = Workspace::new();
@@ -912,36 +859,11 @@ fn interval_grid(out: &mut String, study: &Study, table: &str, rows: &[String], 
     out.push('\n');
 }
 
-/// Whether interval `a` lies wholly below `b` (their 95 % intervals do not overlap).
-fn clearly_below(a: &Interval, b: &Interval) -> bool {
-    a.mean + a.half < b.mean - b.half
-}
-
 fn best<'a>(study: &'a Study, table: &str, row: &str, laws: &[Law]) -> Option<(Law, &'a Interval)> {
     laws.iter()
         .filter_map(|l| cell(study, table, row, *l).map(|i| (*l, i)))
         .min_by(|a, b| a.1.mean.total_cmp(&b.1.mean))
 }
-
-fn worst<'a>(study: &'a Study, table: &str, row: &str, laws: &[Law]) -> Option<(Law, &'a Interval)> {
-    laws.iter()
-        .filter_map(|l| cell(study, table, row, *l).map(|i| (*l, i)))
-        .max_by(|a, b| a.1.mean.total_cmp(&b.1.mean))
-}
-
-/// Why the sliding laws trail on RR (finding 5.3).
-const SLIDING_REACHING: &str = "Both sliding laws use the constant reaching law: off the surface s moves at most \
-     at ρ/D, so the initial error takes longer to remove than under the PD-like laws (the thesis' own \
-     explanation). With the rule's reaching margin and per-joint ρ the gap is small on RR; ASMC starts \
-     from SMC's ρ, so the two are close.";
-
-/// Why one ε per row of table 5.9 is not one layer (finding 5.9).
-const EPSILON_UNITS: &str = "Where it differs: table 5.9 gives every law the same ε, but ε is in units of s \
-     for the sliding laws (rad/s) and of z for RFBL (rad, z = (ė + ζω e)/k_d with our P), so one number is a \
-     different layer per law; ASMC's ρ adapts (eq. 4.35) under its sampled-loop ceiling instead of climbing \
-     to a cap; and SMC-MERL's finite-time surface is stiffer than SMC-ERL's linear one near e = 0 (slope up \
-     to 2ω = 40 1/s at its error floor against λ = 20 1/s), so where it is lowest its surface, not its \
-     reaching law, is why.";
 
 /// From when the torque-limit row is judged again: after the start-up clipping.
 const AFTER_START_UP: f64 = 3.0;
@@ -1116,7 +1038,6 @@ fn seed_section(out: &mut String, study: &Study, disturbance_rows: &[String], ep
         STUDY_SEEDS.start(),
         STUDY_SEEDS.end()
     );
-    let disturbed: Vec<String> = disturbance_rows[1..].to_vec();
     for (table, title, rows, laws) in [
         ("5.3", "RR", disturbance_rows, &TABLE_5_3_LAWS[..]),
         ("5.6", "SCARA", disturbance_rows, &TABLE_5_6_LAWS[..]),
@@ -1126,199 +1047,102 @@ fn seed_section(out: &mut String, study: &Study, disturbance_rows: &[String], ep
         let _ = writeln!(out, "### Table {table}: {title}\n");
         interval_grid(out, study, table, rows, laws);
     }
+}
 
-    let _ = writeln!(out, "### The thesis' findings, re-judged on these distributions\n");
-    let robust = [Law::Rfbl, Law::Arfbl, Law::Marfbl];
-    // 5.3: ARFBL/MARFBL lowest in every row.
-    let mut lines = Vec::new();
-    for row in &disturbed {
-        if let Some((law, i)) = best(study, "5.3", row, &TABLE_5_3_LAWS) {
-            lines.push(format!("{row}: lowest {} {}", law_label(law), interval_text(Some(i))));
-        }
-    }
-    let adaptive_best = disturbed.iter().all(|row| {
-        best(study, "5.3", row, &TABLE_5_3_LAWS).is_some_and(|(l, _)| matches!(l, Law::Arfbl | Law::Marfbl))
-    });
+/// Every finding of `robofmu::findings`, judged by its rule on the thesis' printed table, on
+/// our tables' runs and on the means over the plant seeds.
+fn judged_findings(out: &mut String, outcomes: &[Outcome], study: &Study) {
+    let _ = writeln!(out, "## The thesis' findings, judged\n");
     let _ = writeln!(
         out,
-        "- **5.3: ARFBL and MARFBL have the lowest RMSE in every row** — {}. {}.{}",
-        verdict(adaptive_best),
-        lines.join("; "),
-        if adaptive_best {
-            ""
-        } else {
-            " Because: with the rule every robust FBL law and SMC-ERL/MERL share one sampled-loop rate \
-             inside their layers; RFBL holds its full ρ from t = 0 while ARFBL and MARFBL start at ρ = 0 \
-             and act like FBL until ρ has grown, so the fixed-ρ laws win the initial transient"
-        }
+        "Each finding of chapter 5 once, with the rule that decides it (`src/findings.rs`, where \
+         the rules are unit-tested), judged by that rule on three sets of cells: the thesis' printed \
+         table, our tables above (each table's own plant seed) and the means over the {} plant seeds \
+         below. A finding that fails on the thesis' own table is a contradiction inside the thesis: \
+         its text says what its table does not.\n",
+        STUDY_SEEDS.clone().count()
     );
-    // 5.3: robust FBL better than FBL (thesis: by 35–40 %).
-    let mut ratios = Vec::new();
-    let mut all_better = true;
-    for row in &disturbed {
-        if let (Some(fbl), Some((law, r))) = (cell(study, "5.3", row, Law::Fbl), best(study, "5.3", row, &robust)) {
-            ratios.push(format!(
-                "{row}: {} {} vs FBL {}",
-                law_label(law),
-                interval_text(Some(r)),
-                interval_text(Some(fbl))
-            ));
-            all_better &= clearly_below(r, fbl) && r.mean <= 0.8 * fbl.mean;
-        }
-    }
     let _ = writeln!(
         out,
-        "- **5.3: the robust FBL family beats FBL (thesis: by 35–40 %)** — {} (≥ 20 % and the intervals \
-         apart in every disturbed row): {}.",
-        verdict(all_better),
-        ratios.join("; ")
+        "| table | the thesis says | rule | on the thesis' table | on our tables | on our {}-seed means |\n\
+         |---|---|---|---|---|---|",
+        STUDY_SEEDS.clone().count()
     );
-    // 5.3: SMC/ASMC worse than the robust FBL laws; ASMC worst under a constant disturbance.
-    let constant = "Constant Error";
-    let sliding_worse = disturbed.iter().all(|row| {
-        let best_robust = best(study, "5.3", row, &robust).map(|x| x.1.mean).unwrap_or(f64::NAN);
-        [Law::Smc, Law::Asmc]
-            .iter()
-            .all(|l| cell(study, "5.3", row, *l).is_some_and(|i| i.mean > best_robust))
-    });
-    let asmc_worst_constant = worst(study, "5.3", constant, &TABLE_5_3_LAWS).is_some_and(|(l, _)| l == Law::Asmc);
-    let _ = writeln!(
-        out,
-        "- **5.3: SMC and ASMC track worse than the robust FBL laws** — {}; **ASMC worst under a constant \
-         disturbance** — {} (worst: {}). {}",
-        verdict(sliding_worse),
-        verdict(asmc_worst_constant),
-        worst(study, "5.3", constant, &TABLE_5_3_LAWS).map_or("—".into(), |(l, i)| format!(
-            "{} {}",
-            law_label(l),
-            interval_text(Some(i))
-        )),
-        SLIDING_REACHING
-    );
-    if !asmc_worst_constant {
+    for f in FINDINGS {
+        let thesis = findings::judge(f, |row, law| findings::thesis_value(f.table, row, law));
+        let ours = findings::judge(f, |row, law| summary(outcomes, f.table, row, law).map(|s| s.rmse));
+        let seeds = findings::judge(f, |row, law| cell(study, f.table, row, law).map(|i| i.mean));
         let _ = writeln!(
             out,
-            "  Where it differs: FBL, the one law without a term for the uncertainty, is the worst under a \
-             constant disturbance; ASMC's ρ₀ covers the declared disturbance (the thesis' ASMC started from \
-             ρ₀ = 10 and had to learn it, the \"ASMC thesis gains\" runs)."
+            "| {} | {} | {}; rows: {} | {} | {} | {} |",
+            f.table,
+            f.statement,
+            f.claim.describe(),
+            f.rows.join(", "),
+            verdict_text(&thesis),
+            verdict_text(&ours),
+            verdict_text(&seeds)
         );
     }
-    // 5.6: all four nearly equal.
-    let mut spread_lines = Vec::new();
-    let mut equal = true;
-    for row in &disturbed {
-        let means: Vec<f64> = TABLE_5_6_LAWS
-            .iter()
-            .filter_map(|l| cell(study, "5.6", row, *l).map(|i| i.mean))
-            .collect();
-        let (lo, hi) = means
-            .iter()
-            .fold((f64::INFINITY, 0.0f64), |(a, b), m| (a.min(*m), b.max(*m)));
-        equal &= hi / lo - 1.0 < 0.01;
-        spread_lines.push(format!("{row}: spread {} %", sig(100.0 * (hi / lo - 1.0))));
-    }
-    let _ = writeln!(
-        out,
-        "- **5.6: on SCARA all four FBL laws have the same RMSE (within 1 %)** — {}: {}.{}",
-        verdict(equal),
-        spread_lines.join("; "),
-        if equal {
-            ""
-        } else {
-            " Because: the thesis ran RFBL with P = I, whose z = q₂e + q₄ė weights e by 1/(2k_p) = 0.0005 \
-             at K_P = 1000, so its robust term adds almost nothing to the high PD gains (its own eq. 4.32 \
-             argument); with P = diag(K_P, I) and ε at the sampled-loop limit (docs/control.md §5) the \
-             layer raises the PD gains and RFBL/ARFBL/MARFBL track better than FBL"
-        }
-    );
-    // 5.9: RMSE grows with ε for every law; ASMC highest, SMC-ERL lowest; RFBL flat.
-    let mut grows = Vec::new();
-    for law in TABLE_5_9_LAWS {
-        let means: Vec<f64> = epsilon_rows
-            .iter()
-            .filter_map(|row| cell(study, "5.9", row, law).map(|i| i.mean))
-            .collect();
-        let increasing = means.windows(2).all(|w| w[1] >= w[0]);
-        grows.push((law, increasing, means));
-    }
-    let all_grow = grows.iter().all(|(_, inc, _)| *inc);
-    let text: Vec<String> = grows
-        .iter()
-        .map(|(l, inc, m)| {
-            format!(
-                "{} {} ({} → {})",
-                law_label(*l),
-                if *inc { "grows" } else { "does not grow" },
-                sig(*m.first().unwrap_or(&f64::NAN)),
-                sig(*m.last().unwrap_or(&f64::NAN))
-            )
-        })
-        .collect();
-    let _ = writeln!(
-        out,
-        "- **5.9: RMSE grows with ε for every law** — {}: {}. A wider layer is a softer loop inside it \
-         (gain ∝ 1/ε), hence a larger bounded error.",
-        verdict(all_grow),
-        text.join("; ")
-    );
-    let mut order_holds = true;
-    let mut order = Vec::new();
-    for row in epsilon_rows {
-        let (b, w) = (
-            best(study, "5.9", row, &TABLE_5_9_LAWS),
-            worst(study, "5.9", row, &TABLE_5_9_LAWS),
-        );
-        order_holds &= b.is_some_and(|x| x.0 == Law::SmcErl) && w.is_some_and(|x| x.0 == Law::Asmc);
-        order.push(format!(
-            "{row}: lowest {}, highest {}",
-            b.map_or("—", |x| law_label(x.0)),
-            w.map_or("—", |x| law_label(x.0))
-        ));
-    }
-    let _ = writeln!(
-        out,
-        "- **5.9: SMC-ERL lowest and ASMC highest at every ε** — {}: {}. {}",
-        verdict(order_holds),
-        order.join("; "),
-        EPSILON_UNITS
-    );
-    // 5.10: SMC-ERL best without disturbance; RFBL best with; ASMC worst everywhere.
-    let none = cell(study, "5.10", "No Error", Law::SmcErl)
-        .zip(cell(study, "5.10", "No Error", Law::Rfbl))
-        .is_some_and(|(erl, rfbl)| erl.mean < rfbl.mean);
-    let rfbl_with = ["Constant Error", "Time-varying Error"]
-        .iter()
-        .all(|row| best(study, "5.10", row, &TABLE_5_10_LAWS).is_some_and(|(l, _)| l == Law::Rfbl));
-    let asmc_worst = disturbed
-        .iter()
-        .all(|row| worst(study, "5.10", row, &TABLE_5_10_LAWS).is_some_and(|(l, _)| l == Law::Asmc));
-    let _ = writeln!(
-        out,
-        "- **5.10: SMC-ERL best without disturbance** — {}; **RFBL best under disturbances** — {}; \
-         **ASMC worst in every row** — {}. Means: {}. ASMC's constant reaching law is the slowest to \
-         remove the initial error (the thesis' explanation). RFBL beats SMC-ERL in every row here: both \
-         have their fast mode at the sampled-loop rate inside their layers, but RFBL's layer also \
-         stiffens the position loop to K̃_P = k_p + ρ/(2ε) ≈ 6 600 1/s² (docs/control.md §5), while \
-         SMC-ERL's error decays on its surface at λ = 20 1/s.",
-        verdict(none),
-        verdict(rfbl_with),
-        verdict(asmc_worst),
-        disturbed
-            .iter()
-            .map(|row| {
-                let cells: Vec<String> = TABLE_5_10_LAWS
-                    .iter()
-                    .map(|l| format!("{} {}", law_label(*l), interval_text(cell(study, "5.10", row, *l))))
-                    .collect();
-                format!("{row}: {}", cells.join(", "))
-            })
-            .collect::<Vec<_>>()
-            .join("; ")
-    );
     out.push('\n');
 }
 
-fn main() {
+fn verdict_text(v: &Verdict) -> String {
+    match v {
+        Verdict::Holds => "**holds**".into(),
+        // The first few failing comparisons: enough to see why, short enough for a table cell.
+        Verdict::Fails(why) if why.len() > 4 => {
+            format!("**does not hold**: {}; and {} more", why[..4].join("; "), why.len() - 4)
+        }
+        Verdict::Fails(why) => format!("**does not hold**: {}", why.join("; ")),
+        Verdict::Missing(what) => format!("no result ({what})"),
+    }
+}
+
+/// The rows of tables 5.3, 5.6 and 5.10 as the document prints them: the nominal row first.
+fn disturbance_rows() -> Vec<String> {
+    std::iter::once(scenarios::NOMINAL_ROW.to_string())
+        .chain(DISTURBANCE_ROWS.iter().map(|(_, r)| r.to_string()))
+        .collect()
+}
+
+/// `--check`: a cheap test that docs/thesis_tables.md is current. Tables 5.3 (RR) and 5.10
+/// (UR10) run again (28 runs of 10 s, seconds in a dev build) and their sections, every
+/// number of the two tables, must appear in the file exactly as written; the whole file is
+/// regenerated by the command in its header (about 40 s in a release build).
+fn check_current() -> std::process::ExitCode {
+    let document = std::fs::read_to_string(OUTPUT).unwrap_or_default();
+    let mut outcomes = run_all(scenarios::table_5_3());
+    outcomes.extend(run_all(scenarios::table_5_10()));
+    let rows = disturbance_rows();
+    let mut stale = Vec::new();
+    for (table, title, laws) in [
+        ("5.3", "RR", &TABLE_5_3_LAWS[..]),
+        ("5.10", "UR10", &TABLE_5_10_LAWS[..]),
+    ] {
+        let mut section = String::new();
+        table_section(&mut section, &outcomes, table, title, &rows, laws, "N·m");
+        if !document.contains(&section) {
+            stale.push(table);
+        }
+    }
+    if stale.is_empty() {
+        eprintln!("{OUTPUT}: tables 5.3 and 5.10 are current");
+        std::process::ExitCode::SUCCESS
+    } else {
+        eprintln!(
+            "{OUTPUT} is stale: table {} differs from a run of today's code; \
+             regenerate it with `cargo run --release --example thesis_tables`",
+            stale.join(" and ")
+        );
+        std::process::ExitCode::FAILURE
+    }
+}
+
+fn main() -> std::process::ExitCode {
+    if std::env::args().any(|a| a == "--check") {
+        return check_current();
+    }
     let to_stdout = std::env::args().any(|a| a == "--stdout");
     let mut outcomes = Vec::new();
     outcomes.extend(run_all(scenarios::table_5_3()));
@@ -1352,9 +1176,7 @@ fn main() {
     let _ = writeln!(out, "{}", uncertainty_line("SCARA", &scenarios::scara_uncertainty()));
     let _ = writeln!(out, "{}\n", uncertainty_line("UR10", &scenarios::ur10_uncertainty()));
 
-    let disturbance_rows: Vec<String> = std::iter::once(scenarios::NOMINAL_ROW.to_string())
-        .chain(DISTURBANCE_ROWS.iter().map(|(_, r)| r.to_string()))
-        .collect();
+    let disturbance_rows = disturbance_rows();
     table_section(
         &mut out,
         &outcomes,
@@ -1405,6 +1227,7 @@ fn main() {
     study.extend(seed_study(&scenarios::table_5_9()));
     study.extend(seed_study(&scenarios::table_5_10()));
     seed_section(&mut out, &study, &disturbance_rows, &epsilon_rows);
+    judged_findings(&mut out, &outcomes, &study);
     let mut imperfect = BTreeMap::new();
     imperfect.extend(seed_study(&scenarios::imperfection_rows(&scenarios::table_5_3())));
     imperfect.extend(seed_study(&scenarios::imperfection_rows(&scenarios::table_5_6())));
@@ -1418,4 +1241,5 @@ fn main() {
         std::fs::write(OUTPUT, &out).expect("write docs/thesis_tables.md");
         eprintln!("wrote {OUTPUT}");
     }
+    std::process::ExitCode::SUCCESS
 }

@@ -12,7 +12,8 @@
 #     linux64 and win64 libraries on their platforms, win64 under Wine (scripts/platforms.sh).
 #  5. Artefacts the Python tests use: the dynamics, closed-loop and URDF dumps, the scenario
 #     parameters (robofmu.master takes the tables' plants from them); the study files
-#     of examples/studies/ checked against robofmu::scenarios.
+#     of examples/studies/ checked against robofmu::scenarios, docs/thesis_tables.md's tables
+#     5.3 and 5.10 against a run of them.
 #  6. pytest over tests/python (the robofmu Python package of python/ included: its batch
 #     studies start local and real Dask clusters on 127.0.0.1), in two processes
 #     (pytest-xdist; `--dist worksteal`: an idle process takes tests queued for the other,
@@ -188,12 +189,16 @@ free_disk "the win64 test builds and the Wine prefix" target/x86_64-pc-windows-g
 # The Pinocchio oracle, the URDF and FMU-vs-native tests run these examples themselves (dev
 # builds, as tests/python/conftest.py's `example` makes them); building them here keeps
 # compile errors in this log and compile time out of pytest's.
-step "cargo build --workspace --example dynamics_dump --example closed_loop_dump --example scenario_params --example urdf_dump --example thesis_studies"
+step "cargo build --workspace --example dynamics_dump --example closed_loop_dump --example scenario_params --example urdf_dump --example thesis_studies --example thesis_tables"
 cargo build --workspace --example dynamics_dump --example closed_loop_dump --example scenario_params \
-    --example urdf_dump --example thesis_studies
+    --example urdf_dump --example thesis_studies --example thesis_tables
 # The study files of examples/studies/ are written from robofmu::scenarios: stale ones fail.
 step "target/debug/examples/thesis_studies --check"
 target/debug/examples/thesis_studies --check
+# docs/thesis_tables.md: tables 5.3 and 5.10 run again (about a second) and must appear in
+# it as written; a stale document fails.
+step "target/debug/examples/thesis_tables --check"
+target/debug/examples/thesis_tables --check
 
 # --- 6. Python tests ---------------------------------------------------------------------
 step "pytest tests/python -n 2 --dist worksteal"

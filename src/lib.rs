@@ -19,6 +19,7 @@ pub mod arm_file;
 pub mod arms;
 pub mod control;
 pub mod dynamics;
+pub mod findings;
 pub mod fmi2;
 pub mod fmu;
 pub mod imperfection;
