@@ -230,31 +230,59 @@ fn table_section(
 
 /// "kp = 1000" when every joint has the same value, "lambda = (20, 30, 50, 30)" otherwise.
 fn gain_list<const N: usize>(law: Law, arm: &str, overrides: &[(&'static str, f64)]) -> String {
-    let mut groups: BTreeMap<usize, (String, Vec<f64>)> = BTreeMap::new();
-    let mut order: Vec<String> = Vec::new();
-    for p in law.parameters::<N>(arm) {
+    group_gains(law.parameters::<N>(arm).into_iter().map(|p| {
         let value = overrides
             .iter()
             .find(|(n, _)| *n == p.name)
             .map(|(_, v)| *v)
             .unwrap_or(p.default);
-        let base = p.name.split('[').next().unwrap_or(&p.name).to_owned();
-        let index = match order.iter().position(|b| *b == base) {
-            Some(i) => i,
-            None => {
-                order.push(base.clone());
-                order.len() - 1
-            }
-        };
-        groups.entry(index).or_insert_with(|| (base, Vec::new())).1.push(value);
+        (p.name, value)
+    }))
+}
+
+/// The law's gains with the thesis' printed ones (`design.preset = 1`) for built-in `arm`.
+fn preset_gain_list<const N: usize>(law: Law, arm: &str) -> String {
+    let Some(nominal) = robofmu::control::params::builtin_arm::<N>(arm) else {
+        return "—".into();
+    };
+    match law.resolved_parameters(&nominal, &[("design.preset", 1.0)]) {
+        Ok(list) => group_gains(
+            list.into_iter()
+                .filter(|p| !p.name.starts_with("design."))
+                .map(|p| (p.name, p.default)),
+        ),
+        Err(error) => format!("({error})"),
+    }
+}
+
+/// A gain to four significant digits without trailing zeros (`120`, `0.01`, `3.196`).
+fn gain_text(v: f64) -> String {
+    let text = sig(v);
+    if text.contains('.') && !text.contains('e') {
+        text.trim_end_matches('0').trim_end_matches('.').to_owned()
+    } else {
+        text
+    }
+}
+
+/// `name = value` per gain, a vector's entries together (`kp = (1, 2)`, or `kp = 1` when
+/// all are equal), each value to four significant digits.
+fn group_gains(gains: impl Iterator<Item = (String, f64)>) -> String {
+    let mut groups: Vec<(String, Vec<f64>)> = Vec::new();
+    for (name, value) in gains {
+        let base = name.split('[').next().unwrap_or(&name).to_owned();
+        match groups.iter_mut().find(|(b, _)| *b == base) {
+            Some((_, values)) => values.push(value),
+            None => groups.push((base, vec![value])),
+        }
     }
     let parts: Vec<String> = groups
-        .values()
+        .iter()
         .map(|(name, values)| {
             if values.iter().all(|v| *v == values[0]) {
-                format!("{name} = {}", values[0])
+                format!("{name} = {}", gain_text(values[0]))
             } else {
-                let list: Vec<String> = values.iter().map(|v| v.to_string()).collect();
+                let list: Vec<String> = values.iter().map(|v| gain_text(*v)).collect();
                 format!("{name} = ({})", list.join(", "))
             }
         })
@@ -367,7 +395,7 @@ fn findings(out: &mut String, outcomes: &[Outcome]) {
                          V and the sign law cannot hold z = 0. The SMC's switching term, ρ in N·m, has the \
                          authority (see the table-5.3 remark below).",
                         sig(kp * sign.final_max_error),
-                        rho
+                        sig(rho)
                     );
                 }
             }
@@ -553,10 +581,10 @@ fn table_remarks(out: &mut String, outcomes: &[Outcome]) {
             sig(fbl / smc),
             sig(fbl),
             sig(rfbl),
-            rho2,
+            sig(rho2),
             sig(d22),
             sig(rho2 / d22),
-            rho_rfbl,
+            sig(rho_rfbl),
             ours_lo,
             ours_hi,
             theirs_lo,
@@ -769,12 +797,15 @@ fn ur10_explanations(out: &mut String, outcomes: &[Outcome]) {
 const T_975_29: f64 = 2.045;
 
 /// RMSE over the seeds of one cell.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 struct Interval {
     mean: f64,
     /// Half-width of the 95 % interval of the mean.
     half: f64,
     seeds: usize,
+    /// The RMSE of each plant seed, in the order of [`STUDY_SEEDS`] (one value for a row
+    /// without perturbation): what the paired comparisons of the findings read.
+    by_seed: Vec<f64>,
 }
 
 impl Interval {
@@ -790,6 +821,7 @@ impl Interval {
                 0.0
             },
             seeds: values.len(),
+            by_seed: Vec::new(),
         }
     }
 }
@@ -823,12 +855,16 @@ fn seed_study<const N: usize>(list: &[Scenario<N>]) -> Study {
     }
     list.iter()
         .zip(results)
-        .map(|(s, mut values)| {
-            // Order-independent result (the threads finish in any order).
+        .map(|(s, by_seed)| {
+            // The statistics from the sorted values: a sum in a fixed order of the values.
+            let mut values = by_seed.clone();
             values.sort_by(f64::total_cmp);
             (
                 (s.table.to_owned(), s.row.clone(), law_label(s.law)),
-                Interval::of(&values),
+                Interval {
+                    by_seed,
+                    ..Interval::of(&values)
+                },
             )
         })
         .collect()
@@ -969,7 +1005,7 @@ fn imperfection_section(out: &mut String, study: &Study, imperfect: &Study) {
         scenarios::DELAY_STEPS,
     );
     let mut merged = study.clone();
-    merged.extend(imperfect.iter().map(|(k, v)| (k.clone(), *v)));
+    merged.extend(imperfect.iter().map(|(k, v)| (k.clone(), v.clone())));
     let all_rows: Vec<String> = std::iter::once(base).chain(rows).map(str::to_owned).collect();
     let tables: [(&str, &str, &[Law], StartUpLine); 3] = [
         ("5.3", "RR", &TABLE_5_3_LAWS, &|out| {
@@ -1051,40 +1087,124 @@ fn seed_section(out: &mut String, study: &Study, disturbance_rows: &[String], ep
 
 /// Every finding of `robofmu::findings`, judged by its rule on the thesis' printed table, on
 /// our tables' runs and on the means over the plant seeds.
-fn judged_findings(out: &mut String, outcomes: &[Outcome], study: &Study) {
+fn judged_findings(out: &mut String, outcomes: &[Outcome], study: &Study, preset: &Study) {
     let _ = writeln!(out, "## The thesis' findings, judged\n");
     let _ = writeln!(
         out,
         "Each finding of chapter 5 once, with the rule that decides it (`src/findings.rs`, where \
          the rules are unit-tested), judged by that rule on three sets of cells: the thesis' printed \
-         table, our tables above (each table's own plant seed) and the means over the {} plant seeds \
-         below. A finding that fails on the thesis' own table is a contradiction inside the thesis: \
-         its text says what its table does not.\n",
-        STUDY_SEEDS.clone().count()
+         table, our tables above (each table's own plant seed), the means over the {n} plant seeds \
+         above (the gain rule's gains) and the means over the same seeds with the thesis' printed \
+         gains (`design.preset = 1`); beside a mean's verdict, on how many seeds the rule holds \
+         when judged on that seed's cells alone (a paired comparison). A finding that fails on the thesis' own table is a \
+         contradiction inside the thesis: its text says what its table does not. Where a verdict \
+         differs between the last two columns, the gains decide it; where it is the same, they do \
+         not explain a difference from the thesis.\n",
+        n = STUDY_SEEDS.clone().count()
     );
     let _ = writeln!(
         out,
-        "| table | the thesis says | rule | on the thesis' table | on our tables | on our {}-seed means |\n\
-         |---|---|---|---|---|---|",
-        STUDY_SEEDS.clone().count()
+        "| table | the thesis says | rule | on the thesis' table | on our tables | on our {n}-seed means | \
+         the same, thesis' gains |\n|---|---|---|---|---|---|---|",
+        n = STUDY_SEEDS.clone().count()
     );
     for f in FINDINGS {
         let thesis = findings::judge(f, |row, law| findings::thesis_value(f.table, row, law));
         let ours = findings::judge(f, |row, law| summary(outcomes, f.table, row, law).map(|s| s.rmse));
         let seeds = findings::judge(f, |row, law| cell(study, f.table, row, law).map(|i| i.mean));
+        let with_preset = findings::judge(f, |row, law| cell(preset, f.table, row, law).map(|i| i.mean));
+        let seeds = format!("{}; {}", verdict_text(&seeds), seeds_holding(f, study));
+        let with_preset = format!("{}; {}", verdict_text(&with_preset), seeds_holding(f, preset));
         let _ = writeln!(
             out,
-            "| {} | {} | {}; rows: {} | {} | {} | {} |",
+            "| {} | {} | {}; rows: {} | {} | {} | {} | {} |",
             f.table,
             f.statement,
             f.claim.describe(),
             f.rows.join(", "),
             verdict_text(&thesis),
             verdict_text(&ours),
-            verdict_text(&seeds)
+            seeds,
+            with_preset
         );
     }
     out.push('\n');
+}
+
+/// Every scenario of `list` with the thesis' printed gains.
+fn thesis_gains<const N: usize>(list: Vec<Scenario<N>>) -> Vec<Scenario<N>> {
+    list.iter().map(Scenario::with_thesis_gains).collect()
+}
+
+/// The tables again over the plant seeds with the thesis' printed gains, each cell beside
+/// the thesis' value and the gain rule's mean.
+fn preset_section(
+    out: &mut String,
+    preset: &Study,
+    rule: &Study,
+    disturbance_rows: &[String],
+    epsilon_rows: &[String],
+) {
+    let _ = writeln!(
+        out,
+        "## With the thesis' printed gains, over the same {} plant seeds\n\n\
+         Every cell of the seed study again with `design.preset = 1`: each law's gains as the thesis \
+         prints them (listed below each table; a gain it does not print is the preset's stated \
+         choice, src/control), the plants, disturbances and seeds unchanged. Cell: mean ± 95 % interval with the \
+         thesis' gains; in brackets the thesis' value and the gain rule's mean from the section above.\n",
+        STUDY_SEEDS.clone().count()
+    );
+    for (table, title, rows, laws) in [
+        ("5.3", "RR", disturbance_rows, &TABLE_5_3_LAWS[..]),
+        ("5.6", "SCARA", disturbance_rows, &TABLE_5_6_LAWS[..]),
+        ("5.9", "UR10, ε", epsilon_rows, &TABLE_5_9_LAWS[..]),
+        ("5.10", "UR10", disturbance_rows, &TABLE_5_10_LAWS[..]),
+    ] {
+        let _ = writeln!(out, "### Table {table}: {title}, the thesis' gains\n");
+        let header: Vec<&str> = laws.iter().map(|l| law_label(*l)).collect();
+        let _ = writeln!(out, "| | {} |\n|---|{}", header.join(" | "), "---|".repeat(laws.len()));
+        for row in rows {
+            let cells: Vec<String> = laws
+                .iter()
+                .map(|l| {
+                    let thesis = findings::thesis_value(table, row, *l).map_or("—".into(), |v| format!("{v:.4}"));
+                    let ours = cell(rule, table, row, *l)
+                        .filter(|i| i.mean.is_finite())
+                        .map_or("—".into(), |i| sig(i.mean));
+                    format!(
+                        "{} ({thesis}; rule {ours})",
+                        interval_text(cell(preset, table, row, *l))
+                    )
+                })
+                .collect();
+            let _ = writeln!(out, "| {row} | {} |", cells.join(" | "));
+        }
+        let _ = writeln!(out, "\nThe thesis' gains (ε per row in table 5.9):\n");
+        for law in laws {
+            let gains = match table {
+                "5.3" => preset_gain_list::<2>(*law, "rr"),
+                "5.6" => preset_gain_list::<4>(*law, "scara"),
+                _ => preset_gain_list::<6>(*law, "ur10"),
+            };
+            let _ = writeln!(out, "- {}: {gains}", law_label(*law));
+        }
+        out.push('\n');
+    }
+}
+
+/// The paired comparison: on how many plant seeds the rule holds when it is judged on that
+/// seed's cells alone (a row without perturbation has one run, the same for every seed).
+fn seeds_holding(f: &findings::Finding, study: &Study) -> String {
+    let count = STUDY_SEEDS.clone().count();
+    let holding = (0..count)
+        .filter(|&k| {
+            findings::judge(f, |row, law| {
+                cell(study, f.table, row, law).and_then(|i| i.by_seed.get(k).or(i.by_seed.first()).copied())
+            })
+            .holds()
+        })
+        .count();
+    format!("on {holding} of {count} seeds")
 }
 
 fn verdict_text(v: &Verdict) -> String {
@@ -1227,7 +1347,13 @@ fn main() -> std::process::ExitCode {
     study.extend(seed_study(&scenarios::table_5_9()));
     study.extend(seed_study(&scenarios::table_5_10()));
     seed_section(&mut out, &study, &disturbance_rows, &epsilon_rows);
-    judged_findings(&mut out, &outcomes, &study);
+    let mut preset = BTreeMap::new();
+    preset.extend(seed_study(&thesis_gains(scenarios::table_5_3())));
+    preset.extend(seed_study(&thesis_gains(scenarios::table_5_6())));
+    preset.extend(seed_study(&thesis_gains(scenarios::table_5_9())));
+    preset.extend(seed_study(&thesis_gains(scenarios::table_5_10())));
+    preset_section(&mut out, &preset, &study, &disturbance_rows, &epsilon_rows);
+    judged_findings(&mut out, &outcomes, &study, &preset);
     let mut imperfect = BTreeMap::new();
     imperfect.extend(seed_study(&scenarios::imperfection_rows(&scenarios::table_5_3())));
     imperfect.extend(seed_study(&scenarios::imperfection_rows(&scenarios::table_5_6())));

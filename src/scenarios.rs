@@ -237,6 +237,14 @@ impl<const N: usize> Scenario<N> {
         scenario
     }
 
+    /// The same scenario with the thesis' printed gains (`design.preset = 1`) in place of the
+    /// gain rule's; the scenario's own overrides (table 5.9's ε) still apply over them.
+    pub fn with_thesis_gains(&self) -> Self {
+        let mut scenario = self.clone();
+        scenario.gains.insert(0, ("design.preset", 1.0));
+        scenario
+    }
+
     /// The plant FMU's start values that make `<robot>_plant` this scenario's true plant
     /// (names as the plant FMU declares them; q0 = qd0 = 0 are its defaults).
     pub fn plant_parameters(&self) -> Vec<(String, f64)> {
