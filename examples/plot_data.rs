@@ -9,6 +9,9 @@
 //!   plant, disturbance and reference with their default gains), and
 //!   `trace_inverse_dynamics_nominal.csv` on the nominal row (plant = model).
 //!
+//! - `rho_fig_5_6.csv`: `seed,law,t,rho` of `scenarios::fig_5_6` (ARFBL, MARFBL and RFBL
+//!   with ρ from the bound, law `rfbl_bound`; every 20 ms), and `rho_max,<value>` first.
+//!
 //! `cargo run --release --example plot_data [-- OUT_DIR]`
 
 use std::fmt::Write as _;
@@ -98,6 +101,37 @@ fn trace(out: &Path, law: Law, row: &str, file: &str) {
     eprintln!("{}: rmse {:.5}", s.name(), r.metrics.rmse);
 }
 
+/// Every n-th communication point of the fig. 5.6 runs (1 ms step: 20 ms resolution).
+const RHO_STRIDE: usize = 20;
+
+fn rho_fig_5_6(out: &Path) {
+    let runs = scenarios::fig_5_6();
+    let nominal = robofmu::dynamics::rr();
+    let ceiling = Law::Marfbl
+        .resolved_parameters(&nominal, &[])
+        .unwrap()
+        .into_iter()
+        .find(|p| p.name == "rho_max")
+        .map_or(f64::NAN, |p| p.default);
+    let parts = scenarios::run_each(&runs, |s, result| {
+        let r = result.unwrap_or_else(|e| panic!("{}: {e}", s.name()));
+        let law = if s.law == Law::Rfbl { "rfbl_bound" } else { s.law.name() };
+        let mut text = String::new();
+        for k in (0..r.history.len()).step_by(RHO_STRIDE) {
+            let _ = writeln!(
+                text,
+                "{},{law},{:?},{:?}",
+                s.uncertainty.perturbation.seed, r.history.time[k], r.history.rho[k]
+            );
+        }
+        text
+    });
+    write(
+        &out.join("rho_fig_5_6.csv"),
+        &format!("rho_max,{ceiling:?}\nseed,law,t,rho\n{}", parts.concat()),
+    );
+}
+
 fn main() {
     let out = PathBuf::from(std::env::args().nth(1).unwrap_or_else(|| "target/plot_data".into()));
     std::fs::create_dir_all(&out).unwrap();
@@ -111,6 +145,7 @@ fn main() {
         scenarios::NOMINAL_ROW,
         "trace_inverse_dynamics_nominal.csv",
     );
+    rho_fig_5_6(&out);
     let mut lines = vec!["arm,table,row,law,seed,rmse".to_owned()];
     lines.extend(run_parallel(jobs("rr", &scenarios::table_5_3())));
     eprintln!("rr done");

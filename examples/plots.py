@@ -9,7 +9,9 @@ Runs `cargo run --release --example plot_data` (the native simulator: the distur
   plant seeds 1001-1030 with the 95 % interval of the mean (Student's t, 29 degrees of
   freedom), the same numbers as the 30-seed section of docs/thesis_tables.md;
 - family_fbl.png, family_smc.png, family_inverse_dynamics.png: the RR arm on the
-  time-varying-disturbance row of table 5.3: q vs q_ref, error, tau and rho per law.
+  time-varying-disturbance row of table 5.3: q vs q_ref, error, tau and rho per law;
+- fig_5_6.png: rho of ARFBL and MARFBL (free to adapt) and the bound-derived rho over 20 s,
+  on the table's plant (bold) and ten more (thin), as docs/thesis_tables.md tabulates.
 
 `--no-run` reuses the CSVs already in target/plot_data.
 """
@@ -150,6 +152,32 @@ def family_figure(file: str, title: str, runs: list[tuple[str, str]], tmax: floa
     plt.close(fig)
 
 
+def fig_5_6() -> None:
+    with open(DATA / "rho_fig_5_6.csv") as f:
+        ceiling = float(f.readline().split(",")[1])
+        rows = list(csv.DictReader(f))
+    series: dict[tuple[str, str], tuple[list[float], list[float]]] = defaultdict(lambda: ([], []))
+    for r in rows:
+        t, rho = series[(r["seed"], r["law"])]
+        t.append(float(r["t"]))
+        rho.append(float(r["rho"]))
+    fig, ax = plt.subplots(figsize=(8, 4.2))
+    styles = {"arfbl": ("ARFBL", "tab:blue"), "marfbl": ("MARFBL", "tab:red"), "rfbl_bound": ("bound-derived (eq. 4.28)", "tab:gray")}
+    for (seed, law), (t, rho) in sorted(series.items()):
+        label, color = styles[law]
+        bold = seed == "1"
+        ax.plot(t, rho, color=color, lw=1.6 if bold else 0.5, alpha=1.0 if bold else 0.45, label=label if bold else None)
+    ax.axhline(ceiling, color="k", ls="--", lw=0.8, label="$\\rho_{max}$ (ARFBL, MARFBL)")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("$\\rho$ (rad/s²)")
+    ax.set_title("Fig. 5.6 again: RR, table 5.3 time-varying disturbance, plant seed 1 (bold) and 2-11", fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="upper left")
+    fig.tight_layout()
+    fig.savefig(IMG / "fig_5_6.png", dpi=110)
+    plt.close(fig)
+
+
 def main() -> None:
     if "--no-run" not in sys.argv:
         subprocess.run(
@@ -159,6 +187,7 @@ def main() -> None:
         )
     IMG.mkdir(parents=True, exist_ok=True)
     rmse_charts()
+    fig_5_6()
     scenario = "RR, table 5.3 time-varying disturbance, plant seed 1"
     for key, (name, laws) in FAMILIES.items():
         family_figure(f"family_{key}.png", f"{name}: {scenario}", [(LABEL[law], law) for law in laws])

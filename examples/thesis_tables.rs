@@ -473,6 +473,7 @@ fn findings(out: &mut String, outcomes: &[Outcome]) {
     }
     out.push('\n');
 
+    fig_5_6_section(out);
     ur10_explanations(out, outcomes);
 
     let _ = writeln!(out, "Failures of the extra runs, if any:\n");
@@ -715,6 +716,92 @@ fn gain_value<const N: usize>(law: Law, arm: &str, overrides: &[(&'static str, f
         .into_iter()
         .find(|p| p.name == name)
         .map(|p| p.default)
+}
+
+/// Fig. 5.6 over 20 s on the table's plant and ten more: ARFBL's and MARFBL's ρ against
+/// the bound-derived ρ, each claim counted over the seeds.
+fn fig_5_6_section(out: &mut String) {
+    let runs = scenarios::fig_5_6();
+    let histories = scenarios::run_each(&runs, |s, result| {
+        let r = result.unwrap_or_else(|e| panic!("{}: {e}", s.name()));
+        (r.history.time.clone(), r.history.rho.clone())
+    });
+    let duration = scenarios::FIG_5_6_DURATION;
+    let half = duration / 2.0;
+    let at = |(time, rho): &(Vec<f64>, Vec<f64>), t: f64| {
+        rho[time.iter().position(|x| *x >= t - 1e-9).unwrap_or(rho.len() - 1)]
+    };
+    let mean_after = |(time, rho): &(Vec<f64>, Vec<f64>), t: f64| {
+        let values: Vec<f64> = time
+            .iter()
+            .zip(rho)
+            .filter(|(x, _)| **x >= t - 1e-9)
+            .map(|(_, r)| *r)
+            .collect();
+        values.iter().sum::<f64>() / values.len().max(1) as f64
+    };
+    let ceiling = gain_value::<2>(Law::Marfbl, "rr", &[], "rho_max").unwrap_or(f64::NAN);
+    let rfbl_rho = gain_value::<2>(Law::Rfbl, "rr", &[], "rho0").unwrap_or(f64::NAN);
+    let _ = writeln!(
+        out,
+        "### 2b. Fig. 5.6 over {duration} s on {} plants\n\n\
+         ![ρ of ARFBL and MARFBL against the bound-derived ρ](img/fig_5_6.png)\n\n\
+         Table 5.3's time-varying row on plant seeds {}–{} (seed 1 is the table's), {duration} s: ARFBL and \
+         MARFBL on their defaults, ρ(0) = 0, free to adapt up to ρ_max = {} rad/s² (twice eq. 4.28 at ξ = 0 \
+         from the declared bounds; above the sampled loop's ceiling their layer widens, so ρ is no longer \
+         held at RFBL's ρ = {} rad/s²), and RFBL with ρ from eq. 4.28 at the current ‖ξ‖, the bound-derived \
+         reference. ρ in rad/s²; the mean over t ∈ [{half}, {duration}] s.\n",
+        scenarios::FIG_5_6_SEEDS.clone().count(),
+        scenarios::FIG_5_6_SEEDS.start(),
+        scenarios::FIG_5_6_SEEDS.end(),
+        sig(ceiling),
+        sig(rfbl_rho)
+    );
+    let _ = writeln!(
+        out,
+        "| seed | ARFBL ρ({half} s) | ARFBL ρ({duration} s) | MARFBL ρ({half} s) | MARFBL ρ({duration} s) | MARFBL mean | bound-derived mean |\n\
+         |---|---|---|---|---|---|---|"
+    );
+    let (mut escalates, mut near, mut regulated, mut rising, mut capped, mut faster, mut count) = (0, 0, 0, 0, 0, 0, 0);
+    for (k, seed) in scenarios::FIG_5_6_SEEDS.enumerate() {
+        let (a, m, b) = (&histories[3 * k], &histories[3 * k + 1], &histories[3 * k + 2]);
+        let (m_mean, b_mean) = (mean_after(m, half), mean_after(b, half));
+        count += 1;
+        escalates += usize::from(a.1.windows(2).all(|w| w[1] >= w[0]) && at(a, duration) > at(a, half));
+        near += usize::from((0.5 * b_mean..=2.0 * b_mean).contains(&m_mean));
+        let m_capped = m.1.iter().any(|r| *r >= ceiling);
+        regulated += usize::from(
+            m.1.windows(2).any(|w| w[1] < w[0]) && !m_capped && (0.5 * b_mean..=2.0 * b_mean).contains(&m_mean),
+        );
+        rising += usize::from(at(m, duration) > at(m, half));
+        capped += usize::from(m_capped);
+        faster += usize::from(at(m, duration) > at(a, duration));
+        let _ = writeln!(
+            out,
+            "| {seed} | {} | {} | {} | {} | {} | {} |",
+            sig(at(a, half)),
+            sig(at(a, duration)),
+            sig(at(m, half)),
+            sig(at(m, duration)),
+            sig(m_mean),
+            sig(b_mean)
+        );
+    }
+    let _ = writeln!(
+        out,
+        "\n- ARFBL's ρ never decreases and is still rising over the second half (the escalation of fig. \
+         5.6): on {escalates} of {count} plants.\n\
+         - MARFBL's mean over the second half within a factor 2 of the bound-derived mean: on {near} of \
+         {count}; MARFBL's ρ falls at times, stays below its ceiling and its mean is within that factor \
+         (regulated near the bound-derived ρ, as fig. 5.6 has it): on {regulated} of {count}; still rising over the second half: on \
+         {rising} of {count}; reaching its ceiling ρ_max: on {capped} of {count}.\n\
+         - Fig. 5.6's claim, that MARFBL's rule holds ρ near the bound-derived value while ARFBL's \
+         escalates: {}. Eq. 4.35 raises ρ whenever V decays at less than half the ideal rate \
+         (V̇ > V̇_id/2), and under a persistent disturbance it mostly does; it lowers ρ only when V decays \
+         faster than the ideal loop (V̇ < V̇_id), which the disturbance rarely allows; ARFBL's rises only \
+         while V grows. MARFBL's ρ({duration} s) above ARFBL's: on {faster} of {count}.\n",
+        verdict(escalates == count && regulated == count)
+    );
 }
 
 /// Explanations of the UR10 differences, each computed from runs.

@@ -561,74 +561,39 @@ mod tests {
             ("e2", &[(Law::Rfbl, 0.1005), (Law::Asmc, 0.29)]),
             ("e3", &[(Law::Rfbl, 0.1009), (Law::Asmc, 0.31)]),
         ]);
-        let rows: &[&str] = &["e1", "e2", "e3"];
+        let rows: &'static [&'static str] = &["e1", "e2", "e3"];
+        let verdict = |rows: &'static [&'static str], claim| judge(&finding(rows, claim), &cells);
+        let flat = |laws| Claim::Flat { laws, tolerance: 0.01 };
         assert!(
-            judge(
-                &finding(
-                    rows,
-                    Claim::Grows {
-                        laws: &[Law::Rfbl, Law::Asmc]
-                    }
-                ),
-                &cells
+            verdict(
+                rows,
+                Claim::Grows {
+                    laws: &[Law::Rfbl, Law::Asmc]
+                }
             )
             .holds()
         );
-        assert!(
-            judge(
-                &finding(
-                    rows,
-                    Claim::Flat {
-                        laws: &[Law::Rfbl],
-                        tolerance: 0.01
-                    }
-                ),
-                &cells
-            )
-            .holds()
-        );
-        assert!(
-            !judge(
-                &finding(
-                    rows,
-                    Claim::Flat {
-                        laws: &[Law::Asmc],
-                        tolerance: 0.01
-                    }
-                ),
-                &cells
-            )
-            .holds()
-        );
-        assert!(
-            !judge(
-                &finding(
-                    &["e1"],
-                    Claim::Equal {
-                        laws: &[Law::Rfbl, Law::Asmc],
-                        tolerance: 0.01
-                    }
-                ),
-                &cells
-            )
-            .holds()
-        );
-        let missing = judge(&finding(rows, Claim::Grows { laws: &[Law::Smc] }), &cells);
+        assert!(verdict(rows, flat(&[Law::Rfbl])).holds());
+        assert!(!verdict(rows, flat(&[Law::Asmc])).holds());
+        let equal = Claim::Equal {
+            laws: &[Law::Rfbl, Law::Asmc],
+            tolerance: 0.01,
+        };
+        assert!(!verdict(&["e1"], equal).holds());
+        let missing = verdict(rows, Claim::Grows { laws: &[Law::Smc] });
         assert!(matches!(missing, Verdict::Missing(_)), "{missing:?}");
         let nan = from_table(&[("e1", &[(Law::Rfbl, f64::NAN)])]);
-        assert!(matches!(
-            judge(
-                &finding(
-                    &["e1"],
-                    Claim::Flat {
-                        laws: &[Law::Rfbl],
-                        tolerance: 1.0
-                    }
-                ),
-                &nan
+        let nan_verdict = judge(
+            &finding(
+                &["e1"],
+                Claim::Flat {
+                    laws: &[Law::Rfbl],
+                    tolerance: 1.0,
+                },
             ),
-            Verdict::Missing(_)
-        ));
+            &nan,
+        );
+        assert!(matches!(nan_verdict, Verdict::Missing(_)), "{nan_verdict:?}");
     }
 
     /// The findings the thesis' own printed tables contradict: §5.1 names ARFBL/MARFBL lowest

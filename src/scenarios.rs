@@ -623,6 +623,46 @@ pub fn rr_findings() -> Vec<Scenario<2>> {
     ]
 }
 
+/// Duration of the fig. 5.6 runs ([`fig_5_6`]), s.
+pub const FIG_5_6_DURATION: f64 = 20.0;
+/// Plant seeds of the fig. 5.6 runs: table 5.3's own (1) and ten more.
+pub const FIG_5_6_SEEDS: std::ops::RangeInclusive<u64> = 1..=11;
+/// The row of table 5.3 the fig. 5.6 runs use.
+pub const FIG_5_6_ROW: &str = "Time-varying Error";
+/// The fig. 5.6 row for RFBL with ρ from the bound of eq. 4.28 (the reference).
+pub const FIG_5_6_BOUND: &str = "rho from bound";
+
+/// Fig. 5.6 on the numbers: ARFBL and MARFBL on their defaults (ρ free to adapt from 0)
+/// and RFBL with ρ from the bound of eq. 4.28 at the current ‖ξ‖ (row [`FIG_5_6_BOUND`]),
+/// over [`FIG_5_6_DURATION`] on table 5.3's time-varying row, for every seed of
+/// [`FIG_5_6_SEEDS`]; history recorded. Row: `seed <k>` (the bound runs: `seed <k>, rho
+/// from bound`).
+pub fn fig_5_6() -> Vec<Scenario<2>> {
+    let base = table_5_3()
+        .into_iter()
+        .find(|s| s.row == FIG_5_6_ROW && s.law == Law::Arfbl)
+        .expect("table 5.3 has the time-varying row");
+    let mut runs = Vec::new();
+    for seed in FIG_5_6_SEEDS {
+        for (law, gains, label) in [
+            (Law::Arfbl, vec![], String::new()),
+            (Law::Marfbl, vec![], String::new()),
+            (Law::Rfbl, vec![("rho_from_bound", 1.0)], format!(", {FIG_5_6_BOUND}")),
+        ] {
+            let mut s = base.with_seed(seed);
+            s.table = "fig 5.6";
+            s.row = format!("seed {seed}{label}");
+            s.law = law;
+            s.gains = gains;
+            s.thesis_rmse = None;
+            s.config.duration = FIG_5_6_DURATION;
+            s.config.record_history = true;
+            runs.push(s);
+        }
+    }
+    runs
+}
+
 /// Exponential-reaching gain K1 of the stiffer SMC-ERL variant in [`ur10_findings`].
 pub const UR10_STIFF_ERL_K1: f64 = 50.0;
 

@@ -8,6 +8,11 @@
 //! figure 5.6 report. In `advance` the increment k_ρ·h is applied with the inputs held,
 //! i.e. the rate estimated at the start of the step holds over the step (exact for this
 //! piecewise-constant law).
+//!
+//! ρ starts at ρ(0) = `rho0` and is bounded by `rho_max`, the declared worst case with a
+//! margin (by default twice eq. 4.28 at ξ = 0 from the rule's bounds), not by the sampled
+//! loop: above the loop's ceiling ρ̄ the boundary layer widens to ε ρ/ρ̄
+//! (`RobustFblCore::adaptive_layer`), so the gain inside it stays what the loop carries.
 
 use crate::dynamics::{Arm, JointVector};
 
@@ -23,6 +28,8 @@ pub struct ArfblGains<const N: usize> {
     pub robust: RfblGains<N>,
     /// k_ρ of eq. 4.34, rad/s³.
     pub k_rho: f64,
+    /// The ceiling of ρ, rad/s².
+    pub rho_max: f64,
 }
 
 impl<const N: usize> Gains<N> for ArfblGains<N> {
@@ -33,16 +40,22 @@ impl<const N: usize> Gains<N> for ArfblGains<N> {
     fn for_arm(arm_name: &str) -> Self {
         let mut robust = RfblGains::for_arm(arm_name);
         robust.rho = 0.0;
-        Self { robust, k_rho: 5.0 }
+        let rho_max = RHO_MAX_MARGIN * RobustFblCore::bound_at_rest(&robust);
+        Self {
+            robust,
+            k_rho: 5.0,
+            rho_max,
+        }
     }
 
-    /// RFBL's rule with ρ(0) = 0 (no a-priori bound needed) and k_ρ = the rule's ρ per
-    /// second. ρ never exceeds the sampled-loop ceiling of its layer (`rho_ceiling`).
+    /// RFBL's rule with ρ(0) = 0 (no a-priori bound needed), k_ρ = the rule's ρ per
+    /// second and ρ_max = [`RHO_MAX_MARGIN`] × eq. 4.28 at ξ = 0 from the rule's bounds.
     fn from_rule(rule: &GainRule<N>) -> Self {
         let mut robust = RfblGains::from_rule(rule);
         let k_rho = robust.rho;
         robust.rho = 0.0;
-        Self { robust, k_rho }
+        let rho_max = RHO_MAX_MARGIN * RobustFblCore::bound_at_rest(&robust);
+        Self { robust, k_rho, rho_max }
     }
 
     fn visit(&mut self, visitor: &mut ParameterVisitor<'_>) {
@@ -54,8 +67,18 @@ impl<const N: usize> Gains<N> for ArfblGains<N> {
             "growth rate k_rho of rho while Vdot > 0, eq. 4.34",
             &mut self.k_rho,
         );
+        visitor.scalar(
+            "rho_max",
+            "rad/s2",
+            "ceiling of rho (default: twice eq. 4.28 at xi = 0 from the declared bounds)",
+            &mut self.rho_max,
+        );
     }
 }
+
+/// ρ_max of ARFBL and MARFBL in units of eq. 4.28 at ξ = 0 from the declared bounds: the
+/// declared worst case with a margin of 2.
+pub const RHO_MAX_MARGIN: f64 = 2.0;
 
 /// The law's entry in the registry of `src/control/mod.rs` (`laws!`): its FMU name,
 /// its one-line description with the thesis' equations, its gains and its constructor.
@@ -75,7 +98,11 @@ impl super::LawSpec for Spec {
 pub struct Arfbl<const N: usize> {
     core: RobustFblCore<N>,
     k_rho: f64,
+    rho_max: f64,
     rho: f64,
+    /// The sampled-loop ceiling ρ̄ of the layer at the longest step so far (infinite
+    /// before one).
+    layer_ceiling: f64,
 }
 
 impl<const N: usize> Arfbl<N> {
@@ -83,11 +110,14 @@ impl<const N: usize> Arfbl<N> {
         let mut robust = gains.robust;
         robust.rho_from_bound = false;
         super::common::check_non_negative("k_rho", gains.k_rho)?;
+        super::common::check_non_negative("rho_max", gains.rho_max)?;
         let core = RobustFblCore::new(nominal, robust)?;
         Ok(Self {
             rho: core.gains.rho,
             core,
             k_rho: gains.k_rho,
+            rho_max: gains.rho_max,
+            layer_ceiling: f64::INFINITY,
         })
     }
 
@@ -103,15 +133,21 @@ impl<const N: usize> Controller<N> for Arfbl<N> {
 
     fn torque(&mut self, input: &ControlInput<N>) -> JointVector<N> {
         let signals = self.core.signals(input);
-        self.core.torque(input, &signals, self.rho)
+        let layer = self.core.adaptive_layer(self.rho, self.layer_ceiling);
+        self.core.torque_in_layer(input, &signals, self.rho, layer)
     }
 
     fn advance(&mut self, input: &ControlInput<N>, step: f64) {
         let signals = self.core.signals(input);
         let (lyapunov_rate, _) = self.core.monitor.rate(input.time, signals.lyapunov);
-        // Eq. 4.34.
+        // Eq. 4.34, up to ρ_max (an earlier ρ above it, e.g. a large ρ(0), is not raised).
         if lyapunov_rate > 0.0 && step > 0.0 {
-            self.rho = (self.rho + self.k_rho * step).min(self.core.rho_ceiling(step).max(self.rho));
+            self.rho = (self.rho + self.k_rho * step).min(self.rho_max.max(self.rho));
+        }
+        if step > 0.0 {
+            // The ceiling of the longest step so far: a shorter step (a master's remainder
+            // of 1e-13 s) would otherwise shrink the layer back for the steps after it.
+            self.layer_ceiling = self.layer_ceiling.min(self.core.rho_ceiling(step));
         }
         self.core.record_adapted(input.time, &signals, self.rho);
     }
@@ -122,19 +158,23 @@ impl<const N: usize> Controller<N> for Arfbl<N> {
 
     fn reset(&mut self) {
         self.rho = self.core.gains.rho;
+        self.layer_ceiling = f64::INFINITY;
         self.core.monitor.reset();
     }
 
     fn snapshot(&self) -> ControllerSnapshot<N> {
-        self.core.snapshot_with_rho(self.rho)
+        self.core.snapshot_with_rho(self.rho, self.layer_ceiling)
     }
 
     fn restore(&mut self, snapshot: &ControllerSnapshot<N>) {
         self.rho = snapshot.adaptive_gain[0];
+        self.layer_ceiling = snapshot.layer_ceiling;
         self.core.monitor.restore(snapshot);
     }
 
+    /// The loop inside the layer at step h: its gain is that of ρ up to the ceiling the
+    /// layer was widened for.
     fn sampled_loop(&mut self, _input: &ControlInput<N>, step: f64) -> Option<SampledLoop> {
-        self.core.sampled_loop(self.rho, step)
+        self.core.sampled_loop(self.rho.min(self.layer_ceiling), step)
     }
 }

@@ -21,12 +21,16 @@
 //! Estimates: V̇ is the backward difference of V over the last step (as ARFBL), and V̇_id
 //! is taken over the same interval, −(ξ_kᵀPξ_k + ξ_{k−1}ᵀPξ_{k−1})/2 (trapezoid), so that
 //! both sides of each comparison describe the same step.
+//!
+//! Bounds as ARFBL's: ρ ≤ `rho_max` (the declared worst case with a margin), and above the
+//! sampled loop's ceiling the layer widens instead of ρ stopping there.
 
 use crate::dynamics::{Arm, JointVector};
 
 use super::common::check_non_negative;
 use super::gain_rule::GainRule;
 use super::params::{GainError, Gains, ParameterVisitor};
+use super::arfbl::RHO_MAX_MARGIN;
 use super::rfbl::{RfblGains, RobustFblCore};
 use super::{ControlInput, Controller, ControllerSnapshot, Diagnostics, SampledLoop};
 
@@ -40,6 +44,8 @@ pub struct MarfblGains<const N: usize> {
     pub k_a: f64,
     /// Lower limit of ρ, rad/s².
     pub rho_min: f64,
+    /// Upper limit of ρ, rad/s² (as ARFBL's).
+    pub rho_max: f64,
 }
 
 impl<const N: usize> Gains<N> for MarfblGains<N> {
@@ -48,11 +54,13 @@ impl<const N: usize> Gains<N> for MarfblGains<N> {
     fn for_arm(arm_name: &str) -> Self {
         let mut robust = RfblGains::for_arm(arm_name);
         robust.rho = 0.0;
+        let rho_max = RHO_MAX_MARGIN * RobustFblCore::bound_at_rest(&robust);
         Self {
             robust,
             k_rho: 5.0,
             k_a: 5.0,
             rho_min: 0.0,
+            rho_max,
         }
     }
 
@@ -61,11 +69,13 @@ impl<const N: usize> Gains<N> for MarfblGains<N> {
         let mut robust = RfblGains::from_rule(rule);
         let k_rho = robust.rho;
         robust.rho = 0.0;
+        let rho_max = RHO_MAX_MARGIN * RobustFblCore::bound_at_rest(&robust);
         Self {
             robust,
             k_rho,
             k_a: k_rho,
             rho_min: 0.0,
+            rho_max,
         }
     }
 
@@ -75,6 +85,12 @@ impl<const N: usize> Gains<N> for MarfblGains<N> {
         visitor.scalar("k_rho", "rad/s3", "rate of increase of rho, eq. 4.35", &mut self.k_rho);
         visitor.scalar("k_a", "rad/s3", "rate of decrease of rho, eq. 4.35", &mut self.k_a);
         visitor.scalar("rho_min", "rad/s2", "lower limit of rho", &mut self.rho_min);
+        visitor.scalar(
+            "rho_max",
+            "rad/s2",
+            "upper limit of rho (default: twice eq. 4.28 at xi = 0 from the declared bounds)",
+            &mut self.rho_max,
+        );
     }
 }
 
@@ -108,6 +124,9 @@ pub struct Marfbl<const N: usize> {
     core: RobustFblCore<N>,
     gains: MarfblGains<N>,
     rho: f64,
+    /// The sampled-loop ceiling ρ̄ of the layer at the longest step so far (infinite
+    /// before one).
+    layer_ceiling: f64,
 }
 
 impl<const N: usize> Marfbl<N> {
@@ -117,11 +136,19 @@ impl<const N: usize> Marfbl<N> {
         check_non_negative("k_rho", gains.k_rho)?;
         check_non_negative("k_a", gains.k_a)?;
         check_non_negative("rho_min", gains.rho_min)?;
+        check_non_negative("rho_max", gains.rho_max)?;
+        if gains.rho_max < gains.rho_min {
+            return Err(GainError(format!(
+                "rho_max = {} must be >= rho_min = {}",
+                gains.rho_max, gains.rho_min
+            )));
+        }
         let core = RobustFblCore::new(nominal, robust)?;
         Ok(Self {
             rho: core.gains.rho.max(gains.rho_min),
             core,
             gains,
+            layer_ceiling: f64::INFINITY,
         })
     }
 
@@ -137,7 +164,8 @@ impl<const N: usize> Controller<N> for Marfbl<N> {
 
     fn torque(&mut self, input: &ControlInput<N>) -> JointVector<N> {
         let signals = self.core.signals(input);
-        self.core.torque(input, &signals, self.rho)
+        let layer = self.core.adaptive_layer(self.rho, self.layer_ceiling);
+        self.core.torque_in_layer(input, &signals, self.rho, layer)
     }
 
     fn advance(&mut self, input: &ControlInput<N>, step: f64) {
@@ -150,11 +178,16 @@ impl<const N: usize> Controller<N> for Marfbl<N> {
             let rate = modified_rho_rate(lyapunov_rate, ideal_rate, self.gains.k_rho, self.gains.k_a);
             let mut next = (self.rho + rate * step).max(self.gains.rho_min);
             if rate > 0.0 {
-                // Never above the sampled-loop ceiling of the layer (an earlier ρ above
-                // it, e.g. a large ρ(0), is not raised further).
-                next = next.min(self.core.rho_ceiling(step).max(self.rho));
+                // Never above ρ_max (an earlier ρ above it, e.g. a large ρ(0), is not
+                // raised further).
+                next = next.min(self.gains.rho_max.max(self.rho));
             }
             self.rho = next;
+        }
+        if step > 0.0 {
+            // The ceiling of the longest step so far: a shorter step (a master's remainder
+            // of 1e-13 s) would otherwise shrink the layer back for the steps after it.
+            self.layer_ceiling = self.layer_ceiling.min(self.core.rho_ceiling(step));
         }
         self.core.record_adapted(input.time, &signals, self.rho);
     }
@@ -165,19 +198,22 @@ impl<const N: usize> Controller<N> for Marfbl<N> {
 
     fn reset(&mut self) {
         self.rho = self.core.gains.rho.max(self.gains.rho_min);
+        self.layer_ceiling = f64::INFINITY;
         self.core.monitor.reset();
     }
 
     fn snapshot(&self) -> ControllerSnapshot<N> {
-        self.core.snapshot_with_rho(self.rho)
+        self.core.snapshot_with_rho(self.rho, self.layer_ceiling)
     }
 
     fn restore(&mut self, snapshot: &ControllerSnapshot<N>) {
         self.rho = snapshot.adaptive_gain[0];
+        self.layer_ceiling = snapshot.layer_ceiling;
         self.core.monitor.restore(snapshot);
     }
 
+    /// As ARFBL's: the gain inside the layer is that of ρ up to the layer's ceiling.
     fn sampled_loop(&mut self, _input: &ControlInput<N>, step: f64) -> Option<SampledLoop> {
-        self.core.sampled_loop(self.rho, step)
+        self.core.sampled_loop(self.rho.min(self.layer_ceiling), step)
     }
 }

@@ -211,6 +211,8 @@ pub struct ControllerSnapshot<const N: usize> {
     pub last_rate: f64,
     /// (time, s) at the last communication point: ASMC's per-joint V̇_i.
     pub previous_sliding: Option<(f64, JointVector<N>)>,
+    /// ARFBL's and MARFBL's layer ceiling ρ̄ at the longest step so far (infinite before one).
+    pub layer_ceiling: f64,
 }
 
 impl<const N: usize> Default for ControllerSnapshot<N> {
@@ -220,6 +222,7 @@ impl<const N: usize> Default for ControllerSnapshot<N> {
             rate_point: None,
             last_rate: 0.0,
             previous_sliding: None,
+            layer_ceiling: f64::INFINITY,
         }
     }
 }

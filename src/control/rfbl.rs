@@ -375,10 +375,26 @@ impl<const N: usize> RobustFblCore<N> {
             + self.gains.rho_margin
     }
 
-    /// w of eq. 4.25 (ε = 0) or 4.33 (ε > 0); zero at z = 0.
-    pub fn robust_term(&self, z: &JointVector<N>, rho: f64) -> JointVector<N> {
-        let norm = z.norm();
+    /// The layer of an adaptive ρ: ε while ρ ≤ ρ̄ (the sampled-loop ceiling,
+    /// [`Self::rho_ceiling`]), ε ρ/ρ̄ above it. Inside the layer eq. 4.33's gain ρ/ε is then
+    /// never above ρ̄/ε, the largest the sampled loop carries, while ρ itself, the size of
+    /// the robust term outside the layer, adapts freely (up to the law's ρ_max).
+    pub fn adaptive_layer(&self, rho: f64, ceiling: f64) -> f64 {
         let epsilon = self.gains.epsilon;
+        if rho > ceiling && epsilon > 0.0 { epsilon * (rho / ceiling) } else { epsilon }
+    }
+
+    /// The declared worst case of the adaptive laws' ρ: eq. 4.28 at ξ = 0 from the bounds
+    /// (α, Φ, φ_M, D_M), without the margin.
+    pub fn bound_at_rest(gains: &RfblGains<N>) -> f64 {
+        let b = &gains.bound;
+        (b.alpha * b.qdd_ref_bound + b.inv_inertia_bound * b.phi) / (1.0 - b.alpha)
+    }
+
+    /// w of eq. 4.25 (`epsilon` = 0) or 4.33 (`epsilon` > 0, the layer: the law's ε, or
+    /// [`Self::adaptive_layer`]); zero at z = 0.
+    pub fn robust_term_in_layer(&self, z: &JointVector<N>, rho: f64, epsilon: f64) -> JointVector<N> {
+        let norm = z.norm();
         if norm >= epsilon && norm > 0.0 {
             z * (rho / norm)
         } else if epsilon > 0.0 {
@@ -391,9 +407,20 @@ impl<const N: usize> RobustFblCore<N> {
     /// τ = D̂ a + n̂ with the robust term at `rho` (eq. 4.5, 4.11), and the diagnostics of
     /// this evaluation.
     pub fn torque(&mut self, input: &ControlInput<N>, signals: &ErrorSignals<N>, rho: f64) -> JointVector<N> {
+        self.torque_in_layer(input, signals, rho, self.gains.epsilon)
+    }
+
+    /// [`Self::torque`] with the layer `epsilon` ([`Self::adaptive_layer`]).
+    pub fn torque_in_layer(
+        &mut self,
+        input: &ControlInput<N>,
+        signals: &ErrorSignals<N>,
+        rho: f64,
+        epsilon: f64,
+    ) -> JointVector<N> {
         self.monitor
             .show(input.time, signals.lyapunov, signals.z, JointVector::repeat(rho));
-        let a = self.gains.pd.outer_loop(input) + self.robust_term(&signals.z, rho);
+        let a = self.gains.pd.outer_loop(input) + self.robust_term_in_layer(&signals.z, rho, epsilon);
         if self.gains.constant_inertia > 0.0 {
             // Eq. 4.23: D̂ = D̄ I.
             a * self.gains.constant_inertia + self.model.nonlinear_effects(&input.q, &input.qd)
@@ -414,11 +441,15 @@ impl<const N: usize> RobustFblCore<N> {
         self.monitor.show_gain(JointVector::repeat(rho));
     }
 
-    /// The state of a law that adapts a scalar ρ: ρ in entry 0 of the adaptive gain.
-    pub fn snapshot_with_rho(&self, rho: f64) -> ControllerSnapshot<N> {
+    /// The state of a law that adapts a scalar ρ: ρ in entry 0 of the adaptive gain, and
+    /// its layer ceiling.
+    pub fn snapshot_with_rho(&self, rho: f64, layer_ceiling: f64) -> ControllerSnapshot<N> {
         let mut adaptive_gain = JointVector::zeros();
         adaptive_gain[0] = rho;
-        self.monitor.snapshot_with_gain(adaptive_gain)
+        ControllerSnapshot {
+            layer_ceiling,
+            ..self.monitor.snapshot_with_gain(adaptive_gain)
+        }
     }
 }
 

@@ -545,6 +545,13 @@ impl<const N: usize> Model for ControllerModel<N> {
         for flag in &self.set {
             out.bool(*flag);
         }
+        // After them, likewise: the adaptive laws' layer ceiling, 0 for none yet (a state
+        // holds finite numbers only).
+        out.f64(if snapshot.layer_ceiling.is_finite() {
+            snapshot.layer_ceiling
+        } else {
+            0.0
+        });
     }
 
     fn restore_state(&mut self, input: &mut StateReader<'_>) -> Result<(), StateError> {
@@ -592,11 +599,18 @@ impl<const N: usize> Model for ControllerModel<N> {
         } else {
             (0..count).map(|_| input.bool()).collect::<Result<Vec<bool>, _>>()?
         };
+        // 0, or a state saved before the layer ceiling was recorded: none yet.
+        let layer_ceiling = match if input.is_empty() { 0.0 } else { input.f64()? } {
+            0.0 => f64::INFINITY,
+            c if c > 0.0 => c,
+            _ => return Err(StateError("the saved layer ceiling is negative")),
+        };
         let snapshot = ControllerSnapshot {
             adaptive_gain,
             rate_point: has_point.then_some((t, v, c)),
             last_rate,
             previous_sliding: has_sliding.then_some((ts, sliding)),
+            layer_ceiling,
         };
         // Everything read: commit.
         let previous = std::mem::replace(&mut self.gains, gains);
@@ -672,8 +686,9 @@ mod tests {
     }
 
     /// "Set" means set: a gain set to exactly its default while the bandwidth changes is
-    /// used as set, also after a state round trip; a state saved without the flags (the
-    /// format before them) still loads, reading a gain equal to its default as unset.
+    /// used as set, also after a state round trip; a state saved without the layer ceiling,
+    /// or without it and the flags (the formats before them), still loads, the latter
+    /// reading a gain equal to its default as unset.
     #[test]
     fn a_gain_set_to_its_default_stays_set() {
         let definition = ControllerFmu {
@@ -714,9 +729,17 @@ mod tests {
         input_bytes.finish().unwrap();
         assert_eq!(tau(&mut restored).to_bits(), set.to_bits());
 
+        // The layer ceiling (one f64) is the last entry, after the flags (one byte each).
+        let ceiling = std::mem::size_of::<f64>();
+        let mut without_ceiling = definition.instantiate(&description).unwrap();
+        let mut reader = StateReader::new(&bytes[..bytes.len() - ceiling]);
+        without_ceiling.restore_state(&mut reader).unwrap();
+        reader.finish().unwrap();
+        assert_eq!(tau(&mut without_ceiling).to_bits(), set.to_bits());
+
         let flags = Law::Fbl.parameters::<2>("rr").len();
         let mut old = definition.instantiate(&description).unwrap();
-        let mut old_bytes = StateReader::new(&bytes[..bytes.len() - flags]);
+        let mut old_bytes = StateReader::new(&bytes[..bytes.len() - ceiling - flags]);
         old.restore_state(&mut old_bytes).unwrap();
         old_bytes.finish().unwrap();
         assert_eq!(tau(&mut old).to_bits(), rule.to_bits());
