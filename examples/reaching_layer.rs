@@ -8,7 +8,7 @@
 //!
 //!     cargo run --release --example reaching_layer
 
-use robofmu::control::smc_merl::FLOOR_SLOPE_FACTOR;
+use robofmu::control::smc_merl::FLOOR_SLOPE_SHARE;
 use robofmu::control::{DesignSpec, GainRule, Law};
 use robofmu::dynamics::ur10;
 use robofmu::scenarios::{self, Scenario};
@@ -88,7 +88,7 @@ fn start_up(table: &[Scenario<6>], epsilon_at_g: f64) {
 fn main() {
     let rule = GainRule::new(&ur10(), DesignSpec::default_for(&ur10())).expect("the default design");
     let k2_max = rule.acceleration_bound.max();
-    let slope = FLOOR_SLOPE_FACTOR * rule.design.bandwidth;
+    let slope = FLOOR_SLOPE_SHARE * rule.layer_rate();
     // ε of the layer at the full rate g (the rule's choice before REACHING_LAYER_SHARE).
     let at_g = [
         (Law::SmcErl, k2_max / (rule.layer_rate() - rule.lambda)),

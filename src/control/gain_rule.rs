@@ -8,7 +8,8 @@
 //! * PD (FBL, robust FBL family): K_P = ω² I, K_D = 2ζω I (ë + K_D ė + K_P e = 0, eq. 4.3).
 //! * Surfaces (SMC family): λ = ω, the slope of s = ė + λ e (eq. 4.36), so that e decays
 //!   at the same rate on the surface as FBL's dominant mode at ζ = 1; SMC-ERL's reaching
-//!   rate K₁ = ω; SMC-MERL's μ₁ = μ₂ = ω/2, its surface slope capped at 2ω near e = 0.
+//!   rate K₁ = ω; SMC-MERL's μ₁ = μ₂ = ω/2, its surface slope capped near e = 0 at the part of the
+//!   sampled-loop rate the reaching law leaves (`smc_merl::FLOOR_SLOPE_SHARE`).
 //! * Switching gains from the declared uncertainty, per joint, at the worst of a fixed set
 //!   of sample configurations of the nominal arm ([`ArmScales`]):
 //!   effort bound  φ_i = m (|ĝ_i| + D̂_ii φ_M) + d̄_i  (N·m or N),

@@ -17,8 +17,11 @@
 //!   e δ^{r−1} (continuous at δ), and a_i is its slope δ^{r−1}: s and a stay consistent
 //!   (a ė is exactly d/dt of the surface terms), so the reaching law 4.38 holds
 //!   everywhere; only inside δ the surface is linear instead of finite-time. δ = 1e-3,
-//!   k/l = 3/5: slope ≤ 15.8 μ₂ (the preset; the gain rule takes δ = 1/32, slope
-//!   [`FLOOR_SLOPE_FACTOR`] ω = 2ω).
+//!   k/l = 3/5: slope ≤ 15.8 μ₂ (the preset). The gain rule takes δ from the sampled loop:
+//!   the slope at the floor is what the loop carries beside the reaching law
+//!   ([`FLOOR_SLOPE_SHARE`] of the layer rate g: 233 1/s at 1 ms and m = 0.3, δ = 3.8e-4
+//!   rad with ω = 20 rad/s; `robofmu info <arm>_smc_merl`), so that the surface is finite-time down to errors below the
+//!   steady-state ones (`tests/smc_merl_floor.rs`).
 //!
 //! Diagnostics: s, V = ½ sᵀs, V̇ its backward difference.
 
@@ -32,9 +35,12 @@ use super::params::{GainError, Gains, ParameterVisitor};
 use super::smc::sliding_lyapunov;
 use super::{ControlInput, Controller, ControllerSnapshot, Diagnostics, SampledLoop};
 
-/// The gain rule's cap of the surface slope a at e = 0, in units of ω: μ₂ δ^{k/l−1} = 2ω,
-/// so the finite-time surface (4.37) is at most twice as stiff as the linear one near e = 0.
-pub const FLOOR_SLOPE_FACTOR: f64 = 2.0;
+/// The gain rule's cap of the surface slope a at the error floor, as a share of the layer
+/// rate g ([`GainRule::layer_rate`], g h = ½ (1 − m)): the part of the sampled-loop limit
+/// the reaching law leaves (it runs at g_r = [`super::gain_rule::REACHING_LAYER_SHARE`] g).
+/// Near e = 0 the loop feeds ė back at a + K₁ + K₂/ε, which stays below g with the layer
+/// of [`SmcMerlGains::from_rule`].
+pub const FLOOR_SLOPE_SHARE: f64 = 1.0 - super::gain_rule::REACHING_LAYER_SHARE;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SmcMerlGains<const N: usize> {
@@ -78,20 +84,20 @@ impl<const N: usize> Gains<N> for SmcMerlGains<N> {
 
     /// μ₁ = μ₂ = ω/2 (near e ~ 0.1 rad the surface's slope is then ≈ λ = ω), K₁ = ω,
     /// K₂ = η; m/p, k/l as the preset; the error floor where the k/l term's slope
-    /// μ₂ δ^{k/l−1} is a_max = [`FLOOR_SLOPE_FACTOR`] ω = 2ω (δ = 4^{−5/2} = 1/32 rad).
+    /// μ₂ δ^{k/l−1} is a_max = [`FLOOR_SLOPE_SHARE`] g (δ = (a_max/μ₂)^{1/(k/l−1)}).
     ///
     /// ε counts that slope: in 4.41 the a ė term goes through the same D̂ as K₁ s and
     /// K₂ sat(s/ε), so inside the layer ė is fed back at a + K₁ + K₂/ε, not K₁ + K₂/ε
-    /// (SMC-ERL's layer, whose surface 4.36 adds only λ). The layer is therefore sized as
-    /// SMC-ERL's with K₁ + a_max in place of K₁, ε = max_i K₂_i/(g_r − K₁ − a_max) at the
-    /// reaching laws' rate g_r ([`super::gain_rule::REACHING_LAYER_SHARE`]), as RFBL's
-    /// subtracts k_d.
+    /// (SMC-ERL's layer, whose surface 4.36 adds only λ). The layer is sized as SMC-ERL's
+    /// with K₁ + a_max in place of K₁ ([`GainRule::reaching_layer`]), which leaves it the
+    /// least room, g_r/2 at the reaching laws' rate g_r: ε = max_i K₂_i/(g_r/2), and near
+    /// e = 0 a_max + K₁ + g_r/2 < g (233 + 20 + 58 < 350 1/s at 1 ms and m = 0.3).
     fn from_rule(rule: &GainRule<N>) -> Self {
         let k2 = rule.acceleration_bound;
         let preset = Self::for_arm("");
         let mu2 = 0.5 * rule.lambda;
         let exponent = preset.k / preset.l;
-        let slope_cap = FLOOR_SLOPE_FACTOR * rule.lambda;
+        let slope_cap = FLOOR_SLOPE_SHARE * rule.layer_rate();
         Self {
             mu1: JointVector::repeat(0.5 * rule.lambda),
             mu2: JointVector::repeat(mu2),
