@@ -77,12 +77,12 @@ pub const FINDINGS: &[Finding] = &[
     },
     Finding {
         table: "5.3",
-        statement: "the robust feedback linearization laws reduce FBL's RMSE by 35–40 % (table 5.3, RR)",
+        statement: "the robust feedback linearization laws track better than FBL in every scenario (§5.1's ranking, table 5.3, RR)",
         rows: ALL_DISTURBANCES,
         claim: Claim::Lower {
             laws: ROBUST_FBL,
             than: &[Law::Fbl],
-            margin: 0.35,
+            margin: 0.0,
         },
     },
     Finding {

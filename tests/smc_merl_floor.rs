@@ -1,7 +1,8 @@
 //! SMC-MERL's finite-time surface (eq. 4.37) acts after the transient: on its defaults the
 //! error floor δ, below which the k/l < 1 term is held linear (src/control/smc_merl.rs), is
 //! below the errors the loop keeps in steady state, so the nonlinear part of the surface is
-//! active there. Checked on the disturbed rows of table 5.3 (RR) and 5.10 (UR10): their
+//! active there. Checked on the disturbance rows (none, constant, time-varying) of tables 5.3
+//! (RR) and 5.10 (UR10): their
 //! plants, disturbances and reference, over t ∈ [2, 10] s: at most of the communication
 //! points some joint's |e_i| is above δ, where the k/l term is the finite-time sig(e)^{k/l}.
 

@@ -175,6 +175,6 @@ impl<const N: usize> Controller<N> for Arfbl<N> {
     /// The loop inside the layer at step h: its gain is that of ρ up to the ceiling the
     /// layer was widened for.
     fn sampled_loop(&mut self, _input: &ControlInput<N>, step: f64) -> Option<SampledLoop> {
-        self.core.sampled_loop(self.rho.min(self.layer_ceiling), step)
+        self.core.sampled_loop(RobustFblCore::<N>::layer_rho(self.rho, self.layer_ceiling), step)
     }
 }

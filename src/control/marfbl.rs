@@ -214,6 +214,6 @@ impl<const N: usize> Controller<N> for Marfbl<N> {
 
     /// As ARFBL's: the gain inside the layer is that of ρ up to the layer's ceiling.
     fn sampled_loop(&mut self, _input: &ControlInput<N>, step: f64) -> Option<SampledLoop> {
-        self.core.sampled_loop(self.rho.min(self.layer_ceiling), step)
+        self.core.sampled_loop(RobustFblCore::<N>::layer_rho(self.rho, self.layer_ceiling), step)
     }
 }

@@ -379,9 +379,23 @@ impl<const N: usize> RobustFblCore<N> {
     /// [`Self::rho_ceiling`]), ε ρ/ρ̄ above it. Inside the layer eq. 4.33's gain ρ/ε is then
     /// never above ρ̄/ε, the largest the sampled loop carries, while ρ itself, the size of
     /// the robust term outside the layer, adapts freely (up to the law's ρ_max).
+    ///
+    /// A ceiling of 0 (a step at which k_d alone reaches the loop's limit) leaves nothing to
+    /// widen for: the layer stays ε, and [`Self::layer_rho`] makes the sampled-loop check
+    /// see the full ρ, so an unstable layer is reported rather than switched off.
     pub fn adaptive_layer(&self, rho: f64, ceiling: f64) -> f64 {
         let epsilon = self.gains.epsilon;
-        if rho > ceiling && epsilon > 0.0 { epsilon * (rho / ceiling) } else { epsilon }
+        if rho > ceiling && ceiling > 0.0 && epsilon > 0.0 {
+            epsilon * (rho / ceiling)
+        } else {
+            epsilon
+        }
+    }
+
+    /// The ρ whose gain ρ/ε acts inside the layer of [`Self::adaptive_layer`]: ρ up to a
+    /// positive ceiling.
+    pub fn layer_rho(rho: f64, ceiling: f64) -> f64 {
+        if ceiling > 0.0 { rho.min(ceiling) } else { rho }
     }
 
     /// The declared worst case of the adaptive laws' ρ: eq. 4.28 at ξ = 0 from the bounds

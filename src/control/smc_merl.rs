@@ -84,7 +84,8 @@ impl<const N: usize> Gains<N> for SmcMerlGains<N> {
 
     /// μ₁ = μ₂ = ω/2 (near e ~ 0.1 rad the surface's slope is then ≈ λ = ω), K₁ = ω,
     /// K₂ = η; m/p, k/l as the preset; the error floor where the k/l term's slope
-    /// μ₂ δ^{k/l−1} is a_max = [`FLOOR_SLOPE_SHARE`] g (δ = (a_max/μ₂)^{1/(k/l−1)}).
+    /// μ₂ δ^{k/l−1} is a_max = [`FLOOR_SLOPE_SHARE`] g, or g − K₁ − g_r/2 where that is less
+    /// (never below μ₂) (δ = (a_max/μ₂)^{1/(k/l−1)}).
     ///
     /// ε counts that slope: in 4.41 the a ė term goes through the same D̂ as K₁ s and
     /// K₂ sat(s/ε), so inside the layer ė is fed back at a + K₁ + K₂/ε, not K₁ + K₂/ε
@@ -97,7 +98,11 @@ impl<const N: usize> Gains<N> for SmcMerlGains<N> {
         let preset = Self::for_arm("");
         let mu2 = 0.5 * rule.lambda;
         let exponent = preset.k / preset.l;
-        let slope_cap = FLOOR_SLOPE_SHARE * rule.layer_rate();
+        // At most the share, and never more than leaves a + K₁ + K₂/ε below g (with the
+        // layer's least room g_r/2: a long step or a high ω); at least μ₂ (δ ≤ 1 rad).
+        let g = rule.layer_rate();
+        let reaching_rate = super::gain_rule::REACHING_LAYER_SHARE * g;
+        let slope_cap = (FLOOR_SLOPE_SHARE * g).min(g - rule.lambda - 0.5 * reaching_rate).max(mu2);
         Self {
             mu1: JointVector::repeat(0.5 * rule.lambda),
             mu2: JointVector::repeat(mu2),

@@ -366,6 +366,9 @@ fn finite_output(vr: ValueReference, value: f64) -> Result<f64, VariableError> {
     }
 }
 
+/// The saved layer ceiling of a controller that has none yet (its ceiling is infinite).
+const NO_LAYER_CEILING: f64 = -1.0;
+
 fn snapshot_is_finite<const N: usize>(snapshot: &ControllerSnapshot<N>) -> bool {
     let (t, v, c) = snapshot.rate_point.unwrap_or_default();
     let (ts, sliding) = snapshot.previous_sliding.unwrap_or((0.0, JointVector::zeros()));
@@ -545,12 +548,12 @@ impl<const N: usize> Model for ControllerModel<N> {
         for flag in &self.set {
             out.bool(*flag);
         }
-        // After them, likewise: the adaptive laws' layer ceiling, 0 for none yet (a state
-        // holds finite numbers only).
+        // After them, likewise: the adaptive laws' layer ceiling (≥ 0), −1 for none yet (a
+        // state holds finite numbers only).
         out.f64(if snapshot.layer_ceiling.is_finite() {
             snapshot.layer_ceiling
         } else {
-            0.0
+            NO_LAYER_CEILING
         });
     }
 
@@ -599,10 +602,14 @@ impl<const N: usize> Model for ControllerModel<N> {
         } else {
             (0..count).map(|_| input.bool()).collect::<Result<Vec<bool>, _>>()?
         };
-        // 0, or a state saved before the layer ceiling was recorded: none yet.
-        let layer_ceiling = match if input.is_empty() { 0.0 } else { input.f64()? } {
-            0.0 => f64::INFINITY,
-            c if c > 0.0 => c,
+        // −1, or a state saved before the layer ceiling was recorded: none yet.
+        let layer_ceiling = match if input.is_empty() {
+            NO_LAYER_CEILING
+        } else {
+            input.f64()?
+        } {
+            NO_LAYER_CEILING => f64::INFINITY,
+            c if c >= 0.0 => c,
             _ => return Err(StateError("the saved layer ceiling is negative")),
         };
         let snapshot = ControllerSnapshot {
@@ -743,5 +750,58 @@ mod tests {
         old.restore_state(&mut old_bytes).unwrap();
         old_bytes.finish().unwrap();
         assert_eq!(tau(&mut old).to_bits(), rule.to_bits());
+    }
+
+    /// ARFBL's state round trip carries its ρ and layer ceiling: a second instance restored
+    /// from a state taken with ρ above the ceiling continues bit for bit, also after a
+    /// step long enough to make the ceiling 0 (k_d alone at the loop's limit).
+    #[test]
+    fn an_adaptive_state_round_trip_keeps_the_layer() {
+        for long_step in [None, Some(0.02)] {
+            let definition = ControllerFmu {
+                robot: Robot::builtin("rr").unwrap(),
+                law: Law::Arfbl,
+            };
+            let description = runtime_description(&definition).unwrap();
+            let vr = |name: &str| description.value_reference(name).unwrap();
+            let mut model = definition.instantiate(&description).unwrap();
+            model.set_real(vr("rho0"), 1000.0).unwrap();
+            model.set_real(vr("q_ref[1]"), 1e-3).unwrap();
+            model.exit_initialization().unwrap();
+            let mut t = 0.0;
+            for _ in 0..200 {
+                model.do_step(t, 1e-3).unwrap();
+                t += 1e-3;
+            }
+            if let Some(h) = long_step {
+                let _ = model.do_step(t, h);
+                t += h;
+            }
+            assert!(
+                model.get_real(vr("rho")).unwrap() >= 1000.0,
+                "rho is not above the ceiling"
+            );
+            let mut out = StateWriter::new();
+            model.save_state(&mut out);
+            let bytes = out.into_bytes();
+            let mut restored = definition.instantiate(&description).unwrap();
+            let mut reader = StateReader::new(&bytes);
+            restored.restore_state(&mut reader).unwrap();
+            reader.finish().unwrap();
+            // τ at the restored point (the layer it uses is the saved ceiling's), then a step on.
+            let tau = |m: &mut Box<dyn Model>| m.get_real(vr("tau[1]")).unwrap().to_bits();
+            for m in [&mut model, &mut restored] {
+                m.set_real(vr("q_ref[1]"), 1.1e-3).unwrap();
+            }
+            assert_eq!(tau(&mut model), tau(&mut restored), "long step {long_step:?}");
+            for m in [&mut model, &mut restored] {
+                m.do_step(t, 1e-3).unwrap();
+            }
+            assert_eq!(
+                tau(&mut model),
+                tau(&mut restored),
+                "long step {long_step:?}, a step on"
+            );
+        }
     }
 }
