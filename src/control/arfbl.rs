@@ -100,9 +100,6 @@ pub struct Arfbl<const N: usize> {
     k_rho: f64,
     rho_max: f64,
     rho: f64,
-    /// The sampled-loop ceiling ρ̄ of the layer at the longest step so far (infinite
-    /// before one).
-    layer_ceiling: f64,
 }
 
 impl<const N: usize> Arfbl<N> {
@@ -117,7 +114,6 @@ impl<const N: usize> Arfbl<N> {
             core,
             k_rho: gains.k_rho,
             rho_max: gains.rho_max,
-            layer_ceiling: f64::INFINITY,
         })
     }
 
@@ -133,8 +129,7 @@ impl<const N: usize> Controller<N> for Arfbl<N> {
 
     fn torque(&mut self, input: &ControlInput<N>) -> JointVector<N> {
         let signals = self.core.signals(input);
-        let layer = self.core.adaptive_layer(self.rho, self.layer_ceiling);
-        self.core.torque_in_layer(input, &signals, self.rho, layer)
+        self.core.adaptive_torque(input, &signals, self.rho)
     }
 
     fn advance(&mut self, input: &ControlInput<N>, step: f64) {
@@ -144,11 +139,7 @@ impl<const N: usize> Controller<N> for Arfbl<N> {
         if lyapunov_rate > 0.0 && step > 0.0 {
             self.rho = (self.rho + self.k_rho * step).min(self.rho_max.max(self.rho));
         }
-        if step > 0.0 {
-            // The ceiling of the longest step so far: a shorter step (a master's remainder
-            // of 1e-13 s) would otherwise shrink the layer back for the steps after it.
-            self.layer_ceiling = self.layer_ceiling.min(self.core.rho_ceiling(step));
-        }
+        self.core.widen_for_step(step);
         self.core.record_adapted(input.time, &signals, self.rho);
     }
 
@@ -158,23 +149,21 @@ impl<const N: usize> Controller<N> for Arfbl<N> {
 
     fn reset(&mut self) {
         self.rho = self.core.gains.rho;
-        self.layer_ceiling = f64::INFINITY;
-        self.core.monitor.reset();
+        self.core.reset_adaptive();
     }
 
     fn snapshot(&self) -> ControllerSnapshot<N> {
-        self.core.snapshot_with_rho(self.rho, self.layer_ceiling)
+        self.core.snapshot_with_rho(self.rho)
     }
 
     fn restore(&mut self, snapshot: &ControllerSnapshot<N>) {
         self.rho = snapshot.adaptive_gain[0];
-        self.layer_ceiling = snapshot.layer_ceiling;
-        self.core.monitor.restore(snapshot);
+        self.core.restore_adaptive(snapshot);
     }
 
     /// The loop inside the layer at step h: its gain is that of ρ up to the ceiling the
     /// layer was widened for.
     fn sampled_loop(&mut self, _input: &ControlInput<N>, step: f64) -> Option<SampledLoop> {
-        self.core.sampled_loop(RobustFblCore::<N>::layer_rho(self.rho, self.layer_ceiling), step)
+        self.core.adaptive_sampled_loop(self.rho, step)
     }
 }

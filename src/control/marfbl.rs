@@ -124,9 +124,6 @@ pub struct Marfbl<const N: usize> {
     core: RobustFblCore<N>,
     gains: MarfblGains<N>,
     rho: f64,
-    /// The sampled-loop ceiling ρ̄ of the layer at the longest step so far (infinite
-    /// before one).
-    layer_ceiling: f64,
 }
 
 impl<const N: usize> Marfbl<N> {
@@ -148,7 +145,6 @@ impl<const N: usize> Marfbl<N> {
             rho: core.gains.rho.max(gains.rho_min),
             core,
             gains,
-            layer_ceiling: f64::INFINITY,
         })
     }
 
@@ -164,8 +160,7 @@ impl<const N: usize> Controller<N> for Marfbl<N> {
 
     fn torque(&mut self, input: &ControlInput<N>) -> JointVector<N> {
         let signals = self.core.signals(input);
-        let layer = self.core.adaptive_layer(self.rho, self.layer_ceiling);
-        self.core.torque_in_layer(input, &signals, self.rho, layer)
+        self.core.adaptive_torque(input, &signals, self.rho)
     }
 
     fn advance(&mut self, input: &ControlInput<N>, step: f64) {
@@ -184,11 +179,7 @@ impl<const N: usize> Controller<N> for Marfbl<N> {
             }
             self.rho = next;
         }
-        if step > 0.0 {
-            // The ceiling of the longest step so far: a shorter step (a master's remainder
-            // of 1e-13 s) would otherwise shrink the layer back for the steps after it.
-            self.layer_ceiling = self.layer_ceiling.min(self.core.rho_ceiling(step));
-        }
+        self.core.widen_for_step(step);
         self.core.record_adapted(input.time, &signals, self.rho);
     }
 
@@ -198,22 +189,20 @@ impl<const N: usize> Controller<N> for Marfbl<N> {
 
     fn reset(&mut self) {
         self.rho = self.core.gains.rho.max(self.gains.rho_min);
-        self.layer_ceiling = f64::INFINITY;
-        self.core.monitor.reset();
+        self.core.reset_adaptive();
     }
 
     fn snapshot(&self) -> ControllerSnapshot<N> {
-        self.core.snapshot_with_rho(self.rho, self.layer_ceiling)
+        self.core.snapshot_with_rho(self.rho)
     }
 
     fn restore(&mut self, snapshot: &ControllerSnapshot<N>) {
         self.rho = snapshot.adaptive_gain[0];
-        self.layer_ceiling = snapshot.layer_ceiling;
-        self.core.monitor.restore(snapshot);
+        self.core.restore_adaptive(snapshot);
     }
 
     /// As ARFBL's: the gain inside the layer is that of ρ up to the layer's ceiling.
     fn sampled_loop(&mut self, _input: &ControlInput<N>, step: f64) -> Option<SampledLoop> {
-        self.core.sampled_loop(RobustFblCore::<N>::layer_rho(self.rho, self.layer_ceiling), step)
+        self.core.adaptive_sampled_loop(self.rho, step)
     }
 }

@@ -271,6 +271,11 @@ pub(crate) struct ErrorSignals<const N: usize> {
     pub xi_norm: f64,
 }
 
+/// Eq. 4.28: ρ = (α φ_M + α ‖K‖ ‖ξ‖ + D_M Φ)/(1 − α), with `k_xi` = ‖K‖ ‖ξ‖.
+fn eq_4_28(b: &UncertaintyBound, k_xi: f64) -> f64 {
+    (b.alpha * b.qdd_ref_bound + b.alpha * k_xi + b.inv_inertia_bound * b.phi) / (1.0 - b.alpha)
+}
+
 /// The machinery of eq. 4.11–4.33 with ρ supplied by the caller.
 pub(crate) struct RobustFblCore<const N: usize> {
     model: NominalModel<N>,
@@ -283,6 +288,9 @@ pub(crate) struct RobustFblCore<const N: usize> {
     k_norm: f64,
     /// V̇ estimator and diagnostics, for RFBL and the adaptive variants alike.
     pub monitor: LyapunovMonitor<N>,
+    /// The adaptive laws' layer ceiling ρ̄ at the longest step so far (infinite before
+    /// one; RFBL, whose ρ is fixed, never widens its layer).
+    layer_ceiling: f64,
 }
 
 impl<const N: usize> RobustFblCore<N> {
@@ -308,6 +316,7 @@ impl<const N: usize> RobustFblCore<N> {
             q22: block(&q, 1, 1),
             k_norm,
             monitor: LyapunovMonitor::default(),
+            layer_ceiling: f64::INFINITY,
         })
     }
 
@@ -370,21 +379,20 @@ impl<const N: usize> RobustFblCore<N> {
 
     /// ρ of eq. 4.28 at the current ‖ξ‖, plus the margin.
     pub fn rho_from_bound(&self, xi_norm: f64) -> f64 {
-        let b = &self.gains.bound;
-        (b.alpha * b.qdd_ref_bound + b.alpha * self.k_norm * xi_norm + b.inv_inertia_bound * b.phi) / (1.0 - b.alpha)
-            + self.gains.rho_margin
+        eq_4_28(&self.gains.bound, self.k_norm * xi_norm) + self.gains.rho_margin
     }
 
     /// The layer of an adaptive ρ: ε while ρ ≤ ρ̄ (the sampled-loop ceiling,
-    /// [`Self::rho_ceiling`]), ε ρ/ρ̄ above it. Inside the layer eq. 4.33's gain ρ/ε is then
-    /// never above ρ̄/ε, the largest the sampled loop carries, while ρ itself, the size of
-    /// the robust term outside the layer, adapts freely (up to the law's ρ_max).
+    /// [`Self::rho_ceiling`], at the longest step so far: [`Self::widen_for_step`]), ε ρ/ρ̄
+    /// above it. Inside the layer eq. 4.33's gain ρ/ε is then never above ρ̄/ε, the largest
+    /// the sampled loop carries, while ρ itself, the size of the robust term outside the
+    /// layer, adapts freely (up to the law's ρ_max).
     ///
     /// A ceiling of 0 (a step at which k_d alone reaches the loop's limit) leaves nothing to
-    /// widen for: the layer stays ε, and [`Self::layer_rho`] makes the sampled-loop check
-    /// see the full ρ, so an unstable layer is reported rather than switched off.
-    pub fn adaptive_layer(&self, rho: f64, ceiling: f64) -> f64 {
-        let epsilon = self.gains.epsilon;
+    /// widen for: the layer stays ε, and [`Self::adaptive_sampled_loop`] sees the full ρ,
+    /// so an unstable layer is reported rather than switched off.
+    fn adaptive_layer(&self, rho: f64) -> f64 {
+        let (epsilon, ceiling) = (self.gains.epsilon, self.layer_ceiling);
         if rho > ceiling && ceiling > 0.0 && epsilon > 0.0 {
             epsilon * (rho / ceiling)
         } else {
@@ -392,22 +400,37 @@ impl<const N: usize> RobustFblCore<N> {
         }
     }
 
-    /// The ρ whose gain ρ/ε acts inside the layer of [`Self::adaptive_layer`]: ρ up to a
-    /// positive ceiling.
-    pub fn layer_rho(rho: f64, ceiling: f64) -> f64 {
-        if ceiling > 0.0 { rho.min(ceiling) } else { rho }
+    /// After a step of length `step`: the ceiling of the longest step so far (a shorter
+    /// step, a master's remainder of 1e-13 s, would otherwise shrink the layer back for the
+    /// steps after it).
+    pub fn widen_for_step(&mut self, step: f64) {
+        if step > 0.0 {
+            self.layer_ceiling = self.layer_ceiling.min(self.rho_ceiling(step));
+        }
+    }
+
+    /// The sampled loop of an adaptive ρ at step h: the gain inside its layer is that of ρ
+    /// up to a positive ceiling.
+    pub fn adaptive_sampled_loop(&self, rho: f64, step: f64) -> Option<SampledLoop> {
+        let ceiling = self.layer_ceiling;
+        self.sampled_loop(if ceiling > 0.0 { rho.min(ceiling) } else { rho }, step)
+    }
+
+    /// τ with an adaptive ρ: [`Self::torque_in_layer`] in [`Self::adaptive_layer`].
+    pub fn adaptive_torque(&mut self, input: &ControlInput<N>, signals: &ErrorSignals<N>, rho: f64) -> JointVector<N> {
+        let layer = self.adaptive_layer(rho);
+        self.torque_in_layer(input, signals, rho, layer)
     }
 
     /// The declared worst case of the adaptive laws' ρ: eq. 4.28 at ξ = 0 from the bounds
     /// (α, Φ, φ_M, D_M), without the margin.
     pub fn bound_at_rest(gains: &RfblGains<N>) -> f64 {
-        let b = &gains.bound;
-        (b.alpha * b.qdd_ref_bound + b.inv_inertia_bound * b.phi) / (1.0 - b.alpha)
+        eq_4_28(&gains.bound, 0.0)
     }
 
     /// w of eq. 4.25 (`epsilon` = 0) or 4.33 (`epsilon` > 0, the layer: the law's ε, or
     /// [`Self::adaptive_layer`]); zero at z = 0.
-    pub fn robust_term_in_layer(&self, z: &JointVector<N>, rho: f64, epsilon: f64) -> JointVector<N> {
+    fn robust_term_in_layer(&self, z: &JointVector<N>, rho: f64, epsilon: f64) -> JointVector<N> {
         let norm = z.norm();
         if norm >= epsilon && norm > 0.0 {
             z * (rho / norm)
@@ -425,7 +448,7 @@ impl<const N: usize> RobustFblCore<N> {
     }
 
     /// [`Self::torque`] with the layer `epsilon` ([`Self::adaptive_layer`]).
-    pub fn torque_in_layer(
+    fn torque_in_layer(
         &mut self,
         input: &ControlInput<N>,
         signals: &ErrorSignals<N>,
@@ -456,14 +479,26 @@ impl<const N: usize> RobustFblCore<N> {
     }
 
     /// The state of a law that adapts a scalar ρ: ρ in entry 0 of the adaptive gain, and
-    /// its layer ceiling.
-    pub fn snapshot_with_rho(&self, rho: f64, layer_ceiling: f64) -> ControllerSnapshot<N> {
+    /// the layer ceiling.
+    pub fn snapshot_with_rho(&self, rho: f64) -> ControllerSnapshot<N> {
         let mut adaptive_gain = JointVector::zeros();
         adaptive_gain[0] = rho;
         ControllerSnapshot {
-            layer_ceiling,
+            layer_ceiling: self.layer_ceiling,
             ..self.monitor.snapshot_with_gain(adaptive_gain)
         }
+    }
+
+    /// Puts back what [`Self::snapshot_with_rho`] saved but ρ (the law's own).
+    pub fn restore_adaptive(&mut self, snapshot: &ControllerSnapshot<N>) {
+        self.layer_ceiling = snapshot.layer_ceiling;
+        self.monitor.restore(snapshot);
+    }
+
+    /// Back to before the first step: no V̇ history, no layer ceiling.
+    pub fn reset_adaptive(&mut self) {
+        self.layer_ceiling = f64::INFINITY;
+        self.monitor.reset();
     }
 }
 
